@@ -1,136 +1,156 @@
-"""The default fenceless cell, assembled from the URDFs: robot, fixtures, worker, sensors.
+"""The fenceless cell: one headless world you step, observe and close.
 
-Everything geometric comes from ``urdf/``: the robot's joints, limits and tool frame
-(``RobotSpec``), the part positions and sensor mounts (frames of ``cell_fixtures.urdf``). The
-pick-and-place program is a list of joint-space waypoints obtained once from the part frames by
-the analytic SCARA inverse kinematics, then timed by Ruckig.
+Everything geometric comes from the URDFs (:mod:`cell.assets`): the robot's joints, limits and
+tool frame (:class:`~cell.model.RobotSpec`), the part positions and sensor mounts (frames of
+``cell_fixtures.urdf``). The pick-and-place program (:mod:`cell.program`) is timed once by Ruckig
+(:func:`cell.path.time_path`) and followed through the path timer (:mod:`cell.timer`).
+
+One physics step (:meth:`Cell.step`), the control cycle of the design:
+
+1. the worker's pose from its motion model;
+2. the path timer steps toward the override; the joints are set to ``q(τ)``, ``q'(τ) τ̇``;
+3. collision detection (every body is kinematic), then ground truth: contacts and separation;
+4. every sensor that is due fires (one ``rayTestBatch``).
+
+:meth:`Cell.observe` gives what a safeguard may see: the newest reading of every sensor, the
+robot state (from the commanded = encoder joints) and a view of the planned path.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
+from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
+from cell.errors import CellError
 from cell.ground_truth import GroundTruth
 from cell.kinematics import Kinematics
-from cell.model import RobotSpec, read_frames
-from cell.planned import PathGeometry
+from cell.layout import sensors_from_frames
+from cell.limits import MotionLimits
+from cell.model import RobotSpec
+from cell.motion import PARKED_XY, Parked, WorkerMotion
+from cell.path import TimedPath, time_path
+from cell.planned import PathGeometry, PathView
+from cell.program import GRIPPER_DWELL_S, VELOCITY_SCALE, program_waypoints
 from cell.robot import Robot
-from cell.sensors import (
-    RangeSensorSim,
-    record_background,
-    safety_laser_scanner,
-    ultrasonic_sensor,
-)
-from cell.trajectory import MotionLimits, PathTimer, PathTimerConfig, TimedPath, time_path
-from cell.worker import WorkerBody
-from cell.world import URDF_DIR, World
-from safety.base import RobotState, SensorReading, SensorSpec, StoppingBehaviour
-
-ROBOT_URDF = URDF_DIR / "scara_rh6fhd.urdf"
-FIXTURES_URDF = URDF_DIR / "cell_fixtures.urdf"
-WORKER_URDF = URDF_DIR / "worker.urdf"
-
-STATIONS = ("pick_left", "place_table", "pick_right", "place_table")
-"""The program's station order (frames of the fixtures URDF): one cycle moves two parts."""
-
-APPROACH_HEIGHT = 0.12
-"""Height of the approach point above each station [m] (within the 0.2 m J3 stroke)."""
-
-GRIPPER_DWELL_S = 0.25
-"""Dwell at each grasp/release point [s]."""
-
-VELOCITY_SCALE = 0.5
-"""Share of the catalogue joint speeds the program runs at (common practice near people)."""
-
-PARKED_XY = (50.0, 50.0)
-"""Where the worker is parked while the empty-cell background is recorded [m]."""
-
-ULTRASONIC_FOV_DEG = 60.0
-"""Horizontal beam width of the range sensors [deg]: each sensor of a pair sees its whole side."""
-
-ULTRASONIC_VERTICAL_FOV_DEG = 8.0
-"""Vertical beam width [deg]: within the 10 deg half-angle the mounts are designed for (the 5 deg
-downward pitch keeps every ray below the lowered gripper and above the floor within 3 m)."""
-
-ULTRASONIC_RATE_HZ = 40.0
-"""Update rate of the range sensors [Hz] (fast enough for three-sample differences)."""
+from cell.sensor_sim import OracleSensorSim, RangeSensorSim, record_background, sense_many
+from cell.timer import PathTimer, PathTimerConfig
+from cell.urdf import read_frames
+from cell.worker_body import WorkerBody
+from cell.world import World
+from safety.base import SafeguardContext
+from safety.robot import RobotState
+from safety.sensing import SensorReading, SensorSpec
+from safety.stopping import StoppingBehaviour
 
 
-def program_waypoints(
-    kinematics: Kinematics, frames: dict[str, np.ndarray]
-) -> tuple[np.ndarray, np.ndarray]:
-    """Joint waypoints of the pick-and-place cycle, shape (k, n), and which ones are grasps.
+@dataclass(frozen=True)
+class CellConfig:
+    """How to build a cell.
 
-    For each station: approach point ``APPROACH_HEIGHT`` above it, the station itself
-    (grasp/release, where the gripper dwells), the approach point again. Consecutive equal
-    waypoints are merged.
-
-    Returns:
-        waypoints [rad | m], shape (k, n); grasp flags, shape (k,) (True where the tool is on a
-        part frame).
+    Attributes:
+        time_step_s: physics time step [s], in (0, 0.1].
+        gui: open PyBullet's GUI (needs a display).
+        oracle: ablation: sensors see only the worker, with no noise or dropout.
     """
-    rows: list[tuple[np.ndarray, bool]] = []
-    for name in STATIONS:
-        p = frames[name][:3, 3]
-        q_above = kinematics.inverse_kinematics(p + np.array([0.0, 0.0, APPROACH_HEIGHT]))
-        q_at = kinematics.inverse_kinematics(p)
-        rows += [(q_above, False), (q_at, True), (q_above, False)]
-    out = [rows[0]]
-    for q, grasp in rows[1:]:
-        if np.allclose(q, out[-1][0]):
-            out[-1] = (q, out[-1][1] or grasp)
-        else:
-            out.append((q, grasp))
-    if len(out) > 1 and np.allclose(out[0][0], out[-1][0]):
-        q, grasp = out.pop()
-        out[0] = (out[0][0], out[0][1] or grasp)
-    return np.array([q for q, _ in out]), np.array([g for _, g in out])
+
+    time_step_s: float = 1e-3
+    gui: bool = False
+    oracle: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.time_step_s) and 0.0 < self.time_step_s <= 0.1):
+            raise CellError(f"time_step_s={self.time_step_s} s, expected in (0, 0.1]")
 
 
-class _OracleSensorSim(RangeSensorSim):
-    """Ablation only: a sensor that sees the worker alone, noise- and dropout-free."""
+@dataclass(frozen=True)
+class StepResult:
+    """What one physics step did (world frame, SI units).
 
-    def __init__(self, spec: SensorSpec, world: World, rng: np.random.Generator, body: int):
-        super().__init__(spec, world, rng)
-        self._worker_body = body
+    Attributes:
+        t: time after the step [s].
+        tau: path time [s]; path_speed: τ̇ [-]; path_acceleration: τ̈ [1/s].
+        q: commanded joint positions, shape (n,); qd: their velocities, shape (n,).
+        tool_speed: commanded tool speed [m/s].
+        worker_position_xy: the worker's floor position [m], shape (2,).
+        worker_velocity_xy: its velocity [m/s], shape (2,).
+        in_contact: the worker touches the robot (ground truth).
+        separation_m: ground-truth distance worker-robot [m] (see :class:`GroundTruth`).
+        readings: the readings of the sensors that fired in this step.
+    """
 
-    def _reading_from_hits(self, t: float, hits: Sequence[tuple]) -> SensorReading:
-        kept = [h if h[0] == self._worker_body else (-1, -1, 1.0, *h[3:]) for h in hits]
-        return super()._reading_from_hits(t, kept)
+    t: float
+    tau: float
+    path_speed: float
+    path_acceleration: float
+    q: np.ndarray
+    qd: np.ndarray
+    tool_speed: float
+    worker_position_xy: np.ndarray
+    worker_velocity_xy: np.ndarray
+    in_contact: bool
+    separation_m: float
+    readings: Mapping[str, SensorReading] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a safeguard may see now.
+
+    Attributes:
+        t: time [s].
+        readings: the newest reading of every sensor that has fired (read-only mapping).
+        robot: the robot state from the commanded joints.
+        path: the planned path from the current path time.
+    """
+
+    t: float
+    readings: Mapping[str, SensorReading]
+    robot: RobotState
+    path: PathView
 
 
 class Cell:
-    """The assembled cell in its own headless world.
+    """The assembled cell in its own headless world: step it, observe it, close it.
 
     Args:
-        time_step: physics time step [s].
-        gui: open PyBullet's GUI.
-        rng: seeded generator for sensor noise and dropout.
-        oracle: ablation: sensors see only the worker, with no noise or dropout.
+        config: how to build it.
+        worker: the worker's motion model (None: nobody in the cell).
+        rng: seeded generator for sensor noise and dropout (each sensor gets its own child).
     """
 
     def __init__(
         self,
-        time_step: float = 1e-3,
-        gui: bool = False,
+        config: CellConfig | None = None,
+        worker: WorkerMotion | None = None,
         rng: np.random.Generator | None = None,
-        oracle: bool = False,
     ) -> None:
+        self.config = config or CellConfig()
         rng = np.random.default_rng(0) if rng is None else rng
+        self.motion: WorkerMotion = Parked() if worker is None else worker
         # Every body is moved kinematically (the ideal position-controlled arm, the worker),
         # so a physics step is collision detection only.
-        self.world = World(time_step=time_step, gui=gui, dynamics=False)
-        self.spec = RobotSpec.from_urdf(ROBOT_URDF)
+        self.world = World(time_step=self.config.time_step_s, gui=self.config.gui, dynamics=False)
+        try:
+            self._build(rng)
+        except BaseException:
+            self.world.close()
+            raise
+
+    def _build(self, rng: np.random.Generator) -> None:
+        fixtures_urdf = asset_path(FIXTURES_URDF)
+        self.spec = RobotSpec.from_urdf(asset_path(ROBOT_URDF))
         self.robot = Robot(self.world, self.spec.urdf_path, self.spec.joint_names)
-        self.fixtures = self.world.load_urdf(FIXTURES_URDF, fixed_base=True)
-        self.frames = read_frames(FIXTURES_URDF)
+        self.fixtures = self.world.load_urdf(fixtures_urdf, fixed_base=True)
+        self.frames = read_frames(fixtures_urdf)
         self.kinematics = Kinematics(self.spec)
-        self.worker = WorkerBody(self.world, WORKER_URDF)
+        self.worker = WorkerBody(self.world, asset_path(WORKER_URDF))
         self.worker.set_state(np.array(PARKED_XY), np.zeros(2))
-        self.truth = GroundTruth(self.robot, self.worker.body_id)
-        self.oracle = oracle
+        self.truth = GroundTruth(self.robot, self.worker.body_id, self.kinematics)
 
         self.limits = MotionLimits.from_robot_spec(self.spec, velocity_scale=VELOCITY_SCALE)
         waypoints, grasps = program_waypoints(self.kinematics, self.frames)
@@ -138,7 +158,7 @@ class Cell:
         self.path: TimedPath = time_path(waypoints, self.limits, dwell_s=dwell)
         self.grasp_waypoints = np.flatnonzero(grasps)
         """Indices of the waypoints where the tool is on a part frame."""
-        self.timer_config = PathTimerConfig.for_limits(self.limits, dt=time_step)
+        self.timer_config = PathTimerConfig.for_limits(self.limits, dt=self.world.time_step)
         self.geometry = PathGeometry(self.path, self.kinematics)
         self.max_tool_speed = self._max_tool_speed()
         self.stopping: StoppingBehaviour = PathTimer(self.timer_config).stopping_behaviour(
@@ -148,37 +168,24 @@ class Cell:
         self.envelope_radius = float(self.spec.reach + np.max(self.link_radii))
         """Radius of the robot's envelope around the J1 axis [m] (reach + largest link radius)."""
 
-        self.sensors = self._make_sensors(rng)
-        self.sensor_specs = [s.spec for s in self.sensors]
+        self.sensor_specs: list[SensorSpec] = sensors_from_frames(
+            self.frames, noise_free=self.config.oracle
+        )
+        self.sensors = self._make_sensor_sims(rng)
         q0 = self.path.sample(0.0)[0]
         self.robot.set_joint_state(q0, np.zeros_like(q0))
         self.world.client.performCollisionDetection()
 
-    # ------------------------------------------------------------------ construction
-    def _make_sensors(self, rng: np.random.Generator) -> list[RangeSensorSim]:
-        specs: list[SensorSpec] = []
-        kw: dict[str, float] = {"noise_std": 0.0} if self.oracle else {}
-        for name in sorted(self.frames):
-            T = self.frames[name]
-            if name.startswith("mount_scanner_"):
-                specs.append(safety_laser_scanner(name.removeprefix("mount_"), T, **kw))
-            elif name.startswith("mount_us_"):
-                specs.append(
-                    ultrasonic_sensor(
-                        name.removeprefix("mount_"),
-                        T,
-                        fov_deg=ULTRASONIC_FOV_DEG,
-                        vertical_fov_deg=ULTRASONIC_VERTICAL_FOV_DEG,
-                        n_rays=27,
-                        rate_hz=ULTRASONIC_RATE_HZ,
-                        **kw,
-                    )
-                )
-        children = rng.spawn(len(specs))
+        self.timer = PathTimer(self.timer_config)
+        self.latest: dict[str, SensorReading] = {}
+        self._last: StepResult | None = None
+
+    def _make_sensor_sims(self, rng: np.random.Generator) -> list[RangeSensorSim]:
+        children = rng.spawn(len(self.sensor_specs))
         sims: list[RangeSensorSim] = []
-        for spec, r in zip(specs, children, strict=True):
-            if self.oracle:
-                sims.append(_OracleSensorSim(spec, self.world, r, self.worker.body_id))
+        for spec, r in zip(self.sensor_specs, children, strict=True):
+            if self.config.oracle:
+                sims.append(OracleSensorSim(spec, self.world, r, self.worker.body_id))
             else:
                 sims.append(RangeSensorSim(spec, self.world, r))
         return sims
@@ -188,12 +195,103 @@ class Cell:
         q, dq, _ = self.path.sample_many(taus)
         return float(max(self.tool_speed(qi, dqi) for qi, dqi in zip(q, dq, strict=True)))
 
-    # ------------------------------------------------------------------ per step
+    # ------------------------------------------------------------------ before the episode
+
+    def record_background(self, n_sweeps: int = 10) -> dict[str, np.ndarray]:
+        """Empty-cell reference: the worker parked far away, the robot where it stands now."""
+        saved = self.worker.position_xy.copy(), self.worker.velocity_xy.copy()
+        self.worker.set_state(np.array(PARKED_XY), np.zeros(2))
+        self.world.client.performCollisionDetection()
+        ref = record_background(self.sensors, n_sweeps=n_sweeps)
+        self.worker.set_state(*saved)
+        self.world.client.performCollisionDetection()
+        return ref
+
+    def safeguard_context(self, background: Mapping[str, np.ndarray]) -> SafeguardContext:
+        """What a safeguard is told about this cell (sensors, stopping, background, envelope)."""
+        return SafeguardContext(
+            sensors=self.sensor_specs,
+            stopping=self.stopping,
+            background=background,
+            envelope_radius_m=self.envelope_radius,
+            axis_xy_m=(0.0, 0.0),
+        )
+
+    # ------------------------------------------------------------------ the control cycle
+
+    @property
+    def t(self) -> float:
+        """Time [s] (0 before the first step)."""
+        return self.world.t
+
+    def step(self, override: float) -> StepResult:
+        """Advance one physics step with speed override ``override`` (cleaned: NaN -> 0)."""
+        self.timer.set_override(override)
+        t = (self.world.steps + 1) * self.world.time_step
+        p_w, v_w = self.motion.state(t)
+        self.worker.set_state(p_w, v_w)
+        tau, tau_dot, tau_ddot = self.timer.step()
+        q, dq, _ = self.path.sample(tau)
+        qd = dq * tau_dot
+        self.robot.set_joint_state(q, qd)
+        self.world.step()  # contact detection at the commanded pose
+        if self.world.dynamics:
+            # An ideal position-controlled arm: undo what gravity or a contact impulse did
+            # during the step, so separation and sensors see the commanded pose.
+            self.robot.set_joint_state(q, qd)
+        tool_speed = self.tool_speed(q, qd)
+        in_contact = self.truth.update_contacts(t, q, qd, tool_speed)
+        separation = self.truth.separation()
+        fired = sense_many(self.sensors, t)
+        self.latest.update(fired)
+        self._last = StepResult(
+            t=t,
+            tau=tau,
+            path_speed=tau_dot,
+            path_acceleration=tau_ddot,
+            q=q,
+            qd=qd,
+            tool_speed=tool_speed,
+            worker_position_xy=p_w,
+            worker_velocity_xy=v_w,
+            in_contact=in_contact,
+            separation_m=separation,
+            readings=fired,
+        )
+        return self._last
+
+    def observe(self) -> Observation:
+        """What a safeguard may see after the last step.
+
+        Raises:
+            CellError: before the first step.
+        """
+        last = self._last
+        if last is None:
+            raise CellError("observe() before the first step(): nothing has been measured")
+        return Observation(
+            t=last.t,
+            readings=MappingProxyType(dict(self.latest)),
+            robot=self.robot_state(
+                last.t, last.q, last.qd, last.path_speed, last.path_acceleration
+            ),
+            path=PathView(self.geometry, last.tau, last.path_speed),
+        )
+
+    # ------------------------------------------------------------------ kinematics helpers
+
     def tool_speed(self, q: np.ndarray, qd: np.ndarray) -> float:
         """Tool speed [m/s] at joints ``q`` moving at ``qd`` (Pinocchio)."""
         return float(np.linalg.norm(self.kinematics.tool_velocity(q, qd)[:3]))
 
-    def robot_state(self, t: float, q: np.ndarray, qd: np.ndarray, path_speed: float) -> RobotState:
+    def robot_state(
+        self,
+        t: float,
+        q: np.ndarray,
+        qd: np.ndarray,
+        path_speed: float,
+        path_acceleration: float = 0.0,
+    ) -> RobotState:
         """The robot state handed to a safeguard (from the commanded = encoder joints)."""
         ks = self.kinematics.evaluate(q, qd)
         return RobotState(
@@ -206,18 +304,33 @@ class Cell:
             link_segments_in_world=ks.link_segments,
             link_radii=self.link_radii,
             link_speeds=ks.link_speeds,
+            path_acceleration=path_acceleration,
         )
 
-    def record_background(self, n_sweeps: int = 10) -> dict[str, np.ndarray]:
-        """Empty-cell reference: the worker parked far away, the robot at its start pose."""
-        saved = self.worker.position_xy.copy(), self.worker.velocity_xy.copy()
-        self.worker.set_state(np.array(PARKED_XY), np.zeros(2))
-        self.world.client.performCollisionDetection()
-        ref = record_background(self.sensors, n_sweeps=n_sweeps)
-        self.worker.set_state(*saved)
-        self.world.client.performCollisionDetection()
-        return ref
+    def nominal_productivity(self, duration_s: float) -> float:
+        """Eq 16 for the same path with nobody in the cell: override 1 throughout [m].
+
+        Uses a fresh path timer and the same tool-speed computation as :meth:`step`, so an
+        episode whose override stays 1 gives exactly this value.
+        """
+        timer = PathTimer(self.timer_config)
+        dt = self.world.time_step
+        n = round(duration_s / dt)
+        total = 0.0
+        for _ in range(n):
+            tau, tau_dot, _ = timer.step()
+            q, dq, _ = self.path.sample(tau)
+            total += self.tool_speed(q, dq * tau_dot) * dt
+        return 0.5 * total
+
+    # ------------------------------------------------------------------ lifetime
 
     def close(self) -> None:
-        """Release the world."""
+        """Release the world (safe to call twice)."""
         self.world.close()
+
+    def __enter__(self) -> Cell:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -3,16 +3,18 @@
 Separation is the minimum distance between the worker body and every robot link
 (``getClosestPoints``); contacts are grouped into events (a run of consecutive steps with at least
 one contact point) and each event records the speed of the touching robot link at the contact
-point and the tool speed at that time.
+point and the tool speed at that time. Speeds come from the commanded motion through the
+kinematics (PyBullet's post-step link velocities can be disturbed by contact impulses).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
+from cell.bullet import contact_points
 from cell.robot import Robot
 
 MOVING_CONTACT_SPEED = 0.01
@@ -54,24 +56,39 @@ class ContactEvent:
         }
 
 
+class PointSpeeds(Protocol):
+    """Gives the speed of a robot material point from the commanded joints (the kinematics)."""
+
+    def point_speed(
+        self, q: np.ndarray, qd: np.ndarray, link: str, point_in_world: tuple[float, ...]
+    ) -> float:
+        """Speed [m/s] of ``link``'s material point at ``point_in_world`` [m]."""
+        ...
+
+
 class GroundTruth:
     """Scores one episode: separation and contacts between ``robot`` and the worker body.
 
     Args:
         robot: the robot.
         worker_body: PyBullet body id of the worker.
+        kinematics: gives robot point speeds from the commanded joints.
         max_distance: separations beyond this are reported as this value [m].
+        near_distance: separations below this are computed exactly every step [m].
+        far_every: beyond ``near_distance`` the exact query runs every this many steps.
     """
 
     def __init__(
         self,
         robot: Robot,
         worker_body: int,
+        kinematics: PointSpeeds,
         max_distance: float = 10.0,
         near_distance: float = 0.3,
         far_every: int = 10,
     ) -> None:
         self.robot = robot
+        self.kinematics = kinematics
         self.client = robot.client
         self.worker_body = worker_body
         self.max_distance = float(max_distance)
@@ -94,41 +111,42 @@ class GroundTruth:
         when below ``near_distance`` and sampled at ``1 / far_every`` of the step rate above it.
         """
         self._calls += 1
-        pts = self.client.getClosestPoints(
-            self.robot.body, self.worker_body, distance=self.near_distance
+        pts = contact_points(
+            self.client.getClosestPoints(
+                self.robot.body, self.worker_body, distance=self.near_distance
+            )
         )
         if pts:
-            d = max(0.0, float(min(p[8] for p in pts)))
+            d = max(0.0, float(min(p.distance for p in pts)))
         elif (
             self._calls % self.far_every == 1
             or self.far_every == 1
             or self._last < (self.near_distance)
         ):
-            far = self.client.getClosestPoints(
-                self.robot.body, self.worker_body, distance=self.max_distance
+            far = contact_points(
+                self.client.getClosestPoints(
+                    self.robot.body, self.worker_body, distance=self.max_distance
+                )
             )
-            d = max(0.0, float(min((p[8] for p in far), default=self.max_distance)))
+            d = max(0.0, float(min((p.distance for p in far), default=self.max_distance)))
         else:
             d = self._last
         self._last = d
         self.min_separation = min(self.min_separation, d)
         return d
 
-    def update_contacts(
-        self,
-        t: float,
-        tool_speed: float,
-        point_speed: Callable[[str, Sequence[float]], float] | None = None,
-    ) -> bool:
+    def update_contacts(self, t: float, q: np.ndarray, qd: np.ndarray, tool_speed: float) -> bool:
         """Record the contact points of the last physics step; return whether any exist.
 
         Args:
             t: time [s].
+            q: commanded joint positions, shape (n,).
+            qd: commanded joint velocities, shape (n,).
             tool_speed: commanded tool speed [m/s].
-            point_speed: ``(link name, point in world) -> speed [m/s]`` of the robot's material
-                point, from the commanded motion (default: PyBullet's link velocities).
         """
-        pts = self.client.getContactPoints(bodyA=self.robot.body, bodyB=self.worker_body)
+        pts = contact_points(
+            self.client.getContactPoints(bodyA=self.robot.body, bodyB=self.worker_body)
+        )
         if not pts:
             self._current = None
             return False
@@ -138,14 +156,9 @@ class GroundTruth:
         ev = self._current
         ev.t_end = t
         for p in pts:
-            link = int(p[3])
-            name = self._link_name.get(link, str(link))
+            name = self._link_name.get(p.link_a, str(p.link_a))
             ev.links.add(name)
-            speed = (
-                self.robot.point_speed(link, p[5])
-                if point_speed is None
-                else point_speed(name, p[5])
-            )
+            speed = self.kinematics.point_speed(q, qd, name, p.position_on_a)
             ev.max_link_speed = max(ev.max_link_speed, speed)
         return True
 

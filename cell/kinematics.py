@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from cell.errors import CellError
 from cell.model import CollisionShape, RobotSpec
-from safety.errors import CellError
+from safety.geometry import segment_distances
 
 SEGMENT_NAMES = ("arm1", "arm2", "quill")
 """Names of the capsule segments, in order: J1→J2, J2→J3 axis, quill/EOAT along the J3 axis."""
@@ -415,11 +416,7 @@ def _off_axis(p: np.ndarray, u: np.ndarray) -> float:
 
 def _point_segment_distance(pts: np.ndarray, seg: np.ndarray) -> np.ndarray:
     """Distances [m] of points (k, 3) from the segment ``seg`` (2, 3)."""
-    a, b = seg[0], seg[1]
-    d = b - a
-    dd = float(d @ d)
-    t = np.zeros(len(pts)) if dd == 0.0 else np.clip((pts - a) @ d / dd, 0.0, 1.0)
-    return np.linalg.norm(pts - (a + t[:, None] * d), axis=1)
+    return segment_distances(pts, seg[None])[0][:, 0]
 
 
 def _shape_distance_to_segment(shape: CollisionShape, T: np.ndarray, seg: np.ndarray) -> float:

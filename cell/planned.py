@@ -11,7 +11,7 @@ from typing import Protocol
 
 import numpy as np
 
-from cell.trajectory import TimedPath
+from cell.path import TimedPath
 
 
 class _Kinematics(Protocol):

@@ -11,8 +11,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from cell.bullet import BodyInfo, JointInfo, LinkState
+from cell.errors import CellError
 from cell.world import World
-from safety.errors import CellError
 
 
 class Robot:
@@ -31,12 +32,12 @@ class Robot:
         self.joint_names = tuple(joint_names)
         by_name: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
-        base_name = self.client.getBodyInfo(self.body)[0].decode()
+        base_name = self.client.getBodyInfo(self.body)[BodyInfo.BASE_NAME].decode()
         self.link_index[base_name] = -1
         for j in range(self.client.getNumJoints(self.body)):
             info = self.client.getJointInfo(self.body, j)
-            by_name[info[1].decode()] = j
-            self.link_index[info[12].decode()] = j
+            by_name[info[JointInfo.NAME].decode()] = j
+            self.link_index[info[JointInfo.CHILD_LINK_NAME].decode()] = j
         missing = [n for n in self.joint_names if n not in by_name]
         if missing:
             raise CellError(
@@ -74,17 +75,4 @@ class Robot:
             pos, _ = self.client.getBasePositionAndOrientation(self.body)
             return np.asarray(pos, dtype=float)
         state = self.client.getLinkState(self.body, idx, computeForwardKinematics=True)
-        return np.asarray(state[4], dtype=float)
-
-    def point_speed(self, link_index: int, point_in_world: Sequence[float]) -> float:
-        """Speed [m/s] of the material point of link ``link_index`` at ``point_in_world``."""
-        if link_index < 0:
-            return 0.0  # the base (pedestal) is fixed
-        state = self.client.getLinkState(
-            self.body, link_index, computeLinkVelocity=True, computeForwardKinematics=True
-        )
-        com = np.asarray(state[0])
-        v = np.asarray(state[6])
-        w = np.asarray(state[7])
-        r = np.asarray(point_in_world, dtype=float) - com
-        return float(np.linalg.norm(v + np.cross(w, r)))
+        return np.asarray(state[LinkState.LINK_FRAME_POSITION], dtype=float)

@@ -13,11 +13,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from safety.errors import CellError
-
-URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
-"""The project's URDF folder (``urdf/`` at the top of the repository)."""
-
+from cell.errors import CellError
 
 _LIBC = ctypes.CDLL(None)
 

@@ -16,11 +16,10 @@ import click
 import numpy as np
 from tabulate import tabulate
 
-from cell.cell import Cell
+from cell import Cell
 from cell.planned import PathView
-from cell.trajectory import PathTimer
-from safety.base import SafeguardContext
-from safety.registry import make_safeguard
+from cell.timer import PathTimer
+from safety.registry import make_safeguard, safeguard_names
 
 
 def _time(fn: Callable[[], object], n: int) -> tuple[float, float]:
@@ -35,8 +34,7 @@ def _time(fn: Callable[[], object], n: int) -> tuple[float, float]:
 
 def bench_rows(n: int = 2000) -> list[tuple[str, float, float]]:
     """(piece, median µs, p90 µs) for every piece of the control cycle."""
-    cell = Cell(rng=np.random.default_rng(0))
-    try:
+    with Cell(rng=np.random.default_rng(0)) as cell:
         background = cell.record_background(n_sweeps=3)
         cell.worker.set_state(np.array([0.15, 0.62]), np.zeros(2))
         timer = PathTimer(cell.timer_config)
@@ -54,7 +52,7 @@ def bench_rows(n: int = 2000) -> list[tuple[str, float, float]]:
         add("robot set_joint_state", lambda: cell.robot.set_joint_state(q, dq))
         add("tool speed (Pinocchio)", lambda: cell.tool_speed(q, dq))
         add("ground truth: separation", cell.truth.separation)
-        add("ground truth: contacts", lambda: cell.truth.update_contacts(0.0, 0.0))
+        add("ground truth: contacts", lambda: cell.truth.update_contacts(0.0, q, dq, 0.0))
         add("robot state for safety (Pinocchio)", lambda: cell.robot_state(0.0, q, dq, 1.0))
         by_kind = {s.spec.kind: s for s in cell.sensors}
         for kind, sim in sorted(by_kind.items()):
@@ -62,14 +60,11 @@ def bench_rows(n: int = 2000) -> list[tuple[str, float, float]]:
         readings = {s.name: s.measure(1.0) for s in cell.sensors}
         state = cell.robot_state(1.0, q, dq, 1.0)
         view = PathView(cell.geometry, tau, 1.0)
-        context = SafeguardContext(cell.sensor_specs, cell.stopping, background)
-        for name in ("none", "zones", "ssm", "predictive"):
-            settings = {"envelope_radius_m": cell.envelope_radius} if name == "zones" else {}
-            sg = make_safeguard(name, context, **settings)
+        context = cell.safeguard_context(background)
+        for name in safeguard_names():
+            sg = make_safeguard(name, context)
             add(f"safeguard update: {name}", partial(sg.update, 1.0, readings, state, view), 500)
         return rows
-    finally:
-        cell.close()
 
 
 @click.command("bench")

@@ -14,14 +14,30 @@ from pathlib import Path
 import click
 
 from safety.errors import FencelessError
+from safety.registry import safeguard_names
+
+
+class SafeguardChoice(click.Choice):
+    """The registered safeguards, read when the command line is parsed (so a safeguard
+    registered after import, e.g. by a plugin or a test, is a valid choice)."""
+
+    name = "safeguard"
+
+    def __init__(self) -> None:
+        super().__init__(safeguard_names())
+
+    @property  # type: ignore[override]
+    def choices(self) -> list[str]:
+        return safeguard_names()
+
+    @choices.setter
+    def choices(self, value: object) -> None:  # set once by click.Choice.__init__
+        pass
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 def cli() -> None:
     """fenceless: a simulator and benchmark for safeguards in fenceless human-robot cells."""
-
-
-SAFEGUARD_CHOICES = ("none", "zones", "ssm", "predictive")
 
 
 @cli.command("run")
@@ -33,7 +49,7 @@ SAFEGUARD_CHOICES = ("none", "zones", "ssm", "predictive")
 )
 @click.option(
     "--safeguard",
-    type=click.Choice(SAFEGUARD_CHOICES),
+    type=SafeguardChoice(),
     default="none",
     show_default=True,
     help="Safeguard that sets the robot's speed override.",

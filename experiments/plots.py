@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from safety.errors import ScenarioError
+from experiments.errors import ScenarioError
 
 
 def read_trace(run_dir: Path) -> dict[str, np.ndarray]:

@@ -1,7 +1,9 @@
 """Scenarios: the cell layout is fixed by the URDFs; a scenario says what the worker does.
 
 A scenario is a plain mapping (a built-in below, or a TOML file given by path) validated into a
-frozen :class:`Scenario`. Errors name the scenario, the field, the value and what was expected.
+frozen :class:`Scenario`. The worker's fields are checked against the parameters its motion
+model registers (:mod:`cell.motion`). Errors name the scenario, the field, the value and what
+was expected.
 """
 
 from __future__ import annotations
@@ -13,53 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safety.errors import ScenarioError
-
-WORKER_MODELS = ("absent", "waypoints", "crossing", "approach_retreat", "random_walk", "csv")
-
-# Worker parameters per model: name -> kind ("xy" point, "xy_list", "float", "bool", "path").
-_WORKER_FIELDS: dict[str, dict[str, str]] = {
-    "absent": {},
-    "waypoints": {
-        "points": "xy_list",
-        "speeds": "float_list",
-        "start_time": "float",
-        "pauses": "float_list",
-    },
-    "crossing": {"start": "xy", "end": "xy", "speed": "float", "start_time": "float"},
-    "approach_retreat": {
-        "start": "xy",
-        "target": "xy",
-        "speed": "float",
-        "dwell_s": "float",
-        "start_time": "float",
-        "repeat": "int",
-        "rest_s": "float",
-    },
-    "random_walk": {
-        "start": "xy",
-        "bounds_min": "xy",
-        "bounds_max": "xy",
-        "max_speed": "float",
-        "speed_std": "float",
-        "start_time": "float",
-        "keep_out": "disc_list",
-    },
-    "csv": {"path": "path"},
-}
-
-
-# Optional worker fields and their defaults.
-_OPTIONAL: dict[str, Any] = {
-    "start_time": 0.0,
-    "repeat": 1,
-    "rest_s": 0.0,
-    "dwell_s": 2.0,
-    "max_speed": 1.6,
-    "speed_std": 0.8,
-    "keep_out": (),
-    "pauses": None,
-}
+from cell.motion import MOTION_MODELS
+from experiments.errors import ScenarioError
 
 
 @dataclass(frozen=True)
@@ -67,7 +24,7 @@ class WorkerSpec:
     """What the worker does.
 
     Attributes:
-        model: one of ``WORKER_MODELS``.
+        model: a registered motion model (``cell.motion.MOTION_MODELS``).
         params: the model's parameters (SI units; positions [m] in the world frame).
     """
 
@@ -197,11 +154,11 @@ def _check_worker(name: str, raw: Any, base_dir: Path | None) -> WorkerSpec:
     if not isinstance(raw, Mapping):
         raise ScenarioError(f"scenario {name!r}: worker = {raw!r}, expected a table")
     model = raw.get("model")
-    if model not in WORKER_MODELS:
+    if model not in MOTION_MODELS:
         raise ScenarioError(
-            f"scenario {name!r}: worker.model = {model!r}, expected one of {WORKER_MODELS}"
+            f"scenario {name!r}: worker.model = {model!r}, expected one of {sorted(MOTION_MODELS)}"
         )
-    fields = _WORKER_FIELDS[model]
+    fields = MOTION_MODELS[model].params
     unknown = sorted(set(raw) - set(fields) - {"model"})
     if unknown:
         raise ScenarioError(
@@ -209,11 +166,12 @@ def _check_worker(name: str, raw: Any, base_dir: Path | None) -> WorkerSpec:
             f"valid fields: {sorted(fields)}"
         )
     params: dict[str, Any] = {}
-    for key, kind in fields.items():
+    for key, param in fields.items():
         full = f"worker.{key}"
+        kind = param.kind
         if key not in raw:
-            if key in _OPTIONAL:
-                params[key] = _OPTIONAL[key]
+            if not param.required:
+                params[key] = param.default
                 continue
             raise ScenarioError(f"scenario {name!r}: missing field {full} for model {model!r}")
         v = raw[key]

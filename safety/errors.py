@@ -1,8 +1,9 @@
-"""The project's error hierarchy.
+"""Errors of the safety library, and the project's common base.
 
-Every error the project raises on bad input is a :class:`FencelessError`. The CLI turns one into a
-one-line message and exit status 2; nothing catches and prints. ``safety`` is the lowest package
-(``cell`` and ``experiments`` import it), so the whole hierarchy lives here.
+Every error fenceless raises on bad input is a :class:`FencelessError`; the CLI turns one into a
+one-line message and exit status 2, nothing catches and prints. Each package raises its own
+subclass (``SafetyError`` here, ``cell.errors.CellError``, ``experiments.errors.ScenarioError``);
+the base lives here because ``safety`` is the lowest package, imported by the other two.
 """
 
 from __future__ import annotations
@@ -14,11 +15,3 @@ class FencelessError(Exception):
 
 class SafetyError(FencelessError, ValueError):
     """Bad input to the safety library: inconsistent readings, invalid config, bad shapes."""
-
-
-class CellError(FencelessError, ValueError):
-    """Bad input to the simulated cell: malformed URDF, bad joint name, bad CSV track."""
-
-
-class ScenarioError(FencelessError, ValueError):
-    """Bad scenario, safeguard name or CLI argument."""

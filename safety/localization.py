@@ -18,18 +18,26 @@ of the directed line ``S1 -> S2`` (positive cross product ``(S2 - S1) x (P - S1)
 the point to the right. In the paper's case study (sensors inferred at (3, 0) and (6, 0)) the
 worker is in the half plane y > 0, which is ``side=+1`` — the root MATLAB's ``fsolve`` converged to.
 
+:class:`RangeLocalizer` applies this live to range sensors that report one range per update
+(nearest echo): which sensors see the worker, the root inside their fields of view, the
+consistency checks, and the echo arc of a single seeing sensor.
+
 All positions are world-frame planar coordinates [m], shape (2,); ranges are [m].
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from safety.errors import SafetyError
+from safety.geometry import points_near_capsules
+from safety.perception import Perception
+from safety.sensing import SensorSpec
 
 SIDES = (+1, -1)
 
@@ -241,3 +249,221 @@ def surface_to_centre_ranges(ranges: np.ndarray, body_radius: float) -> np.ndarr
     if not math.isfinite(radius) or radius < 0.0:
         raise SafetyError(f"body_radius={body_radius!r} m, expected a finite value >= 0")
     return np.asarray(ranges, dtype=float) + radius
+
+
+# --------------------------------------------------------------------------------------------
+# Live localization from nearest-echo range sensors
+# --------------------------------------------------------------------------------------------
+
+
+class InconsistentFixError(SafetyError):
+    """The seeing sensors' ranges give no consistent position (the caller slows or stops)."""
+
+
+@dataclass(frozen=True)
+class RangeSensorGeometry:
+    """A single-range sensor as the localization sees it (floor plane).
+
+    Attributes:
+        name: sensor name.
+        position_xy: sensor position projected on the floor [m], shape (2,).
+        boresight_xy: unit boresight in the floor plane (mean ray direction), shape (2,).
+        half_angle: largest angle between a ray (in xy) and the boresight [rad].
+        arc_xy: unit xy directions of the rays, shape (n_rays, 2).
+    """
+
+    name: str
+    position_xy: np.ndarray
+    boresight_xy: np.ndarray
+    half_angle: float
+    arc_xy: np.ndarray
+
+    @classmethod
+    def of(cls, spec: SensorSpec) -> RangeSensorGeometry:
+        """Geometry of a ``SensorSpec``; raises when its rays do not look sideways."""
+        d = spec.ray_directions_in_world[:, :2]
+        norms = np.hypot(d[:, 0], d[:, 1])
+        mean = d.sum(axis=0)
+        m = float(np.hypot(*mean))
+        if m < 1e-6 * spec.n_rays or np.any(norms < 1e-6):
+            raise SafetyError(
+                f"sensor {spec.name!r} looks (nearly) vertically: its rays have no horizontal "
+                "direction, so its range cannot locate a worker in the floor plane"
+            )
+        bore = mean / m
+        arc = d / norms[:, None]
+        cos = np.clip(arc @ bore, -1.0, 1.0)
+        return cls(
+            name=spec.name,
+            position_xy=spec.position_in_world[:2].copy(),
+            boresight_xy=bore,
+            half_angle=float(np.arccos(cos.min())),
+            arc_xy=arc,
+        )
+
+
+@dataclass(frozen=True)
+class WorkerFix:
+    """One localization fix.
+
+    Attributes:
+        t: fix time: mean time of the readings used [s].
+        position: worker centre in the floor plane [m], shape (2,).
+        sensors: names of the sensors used.
+        residual: RMS range residual at the fix [m].
+    """
+
+    t: float
+    position: np.ndarray
+    sensors: tuple[str, ...]
+    residual: float
+
+
+class RangeLocalizer:
+    """Locates a worker from the nearest-echo sensors that see it (see the module docstring).
+
+    Args:
+        specs: the sensors, in the order of the perception's ``sensor_names``.
+        body_radius_m: added to every range (measured to the body surface) to reach the centre.
+        fov_margin_deg: slack on the field-of-view test of a fix [deg].
+        max_residual_m: largest RMS range residual (or circle gap) of a consistent fix [m].
+        self_filter_margin_m: a sensor whose echo points come within link radius + this of a
+            robot capsule may be seeing the robot and does not count as seeing the worker [m];
+            None = off.
+    """
+
+    def __init__(
+        self,
+        specs: Sequence[SensorSpec],
+        *,
+        body_radius_m: float,
+        fov_margin_deg: float,
+        max_residual_m: float,
+        self_filter_margin_m: float | None,
+    ) -> None:
+        self.specs = tuple(specs)
+        self.geometry = [RangeSensorGeometry.of(s) for s in self.specs]
+        self.body_radius_m = float(body_radius_m)
+        self.fov_margin_rad = math.radians(fov_margin_deg)
+        self.max_residual_m = float(max_residual_m)
+        self.self_filter_margin_m = self_filter_margin_m
+        self._key: tuple[tuple[str, float], ...] | None = None
+        self._fix: WorkerFix | None = None
+
+    def forget(self) -> None:
+        """Drop the cached fix (the next call recomputes even from the same readings)."""
+        self._key = None
+
+    def seeing(
+        self, seen: Perception, robot_capsules: tuple[np.ndarray, np.ndarray] | None
+    ) -> list[tuple[int, float]]:
+        """(sensor index, range to the body surface [m]) of every sensor that sees the worker.
+
+        Args:
+            seen: this cycle's perception (points of nearest-echo sensors are echo arcs).
+            robot_capsules: link capsule axes (m, 2, 3) [m] and radii (m,) now, for the
+                self-filter.
+        """
+        out: list[tuple[int, float]] = []
+        if seen.points_in_world.shape[0] == 0:
+            return out
+        idx = seen.sensor_index
+        for i, spec in enumerate(self.specs):
+            mask = idx == i
+            if not mask.any():
+                continue
+            pts = seen.points_in_world[mask]
+            if robot_capsules is not None and self.self_filter_margin_m is not None:
+                segs, radii = robot_capsules
+                if points_near_capsules(pts, segs, radii, self.self_filter_margin_m).any():
+                    continue
+            out.append((i, float(np.linalg.norm(pts[0] - spec.position_in_world))))
+        return out
+
+    def fov_excess(self, i: int, p: np.ndarray) -> tuple[float, float]:
+        """How far [rad] fix ``p`` lies outside sensor i's field of view.
+
+        Returns ``(centre, body)``: the excess of the direction to the centre over the cone's
+        half-angle, and the excess over the half-angle + the body's angular radius
+        ``asin(body_radius / distance)`` + ``fov_margin_deg`` (slack for noise). ``centre <= 0``:
+        the centre is in view (the nearest echo is along the centre direction, the range is
+        exact); ``body <= 0 < centre``: the body is only partly in view (the range is too
+        long); ``body > 0``: the body cannot have sent the echo.
+        """
+        g = self.geometry[i]
+        v = p - g.position_xy
+        dist = float(np.hypot(*v))
+        if dist < 1e-9:
+            return math.inf, math.inf
+        ang = math.acos(max(-1.0, min(1.0, float(v @ g.boresight_xy) / dist)))
+        centre = ang - g.half_angle
+        return centre, centre - math.asin(min(1.0, self.body_radius_m / dist)) - self.fov_margin_rad
+
+    def locate(
+        self,
+        seeing: list[tuple[int, float]],
+        times: Mapping[str, float],
+        distance_to_robot: Callable[[np.ndarray], np.ndarray],
+    ) -> WorkerFix | None:
+        """The fix from the seeing sensors, or None (fewer than two, or a body only partly in a
+        cone). The same readings give the same (cached) fix.
+
+        Args:
+            seeing: from :meth:`seeing`.
+            times: reading time [s] per sensor name.
+            distance_to_robot: distance [m] from candidate centres (k, 2) to the robot, (k,);
+                when both mirror roots are in view the one nearer to the robot is taken.
+
+        Raises:
+            InconsistentFixError: circles that do not meet, a residual above
+                ``max_residual_m``, or a fix outside a seeing sensor's field of view.
+        """
+        if len(seeing) < 2:
+            return None
+        key = tuple((self.specs[i].name, times[self.specs[i].name]) for i, _ in seeing)
+        if key == self._key and self._fix is not None:
+            return self._fix
+        S = np.array([self.geometry[i].position_xy for i, _ in seeing])
+        r = np.array([rng for _, rng in seeing]) + self.body_radius_m
+        idx = [i for i, _ in seeing]
+        # The pair farthest apart gives the two mirror roots; keep the one in view.
+        dists = np.hypot(S[:, None, 0] - S[None, :, 0], S[:, None, 1] - S[None, :, 1])
+        a, b = np.unravel_index(int(np.argmax(dists)), dists.shape)
+        start: np.ndarray | None = None
+        try:
+            roots = [locate_two(S[a], r[a], S[b], r[b], side=s) for s in (+1, -1)]
+        except SafetyError:
+            roots = []
+        if roots:
+            excess = [max(self.fov_excess(i, p)[1] for i in idx) for p in roots]
+            inside = [p for p, e in zip(roots, excess, strict=True) if e <= 0.0]
+            if len(inside) == 2:
+                d = distance_to_robot(np.array(inside))
+                start = inside[int(np.argmin(d))]
+            else:
+                start = roots[int(np.argmin(excess))]
+        if len(seeing) == 2 and start is not None:
+            position, residual = start, 0.0
+        else:
+            fix = locate_least_squares(S, r, initial_guess=start)
+            position, residual = fix.position, fix.residual
+        if residual > self.max_residual_m:
+            raise InconsistentFixError(
+                f"range residual {residual:.3g} m > max_residual_m={self.max_residual_m}"
+            )
+        views = [self.fov_excess(i, position) for i in idx]
+        if max(e[1] for e in views) > 0.0:
+            raise InconsistentFixError("fix outside a seeing sensor's field of view")
+        if max(e[0] for e in views) > 0.0:
+            return None  # the body is only partly in a cone: its range is biased, no fix
+        names = tuple(self.specs[i].name for i in idx)
+        t_fix = float(np.mean([times[n] for n in names]))
+        self._key = key
+        self._fix = WorkerFix(t_fix, np.asarray(position, dtype=float), names, float(residual))
+        return self._fix
+
+    def echo_arc(self, i: int, range_m: float) -> np.ndarray:
+        """Body centres [m], shape (n_rays, 2), that could have sent sensor i's echo at
+        ``range_m`` (to the surface): ``position + (range + body radius) * direction``."""
+        g = self.geometry[i]
+        return g.position_xy[None, :] + (range_m + self.body_radius_m) * g.arc_xy

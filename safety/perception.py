@@ -8,10 +8,11 @@ reference by more than a margin (a setting; it should exceed a few noise standar
 its point is ``origin + range * direction`` in the world frame. A ray with no echo (``inf``) is
 never foreground.
 
-An ultrasonic sensor reports one range per update, the nearest echo over its cone, without a
-direction: its foreground is the whole arc of positions that could have sent the echo,
-``origin + range * d`` for every ray direction ``d`` of the cone (conservative: the nearest of
-them counts). Its reading and reference have shape (1,); every other sensor has one range per ray.
+A nearest-echo sensor (``SensorSpec.nearest_echo``: an ultrasonic ranger) reports one range per
+update, the nearest echo over its beam, without a direction: its foreground is the whole arc of
+positions that could have sent the echo, ``origin + range * d`` for every ray direction ``d`` of
+the beam (conservative: the nearest of them counts). Its reading and reference have shape (1,);
+every other sensor has one range per ray.
 A reference range that is NaN (it never returned a valid reading while it was recorded) means
 the ray has no reference: any echo on it is foreground (fail safe).
 
@@ -27,31 +28,24 @@ it, which is how a scanner's detection capability is specified.
 height H (typically 0.1-0.3 m) while the SCARA's arms move at about 1 m: the scanner sees the
 worker's legs, never the body part closest to the arm. The safeguards therefore treat the
 worker as a vertical column standing on the detected points and measure separation in the
-horizontal (xy) plane, between the detected points and the floor projections of the robot's link
-capsule axes, minus the capsule radii. The reach of the upper body beyond the legs is the
-intrusion distance C of ISO 13855 / ISO/TS 15066, added by the safeguard, not measured here.
+horizontal (xy) plane (:mod:`safety.geometry`). The reach of the upper body beyond the legs is
+the intrusion distance C of ISO 13855 / ISO/TS 15066, added by the safeguard, not measured here.
 """
 
 from __future__ import annotations
 
 import math
-from abc import abstractmethod
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Protocol
 
 import numpy as np
 
-from safety.base import (
-    Decision,
-    PlannedPathView,
-    RobotState,
-    Safeguard,
-    SafeguardContext,
-    SensorReading,
-    SensorSpec,
-)
+from safety.decision import fault_reason
 from safety.errors import SafetyError
+from safety.sensing import SensorReading, SensorSpec
+from safety.validation import check_count
 
 FAULT_KINDS = ("missing", "stale", "nan", "wrong_shape", "inconsistent")
 
@@ -76,8 +70,8 @@ class SensorFault:
 
     @property
     def reason(self) -> str:
-        """Machine-readable reason for a :class:`~safety.base.Decision`, e.g. ``stale_reading``."""
-        return f"{self.kind}_reading"
+        """The decision reason of this fault, e.g. ``fault:stale``."""
+        return fault_reason(self.kind)
 
 
 @dataclass(frozen=True)
@@ -91,6 +85,7 @@ class Perception:
         faults: one entry per sensor whose reading failed its checks (empty when all are valid).
         newest_reading_t: newest valid reading time [s] (``-inf`` when there is none).
         is_oracle: True when the points are ground truth, not sensing (ablation only).
+        reading_times: time [s] of the reading used, per sensor without fault.
     """
 
     points_in_world: np.ndarray
@@ -99,6 +94,15 @@ class Perception:
     faults: tuple[SensorFault, ...]
     newest_reading_t: float
     is_oracle: bool = False
+    reading_times: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "reading_times", MappingProxyType(dict(self.reading_times)))
+
+    @classmethod
+    def nothing(cls, t: float) -> Perception:
+        """No sensors used, nothing seen, no fault (a safeguard that reads no sensor)."""
+        return cls(np.zeros((0, 3)), np.zeros(0, dtype=np.intp), (), (), float(t))
 
     @property
     def ok(self) -> bool:
@@ -138,11 +142,6 @@ def column_points(
     )
 
 
-def n_ranges(spec: SensorSpec) -> int:
-    """Length of a sensor's reading: 1 for an ultrasonic sensor (nearest echo), else n_rays."""
-    return 1 if spec.kind == "ultrasonic" else spec.n_rays
-
-
 def longest_nan_run(values: np.ndarray) -> int:
     """Length of the longest run of consecutive NaN entries of a 1-D array (0 when none)."""
     nan = np.isnan(values)
@@ -159,7 +158,7 @@ class ForegroundFilter:
     Args:
         sensors: the sensor layout (every sensor of the cell; only ``names`` are used).
         background: empty-cell reference ranges [m] per sensor name, shape (n_ranges,)
-            (``n_ranges(spec)``); ``inf`` = no echo, NaN = no reference (any echo counts).
+            (``SensorSpec.n_ranges``); ``inf`` = no echo, NaN = no reference (any echo counts).
         names: the sensors to use.
         margin_m: a ray is foreground when shorter than its reference by more than this [m].
         stale_after_s: a reading older than this is a fault [s].
@@ -192,12 +191,10 @@ class ForegroundFilter:
             raise SafetyError(f"background margin {margin_m} m, expected a finite value >= 0")
         if not (math.isfinite(stale_after_s) and stale_after_s > 0.0):
             raise SafetyError(f"stale_after_s={stale_after_s}, expected a finite value > 0")
-        if int(max_nan_run) != max_nan_run or max_nan_run < 0:
-            raise SafetyError(f"max_nan_run={max_nan_run}, expected an integer >= 0")
+        self.max_nan_run = check_count("max_nan_run", max_nan_run)
         self.sensor_names = tuple(names)
         self.margin_m = float(margin_m)
         self.stale_after_s = float(stale_after_s)
-        self.max_nan_run = int(max_nan_run)
         self._specs = [by_name[n] for n in self.sensor_names]
         for spec in self._specs:
             if self.stale_after_s < 1.0 / spec.rate_hz:
@@ -214,10 +211,10 @@ class ForegroundFilter:
                     f"references given for {sorted(background)}"
                 )
             ref = np.asarray(background[spec.name], dtype=float)
-            if ref.shape != (n_ranges(spec),):
+            if ref.shape != (spec.n_ranges,):
                 raise SafetyError(
                     f"background of sensor {spec.name!r} has shape {ref.shape}, "
-                    f"expected ({n_ranges(spec)},)"
+                    f"expected ({spec.n_ranges},)"
                 )
             if (ref < 0.0).any():
                 raise SafetyError(
@@ -261,11 +258,11 @@ class ForegroundFilter:
             ranges = np.asarray(reading.ranges, dtype=float)
         except (TypeError, ValueError):
             return SensorFault(name, "wrong_shape", "ranges are not an array of numbers"), None
-        if ranges.shape != (n_ranges(spec),):
+        if ranges.shape != (spec.n_ranges,):
             return SensorFault(
                 name,
                 "wrong_shape",
-                f"ranges have shape {ranges.shape}, expected ({n_ranges(spec)},)",
+                f"ranges have shape {ranges.shape}, expected ({spec.n_ranges},)",
             ), None
         run = longest_nan_run(ranges)
         if run > self.max_nan_run:
@@ -298,6 +295,7 @@ class ForegroundFilter:
         faults: list[SensorFault] = []
         chunks: list[np.ndarray] = []
         owners: list[np.ndarray] = []
+        times: dict[str, float] = {}
         newest = -math.inf
         for i, spec in enumerate(self._specs):
             fault, ranges = self._check(t, i, readings.get(spec.name))
@@ -305,10 +303,12 @@ class ForegroundFilter:
                 if fault is not None:
                     faults.append(fault)
                 continue
-            newest = max(newest, float(readings[spec.name].t))
+            t_read = float(readings[spec.name].t)
+            times[spec.name] = t_read
+            newest = max(newest, t_read)
             # NaN and inf compare False: neither is foreground.
             mask = ranges < self._thresholds[i]
-            if spec.kind == "ultrasonic":
+            if spec.nearest_echo:
                 if mask[0]:
                     pts = spec.position_in_world + ranges[0] * spec.ray_directions_in_world
                     chunks.append(pts)
@@ -324,118 +324,14 @@ class ForegroundFilter:
         else:
             points = np.zeros((0, 3))
             index = np.zeros(0, dtype=np.intp)
-        return Perception(points, index, self.sensor_names, tuple(faults), newest)
+        return Perception(
+            points, index, self.sensor_names, tuple(faults), newest, reading_times=times
+        )
 
 
-def _as_points(points_in_world: np.ndarray) -> np.ndarray:
-    p = np.asarray(points_in_world, dtype=float)
-    if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise SafetyError(f"points have shape {p.shape}, expected (n, 3) or (n, 2)")
-    return p[:, :2]
+class ScannerFilterSettings(Protocol):
+    """The settings a scanner-based safeguard's filter needs (``zones`` and ``ssm`` have them)."""
 
-
-def _as_segments(segments_in_world: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    seg = np.asarray(segments_in_world, dtype=float)
-    rad = np.asarray(radii, dtype=float)
-    if seg.ndim != 3 or seg.shape[1:] != (2, 3):
-        raise SafetyError(f"link segments have shape {seg.shape}, expected (m, 2, 3)")
-    if rad.shape != (seg.shape[0],):
-        raise SafetyError(f"link radii have shape {rad.shape}, expected ({seg.shape[0]},)")
-    if not (np.all(np.isfinite(seg)) and np.all(np.isfinite(rad)) and np.all(rad >= 0.0)):
-        raise SafetyError("link segments and radii must be finite, radii >= 0")
-    return seg[:, :, :2], rad
-
-
-def _distances_to_segments(p: np.ndarray, seg: np.ndarray) -> np.ndarray:
-    """Euclidean distance from points (n, k) to segments (m, 2, k), shape (n, m)."""
-    a = seg[:, 0, :]
-    ab = seg[:, 1, :] - a
-    len2 = np.einsum("ij,ij->i", ab, ab)
-    ap = p[:, None, :] - a[None, :, :]
-    dot = np.einsum("nmk,mk->nm", ap, ab)
-    safe = np.where(len2 > 1e-18, len2, 1.0)
-    u = np.where(len2 > 1e-18, dot / safe, 0.0)
-    u = np.clip(u, 0.0, 1.0)
-    d = ap - u[:, :, None] * ab[None, :, :]
-    return np.sqrt(np.einsum("nmk,nmk->nm", d, d))
-
-
-def horizontal_distances_to_segments(
-    points_in_world: np.ndarray, segments_in_world: np.ndarray, radii: np.ndarray
-) -> np.ndarray:
-    """Horizontal distance from each point to each capsule's floor projection, minus its radius.
-
-    Args:
-        points_in_world: points [m], shape (n, 3) (or (n, 2), xy only); z is ignored.
-        segments_in_world: capsule axes [m], shape (m, 2, 3); projected onto the floor (a
-            vertical axis projects to a point).
-        radii: capsule radii [m], shape (m,).
-
-    Returns:
-        Distances [m], shape (n, m); negative when the point lies inside a projected capsule.
-    """
-    p = _as_points(points_in_world)
-    seg, rad = _as_segments(segments_in_world, radii)
-    return _distances_to_segments(p, seg) - rad[None, :]
-
-
-def min_horizontal_separation(
-    points_in_world: np.ndarray, segments_in_world: np.ndarray, radii: np.ndarray
-) -> tuple[float, int, int]:
-    """Smallest horizontal point-to-capsule distance [m] and the (point, link) indices.
-
-    Returns ``(inf, -1, -1)`` when there are no points.
-    """
-    dist = horizontal_distances_to_segments(points_in_world, segments_in_world, radii)
-    if dist.size == 0:
-        return math.inf, -1, -1
-    k = int(np.argmin(dist))
-    i, j = divmod(k, dist.shape[1])
-    return float(dist[i, j]), i, j
-
-
-def horizontal_distances_to_axis(
-    points_in_world: np.ndarray, axis_xy: Sequence[float] | np.ndarray
-) -> np.ndarray:
-    """Horizontal distance [m] from each point (shape (n, 3)) to a vertical axis at ``axis_xy``."""
-    p = _as_points(points_in_world)
-    c = np.asarray(axis_xy, dtype=float)
-    if c.shape != (2,):
-        raise SafetyError(f"axis_xy has shape {c.shape}, expected (2,)")
-    return np.hypot(p[:, 0] - c[0], p[:, 1] - c[1])
-
-
-def points_near_capsules(
-    points_in_world: np.ndarray,
-    segments_in_world: np.ndarray,
-    radii: np.ndarray,
-    margin_m: float,
-) -> np.ndarray:
-    """Mask of points within ``radius + margin_m`` of any capsule, in 3-D (robot self-filter).
-
-    Args:
-        points_in_world: points [m], shape (n, 3).
-        segments_in_world: capsule axes [m], shape (m, 2, 3).
-        radii: capsule radii [m], shape (m,).
-        margin_m: extra distance [m], >= 0.
-
-    Returns:
-        Boolean mask, shape (n,).
-    """
-    p = np.asarray(points_in_world, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise SafetyError(f"points have shape {p.shape}, expected (n, 3)")
-    seg = np.asarray(segments_in_world, dtype=float)
-    rad = np.asarray(radii, dtype=float)
-    if seg.ndim != 3 or seg.shape[1:] != (2, 3) or rad.shape != (seg.shape[0],):
-        raise SafetyError(f"segments {seg.shape} / radii {rad.shape}, expected (m, 2, 3) and (m,)")
-    if not (math.isfinite(margin_m) and margin_m >= 0.0):
-        raise SafetyError(f"self-filter margin {margin_m} m, expected a finite value >= 0")
-    dist = _distances_to_segments(p, seg) - rad[None, :]
-    return np.asarray(np.any(dist <= margin_m, axis=1))
-
-
-class _ScannerFilterConfig(Protocol):
     @property
     def scanners(self) -> tuple[str, ...]: ...
 
@@ -449,40 +345,32 @@ class _ScannerFilterConfig(Protocol):
     def max_nan_run(self) -> int: ...
 
 
-def scanner_filter(context: SafeguardContext, config: _ScannerFilterConfig) -> ForegroundFilter:
+def scanner_filter(
+    sensors: Sequence[SensorSpec],
+    background: Mapping[str, np.ndarray],
+    config: ScannerFilterSettings,
+) -> ForegroundFilter:
     """The foreground filter of a scanner-based safeguard (``zones``, ``ssm``): the config's
     scanners (default: every sensor of kind ``"scanner"``), margin, staleness and NaN tolerance.
+
+    Raises:
+        SafetyError: a named sensor is not a scanner (one range per ray, not a nearest echo).
     """
-    names = config.scanners or tuple(s.name for s in context.sensors if s.kind == "scanner")
+    names = config.scanners or tuple(s.name for s in sensors if s.kind == "scanner")
+    by_name = {s.name: s for s in sensors}
+    valid = sorted(s.name for s in sensors if s.kind == "scanner")
+    for n in names:
+        spec = by_name.get(n)
+        if spec is not None and (spec.kind != "scanner" or spec.nearest_echo):
+            raise SafetyError(
+                f"scanners: sensor {n!r} is of kind {spec.kind!r}; expected a sensor of kind "
+                f"'scanner' (valid choices: {valid})"
+            )
     return ForegroundFilter(
-        context.sensors,
-        context.background,
+        sensors,
+        background,
         names=names,
         margin_m=config.background_margin_m,
         stale_after_s=config.stale_after_s,
         max_nan_run=config.max_nan_run,
     )
-
-
-class FilteredSafeguard(Safeguard):
-    """A safeguard that decides from a :class:`Perception`: ``update`` runs the safeguard's
-    foreground filter (``self._filter``, set in the subclass ``__init__``) on the readings and
-    hands the result to :meth:`decide` (which an oracle ablation can call directly)."""
-
-    _filter: ForegroundFilter
-
-    def update(
-        self,
-        t: float,
-        readings: Mapping[str, SensorReading],
-        robot: RobotState,
-        path: PlannedPathView,
-    ) -> Decision:
-        """Filter the readings, then :meth:`decide`."""
-        return self.decide(t, self._filter(t, readings), robot, path)
-
-    @abstractmethod
-    def decide(
-        self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView
-    ) -> Decision:
-        """The override from an already computed :class:`Perception`."""

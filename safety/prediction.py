@@ -14,11 +14,17 @@ paper's Table 4 is reproduced only with the correct second difference (see
 ``experiments/PAPER_NOTES.md``), which is what this module uses.
 
 Positions may be planar (d = 2) or spatial (d = 3); all arrays are world frame, SI units.
+
+:class:`MotionTracker` runs the same model live on a stream of position fixes arriving at
+uneven times, with the robustness settings a noisy sensor needs (a longer difference baseline,
+smoothing, a dead band and caps on the acceleration and speed); with those switched off it is
+eqs 6-8 exactly.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,3 +132,162 @@ def predict_path(history: np.ndarray, dt: float, t_p: np.ndarray) -> np.ndarray:
         Predicted positions [m], shape (m, d).
     """
     return estimate_motion(history, dt).at(t_p)
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """The live motion estimator's settings (see :class:`MotionTracker`).
+
+    Attributes:
+        difference_dt_s: baseline h of the backward differences [s] (paper: one sensor period).
+        smoothing_s: each difference sample is the mean of the fixes of this preceding window
+            [s]; 0 = raw fixes (paper).
+        acceleration_deadband_mps2: soft threshold subtracted from |a| [m/s²]; 0 = paper.
+        max_acceleration_mps2: cap on the estimated |acceleration| [m/s²].
+        max_speed_mps: cap on the estimated and predicted speed [m/s].
+        acceleration_time_s: the acceleration acts for this long in the prediction, then the
+            velocity stays constant [s]; >= the horizon = paper.
+    """
+
+    difference_dt_s: float
+    smoothing_s: float
+    acceleration_deadband_mps2: float
+    max_acceleration_mps2: float
+    max_speed_mps: float
+    acceleration_time_s: float
+
+
+class MotionTracker:
+    """Eqs 6-8 live: a history of position fixes -> velocity, acceleration, predicted path.
+
+    Velocity and acceleration come from backward differences over a baseline
+    ``h = difference_dt_s`` (the fixes nearest to ``t0 - h`` and ``t0 - 2h``):
+    ``v = (P0 - P1) / (t0 - t1)`` (eq 7) and the correct second difference for uneven spacing,
+    ``a = 2 [(P0 - P1)/(t0 - t1) - (P1 - P2)/(t1 - t2)] / (t0 - t2)`` (eq 8 with its sign
+    corrected). Each of P0, P1, P2 is the mean of the fixes of the preceding ``smoothing_s``; the
+    estimate is brought forward to the newest fix's time; ``|a|`` is reduced by the dead band and
+    capped, ``|v|`` capped. With two fixes the prediction is constant velocity, with one
+    constant position.
+
+    Args:
+        settings: the estimator's settings.
+        prediction_dt: prediction times after the present [s], shape (n,) (from
+            :func:`prediction_times`).
+    """
+
+    def __init__(self, settings: TrackerSettings, prediction_dt: np.ndarray) -> None:
+        self.settings = settings
+        self.prediction_dt = prediction_dt
+        self._history: deque[tuple[float, np.ndarray]] = deque()
+        self._estimate: tuple[tuple[int, float, float], MotionEstimate] | None = None
+        self._last_added: object | None = None
+
+    @property
+    def empty(self) -> bool:
+        """True when there is no fix in the history."""
+        return not self._history
+
+    @property
+    def newest_time(self) -> float:
+        """Time [s] of the newest fix (``-inf`` when empty)."""
+        return self._history[-1][0] if self._history else -math.inf
+
+    def clear(self) -> None:
+        """Forget every fix."""
+        self._history.clear()
+
+    def add(self, t: float, position: np.ndarray, token: object | None = None) -> None:
+        """Add the fix ``position`` [m], shape (2,), taken at ``t`` [s].
+
+        ``token`` identifies the fix: adding the same token again at the same time (no new
+        reading) changes nothing. A fix at the newest time replaces the newest entry; an older
+        one is ignored. Fixes older than three baselines plus the smoothing window are dropped.
+        """
+        cfg = self.settings
+        h = self._history
+        if h and t == h[-1][0] and token is not None and token is self._last_added:
+            return
+        self._last_added = token
+        self._estimate = None
+        if h and t <= h[-1][0] + 1e-9:
+            if t >= h[-1][0] - 1e-9:
+                h[-1] = (t, position)
+            return
+        h.append((t, position))
+        keep = t - 3.0 * cfg.difference_dt_s - cfg.smoothing_s - 1e-9
+        while len(h) > 3 and h[1][0] < keep:
+            h.popleft()
+
+    def _smoothed(self, times: np.ndarray, pts: np.ndarray, j: int) -> tuple[float, np.ndarray]:
+        """Fix j averaged with the fixes of the preceding ``smoothing_s`` (time and position)."""
+        w = self.settings.smoothing_s
+        if w <= 0.0:
+            return float(times[j]), pts[j]
+        sel = slice(int(np.searchsorted(times, times[j] - w, side="right")), j + 1)
+        return float(times[sel].mean()), pts[sel].mean(axis=0)
+
+    def estimate(self) -> MotionEstimate | None:
+        """Velocity and acceleration at the newest fix (None when there is no fix)."""
+        if not self._history:
+            return None
+        key = (len(self._history), self._history[-1][0], self._history[0][0])
+        if self._estimate is not None and self._estimate[0] == key:
+            return self._estimate[1]
+        est = self._estimate_now()
+        self._estimate = (key, est)
+        return est
+
+    def _estimate_now(self) -> MotionEstimate:
+        cfg = self.settings
+        h = cfg.difference_dt_s
+        times = np.array([s[0] for s in self._history])
+        pts = np.array([s[1] for s in self._history])
+        n = times.size
+        zero = np.zeros(2)
+        t0, p0 = self._smoothed(times, pts, n - 1)
+        if n < 2:
+            return MotionEstimate(pts[-1].copy(), zero, zero.copy())
+        j1 = int(np.argmin(np.abs(times[:-1] - (times[-1] - h))))
+        t1, p1 = self._smoothed(times, pts, j1)
+        if t0 - t1 <= 1e-9:
+            return MotionEstimate(pts[-1].copy(), zero, zero.copy())
+        v = (p0 - p1) / (t0 - t1)
+        a = zero.copy()
+        if j1 >= 1:
+            j2 = int(np.argmin(np.abs(times[:j1] - (times[j1] - h))))
+            t2, p2 = self._smoothed(times, pts, j2)
+            if t1 - t2 > 1e-9:
+                a = 2.0 * (v - (p1 - p2) / (t1 - t2)) / (t0 - t2)
+        na = float(np.hypot(*a))
+        if na > 0.0:
+            shrunk = max(0.0, na - cfg.acceleration_deadband_mps2)
+            a = a * (min(shrunk, cfg.max_acceleration_mps2) / na)
+        nv = float(np.hypot(*v))
+        if nv > cfg.max_speed_mps:
+            v = v * (cfg.max_speed_mps / nv)
+        # Smoothing delays the estimate to t0 (mean time of the newest window): bring the
+        # position forward to the newest fix's time along the estimated motion.
+        lead = float(times[-1]) - t0
+        position = p0 + v * lead + 0.5 * a * lead * lead
+        return MotionEstimate(position, v + a * lead, a)
+
+    def predict(self, t: float) -> np.ndarray:
+        """Worker positions [m] at ``t + dt`` for the prediction times ``dt``, shape (n, 2).
+
+        Constant acceleration from the newest fix (the fix's age ``t - t_fix`` compensated), the
+        acceleration acting for at most ``acceleration_time_s``, the speed ``|v + a τ|`` capped
+        at ``max_speed_mps`` and integrated (trapezoid rule: exact when the cap is not reached).
+        """
+        est = self.estimate()
+        if est is None:
+            raise SafetyError("no fix in the history: nothing to predict")
+        cfg = self.settings
+        lag = max(0.0, float(t) - self._history[-1][0])
+        tau = np.concatenate(([0.0], lag + self.prediction_dt))
+        t_acc = np.minimum(tau, cfg.acceleration_time_s)
+        vel = est.velocity[None, :] + t_acc[:, None] * est.acceleration[None, :]
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        vmax = cfg.max_speed_mps
+        vel = vel * np.minimum(1.0, vmax / np.maximum(speed, 1e-12))[:, None]
+        step = 0.5 * (vel[1:] + vel[:-1]) * np.diff(tau)[:, None]
+        return est.position[None, :] + np.cumsum(step, axis=0)

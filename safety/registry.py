@@ -1,100 +1,91 @@
-"""The safeguards a user can choose by name, and how to build one from plain settings.
+"""The safeguards a user can choose by name: one registry, filled in one place.
 
-``SAFEGUARDS`` maps a name (``none``, ``zones``, ``ssm``; the paper's ``predictive`` is added with
-:func:`register_safeguard`) to its class; :func:`make_safeguard` builds the class's frozen config
-from keyword settings (e.g. from a scenario file or the CLI) and the safeguard from it.
+A safeguard is a :class:`~safety.base.Safeguard` subclass decorated with
+:func:`register_safeguard`. The built-in ones live in :mod:`safety.safeguards`, one module
+each; every module of that package is imported here, so adding a file there is all it takes to
+add a safeguard (the CLI's choices, the bench and the batch runner read ``SAFEGUARDS``).
+Installed packages can add safeguards too, through the entry-point group
+``fenceless.safeguards`` (each entry point names a module or a class to import).
+
+:func:`make_safeguard` builds a safeguard's frozen config from keyword settings and the safeguard
+from it.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import importlib
+import pkgutil
+from importlib import metadata
+from typing import Any
 
-from safety.base import (
-    Decision,
-    PlannedPathView,
-    RobotState,
-    Safeguard,
-    SafeguardConfig,
-    SafeguardContext,
-    SensorReading,
-)
-from safety.errors import ScenarioError
-from safety.predictive import PredictiveSafeguard
-from safety.ssm import SsmSafeguard
-from safety.zones import ZonesSafeguard
+from safety.base import Safeguard, SafeguardContext
+from safety.errors import SafetyError
+
+SAFEGUARDS: dict[str, type[Safeguard[Any]]] = {}
+"""Every safeguard class by name."""
+
+ENTRY_POINT_GROUP = "fenceless.safeguards"
 
 
-@dataclasses.dataclass(frozen=True)
-class NoneConfig(SafeguardConfig):
-    """Settings of the ``none`` safeguard: nothing beyond the base config (it ignores sensors)."""
-
-
-class NoneSafeguard(Safeguard):
-    """The baseline: s = 1 always, whatever the sensors show (shows the scenarios are dangerous)."""
-
-    name = "none"
-    config_class = NoneConfig
-
-    def update(
-        self,
-        t: float,
-        readings: Mapping[str, SensorReading],
-        robot: RobotState,
-        path: PlannedPathView,
-    ) -> Decision:
-        """Always full speed."""
-        return Decision(1.0, "none")
-
-
-SAFEGUARDS: dict[str, type[Safeguard]] = {
-    NoneSafeguard.name: NoneSafeguard,
-    ZonesSafeguard.name: ZonesSafeguard,
-    SsmSafeguard.name: SsmSafeguard,
-    PredictiveSafeguard.name: PredictiveSafeguard,
-}
-"""Every safeguard by name. ``predictive`` is registered by its own module's user."""
-
-
-def register_safeguard(cls: type[Safeguard]) -> type[Safeguard]:
+def register_safeguard(cls: type[Safeguard[Any]]) -> type[Safeguard[Any]]:
     """Add a safeguard class to ``SAFEGUARDS`` under ``cls.name`` (usable as a decorator).
 
     Raises:
-        ScenarioError: the name is already taken by another class, or is the base name.
+        SafetyError: the name is already taken by another class, or is the base name.
     """
     name = cls.name
     if name == Safeguard.name or not name:
-        raise ScenarioError(f"safeguard class {cls.__name__} has no name of its own ({name!r})")
+        raise SafetyError(f"safeguard class {cls.__name__} has no name of its own ({name!r})")
     existing = SAFEGUARDS.get(name)
     if existing is not None and existing is not cls:
-        raise ScenarioError(f"safeguard name {name!r} is already registered to {existing.__name__}")
+        raise SafetyError(f"safeguard name {name!r} is already registered to {existing.__name__}")
     SAFEGUARDS[name] = cls
     return cls
 
 
-def make_safeguard(name: str, context: SafeguardContext, **settings: object) -> Safeguard:
+def unregister_safeguard(name: str) -> None:
+    """Remove ``name`` from ``SAFEGUARDS`` (tests that register a toy safeguard clean up)."""
+    SAFEGUARDS.pop(name, None)
+
+
+def safeguard_names() -> list[str]:
+    """The registered names, sorted."""
+    return sorted(SAFEGUARDS)
+
+
+def settings_fields(name: str) -> dict[str, dataclasses.Field[Any]]:
+    """The settable fields of safeguard ``name``'s config class, by field name."""
+    cls = _lookup(name)
+    return {f.name: f for f in dataclasses.fields(cls.config_class) if f.init}
+
+
+def _lookup(name: str) -> type[Safeguard[Any]]:
+    cls = SAFEGUARDS.get(name)
+    if cls is None:
+        raise SafetyError(
+            f"unknown safeguard {name!r}; valid choices: {', '.join(safeguard_names())}"
+        )
+    return cls
+
+
+def make_safeguard(name: str, context: SafeguardContext, **settings: object) -> Safeguard[Any]:
     """Build the safeguard called ``name`` with its config made from ``settings``.
 
     Args:
         name: one of ``SAFEGUARDS``.
-        context: the sensor layout, stopping behaviour and background references.
+        context: the sensor layout, stopping behaviour, background references, envelope.
         settings: fields of the safeguard's config class (SI units, as named there).
 
     Raises:
-        ScenarioError: unknown safeguard name, unknown setting or a required setting missing
-            (the message lists the valid choices).
-        SafetyError: a setting has an invalid value (raised by the config's validation).
+        SafetyError: unknown safeguard name, unknown setting, a required setting missing (the
+            message lists the valid choices), or an invalid value (the config's validation).
     """
-    cls = SAFEGUARDS.get(name)
-    if cls is None:
-        raise ScenarioError(
-            f"unknown safeguard {name!r}; valid choices: {', '.join(sorted(SAFEGUARDS))}"
-        )
-    config_class = cls.config_class
-    fields = {f.name: f for f in dataclasses.fields(config_class) if f.init}
+    cls = _lookup(name)
+    fields = settings_fields(name)
     unknown = sorted(set(settings) - set(fields))
     if unknown:
-        raise ScenarioError(
+        raise SafetyError(
             f"safeguard {name!r}: unknown setting(s) {unknown}; valid settings: {sorted(fields)}"
         )
     missing = sorted(
@@ -105,6 +96,29 @@ def make_safeguard(name: str, context: SafeguardContext, **settings: object) -> 
         and f.default_factory is dataclasses.MISSING
     )
     if missing:
-        raise ScenarioError(f"safeguard {name!r}: required setting(s) {missing} not given")
-    config = config_class(**settings)  # type: ignore[arg-type]
+        raise SafetyError(f"safeguard {name!r}: required setting(s) {missing} not given")
+    try:
+        config = cls.config_class(**settings)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, SafetyError):
+            raise
+        raise SafetyError(f"safeguard {name!r}: settings {settings}: {exc}") from None
     return cls(config, context)
+
+
+def _load_builtin() -> None:
+    import safety.safeguards as package
+
+    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda m: m.name):
+        importlib.import_module(f"{package.__name__}.{info.name}")
+
+
+def _load_plugins() -> None:
+    for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+        obj = ep.load()
+        if isinstance(obj, type) and issubclass(obj, Safeguard):
+            register_safeguard(obj)
+
+
+_load_builtin()
+_load_plugins()

@@ -63,7 +63,10 @@ def main() -> int:
             continue
         ref = json.loads(path.read_text())
         diffs = compare(ref, res, tolerant=args.tolerant)
+        added = sorted(set(res["summary"]) - set(ref["summary"]))
         status = "ok" if not diffs else "DIFF " + "; ".join(diffs[:5])
+        if added:
+            status += f" (new keys: {', '.join(added)})"
         bad += bool(diffs)
         print(f"{s:>13} {g:>11}: {status}")
     return 1 if bad else 0
@@ -76,7 +79,8 @@ def compare(ref: dict, new: dict, tolerant: bool) -> list[str]:
     if not tolerant:
         if ref["trace_sha256"] != new["trace_sha256"]:
             out.append("trace differs")
-        for k in sorted(set(a) | set(b)):
+        # Keys the new summary adds are reported by main(), not counted as differences.
+        for k in sorted(a):
             if a.get(k) != b.get(k):
                 out.append(f"{k}: {str(a.get(k))[:80]} -> {str(b.get(k))[:80]}")
         return out

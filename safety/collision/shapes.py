@@ -1,26 +1,11 @@
-"""The collision model (paper eqs 9-11): first overlap time, time to impact, S_c, distance.
+"""Planar areas and their closed-form overlap queries (numpy, vectorised over samples).
 
-The robot tool (EOAT) and the worker are planar areas (squares or circles of given size) moving
-along sampled paths. Given the robot's planned positions and the worker's predicted positions at
-the same times ``t_o + t_p``, :func:`assess_collision` finds
-
-* ``t_c``: the first sample time at which the two areas overlap with positive area (eq 11),
-* the time to impact ``t_c - t_o``,
-* ``S_c``: the overlap area ratio at ``t_c``, intersection over union
-  ``|Ω_T ∩ Ω_R| / |Ω_T ∪ Ω_R|`` (what MATLAB's ``bboxOverlapRatio`` computes by default),
-* ``D_c = ||P_TR(t_o)||``: the present distance between the tracked points.
-
-Two implementations of the geometric queries are provided and cross-checked in the tests:
-
-* closed forms in numpy, vectorised over samples (:func:`overlap_mask`,
-  :func:`separation_distances`, :func:`intersection_areas`, :func:`overlap_ratios`) — the fast path
-  used by default (a 41-sample horizon takes tens of microseconds);
-* python-fcl (:class:`FclPair`: ``fcl.Box`` / ``fcl.Cylinder`` extruded along z, ``fcl.collide`` and
-  ``fcl.distance``) — used with ``backend="fcl"`` and for verification.
-
-Shapes are axis-aligned. A shape's centre may be offset from the tracked point (``Shape.offset``),
-which is how a box anchored at a corner (MATLAB's ``[x y w h]``) is expressed. Positions are world
-planar coordinates [m], arrays of shape (n, 2); times [s].
+The robot tool (EOAT) and the worker are planar areas (axis-aligned squares or circles of given
+size) attached to tracked points. The queries below are exact closed forms: the gap between two
+shapes, their intersection area, intersection over union (what MATLAB's ``bboxOverlapRatio``
+computes by default) and whether they overlap with positive area. A shape's centre may be offset
+from the tracked point (``Shape.offset``), which is how a box anchored at a corner (MATLAB's
+``[x y w h]``) is expressed. Positions are world planar coordinates [m], arrays of shape (n, 2).
 
 Note: the paper states the largest possible ratio as ``Ω_T / (Ω_T + Ω_R)``; for intersection over
 union it is ``min(Ω_T, Ω_R) / max(Ω_T, Ω_R)`` (the small area inside the large one), see
@@ -31,17 +16,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
-import fcl
 import numpy as np
 
 from safety.errors import SafetyError
 
 SHAPE_KINDS = ("square", "circle")
-BACKENDS = ("numpy", "fcl")
-EXTRUSION_HEIGHT = 1.0
-"""Height [m] of the prisms fcl uses for the planar shapes (both at z = 0, so z always overlaps)."""
 
 
 @dataclass(frozen=True)
@@ -103,7 +83,7 @@ def max_overlap_ratio(a: Shape, b: Shape) -> float:
     return min(a.area, b.area) / max(a.area, b.area)
 
 
-def _points(p: np.ndarray, name: str, n: int | None = None) -> np.ndarray:
+def as_planar_points(p: np.ndarray, name: str, n: int | None = None) -> np.ndarray:
     arr = np.asarray(p, dtype=float)
     if arr.ndim == 1 and arr.shape == (2,):
         arr = arr[None, :]
@@ -117,8 +97,8 @@ def _points(p: np.ndarray, name: str, n: int | None = None) -> np.ndarray:
 
 
 def _pair(a: Shape, pa: np.ndarray, b: Shape, pb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    ca = a.centres(_points(pa, "positions_a"))
-    cb = b.centres(_points(pb, "positions_b", ca.shape[0]))
+    ca = a.centres(as_planar_points(pa, "positions_a"))
+    cb = b.centres(as_planar_points(pb, "positions_b", ca.shape[0]))
     return ca, cb
 
 
@@ -256,152 +236,3 @@ def overlap_mask(
         return np.hypot(d[:, 0], d[:, 1]) < a.size + b.size - tolerance
     g = np.maximum(np.abs(d) - a.half_extent, 0.0)
     return np.hypot(g[:, 0], g[:, 1]) < b.size - tolerance
-
-
-class FclPair:
-    """The two shapes as python-fcl objects, for overlap and distance queries one sample at a time.
-
-    The planar shapes become prisms of height ``EXTRUSION_HEIGHT`` at z = 0: a square is an
-    ``fcl.Box(side, side, h)``, a circle an ``fcl.Cylinder(radius, h)`` (axis along z).
-
-    fcl's distance between a cylinder and a box depends on the argument order (measured with
-    python-fcl 0.7: cylinder first can overestimate the gap by 0.3 m near a box corner, box first
-    matches the closed form to 1e-5 m), so a mixed pair is always queried box first; the
-    independent GJK solver is requested (the workaround for the libccd box-box distance bug,
-    flexible-collision-library/fcl#508).
-    """
-
-    def __init__(self, a: Shape, b: Shape) -> None:
-        self.a, self.b = a, b
-        self._swap = a.kind == "circle" and b.kind == "square"
-        self._obj_a = fcl.CollisionObject(self._geometry(a), fcl.Transform())
-        self._obj_b = fcl.CollisionObject(self._geometry(b), fcl.Transform())
-        self._first, self._second = (
-            (self._obj_b, self._obj_a) if self._swap else (self._obj_a, self._obj_b)
-        )
-
-    @staticmethod
-    def _geometry(s: Shape) -> Any:
-        if s.kind == "square":
-            return fcl.Box(s.size, s.size, EXTRUSION_HEIGHT)
-        return fcl.Cylinder(s.size, EXTRUSION_HEIGHT)
-
-    def _place(self, pa: np.ndarray, pb: np.ndarray) -> None:
-        ca = self.a.centres(_points(pa, "position_a"))[0]
-        cb = self.b.centres(_points(pb, "position_b"))[0]
-        self._obj_a.setTranslation(np.array([ca[0], ca[1], 0.0]))
-        self._obj_b.setTranslation(np.array([cb[0], cb[1], 0.0]))
-
-    def collide(self, pa: np.ndarray, pb: np.ndarray) -> bool:
-        """Whether fcl reports contact with ``a`` at tracked point ``pa`` and ``b`` at ``pb``."""
-        self._place(pa, pb)
-        request = fcl.CollisionRequest(gjk_solver_type=fcl.GJKSolverType.GST_INDEP)
-        n = fcl.collide(self._first, self._second, request, fcl.CollisionResult())
-        return bool(n > 0)
-
-    def distance(self, pa: np.ndarray, pb: np.ndarray) -> float:
-        """fcl's gap [m] between the shapes (0 when they touch or overlap)."""
-        self._place(pa, pb)
-        request = fcl.DistanceRequest(gjk_solver_type=fcl.GJKSolverType.GST_INDEP)
-        d = fcl.distance(self._first, self._second, request, fcl.DistanceResult())
-        return max(float(d), 0.0)
-
-    def overlap_mask(self, pa: np.ndarray, pb: np.ndarray) -> np.ndarray:
-        """fcl contact at each sample, shape (n,) bool (``pa``, ``pb`` shape (n, 2))."""
-        A = _points(pa, "positions_a")
-        B = _points(pb, "positions_b", A.shape[0])
-        return np.array([self.collide(A[i], B[i]) for i in range(A.shape[0])], dtype=bool)
-
-
-@dataclass(frozen=True)
-class CollisionAssessment:
-    """The collision model's output for one present time ``t_o``.
-
-    Attributes:
-        t_o: present time [s] (the first sample time).
-        present_distance: ``D_c = ||P_TR(t_o)||``, distance between the tracked points now [m].
-        impact: whether an overlap was found within the samples.
-        t_c: first overlap time [s], or None.
-        time_to_impact: ``t_c - t_o`` [s], or None.
-        overlap_ratio: ``S_c``, intersection over union at ``t_c``, or None.
-        index: sample index of ``t_c``, or None.
-        worker_position_at_t_c: worker's (predicted) tracked point at ``t_c`` [m], shape (2,).
-        robot_position_at_t_c: robot's tracked point at ``t_c`` [m], shape (2,).
-        distance_at_t_c: ``||P_TR(t_c)||`` between the tracked points [m], or None.
-        min_separation: smallest gap between the shapes over the samples [m] (0 on impact).
-    """
-
-    t_o: float
-    present_distance: float
-    impact: bool
-    t_c: float | None = None
-    time_to_impact: float | None = None
-    overlap_ratio: float | None = None
-    index: int | None = None
-    worker_position_at_t_c: np.ndarray | None = None
-    robot_position_at_t_c: np.ndarray | None = None
-    distance_at_t_c: float | None = None
-    min_separation: float = math.inf
-
-
-def assess_collision(
-    times: np.ndarray,
-    robot_positions: np.ndarray,
-    worker_positions: np.ndarray,
-    robot_shape: Shape,
-    worker_shape: Shape,
-    backend: str = "numpy",
-) -> CollisionAssessment:
-    """First overlap between the robot's planned and the worker's predicted areas (eqs 9-11).
-
-    Args:
-        times: sample times ``t_o + t_p`` [s], shape (n,), strictly increasing; ``times[0]`` is
-            the present time ``t_o``.
-        robot_positions: robot tool (EOAT) tracked point at each time [m], shape (n, 2).
-        worker_positions: worker tracked point (predicted) at each time [m], shape (n, 2).
-        robot_shape: the robot's area ``Ω_R``.
-        worker_shape: the worker's area ``Ω_T``.
-        backend: ``"numpy"`` (closed forms, vectorised) or ``"fcl"`` (python-fcl queries) for the
-            overlap test and the gap; ``S_c`` always comes from the exact closed forms.
-
-    Returns:
-        The assessment; ``impact=False`` with None fields when no sample overlaps.
-    """
-    t = np.asarray(times, dtype=float)
-    if t.ndim != 1 or t.shape[0] < 1:
-        raise SafetyError(f"times has shape {t.shape}, expected (n,) with n >= 1")
-    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
-        raise SafetyError("times must be finite and strictly increasing [s]")
-    R = _points(robot_positions, "robot_positions", t.shape[0])
-    T = _points(worker_positions, "worker_positions", t.shape[0])
-    if backend not in BACKENDS:
-        raise SafetyError(f"backend={backend!r}, expected one of {BACKENDS}")
-    present = float(np.hypot(*(T[0] - R[0])))
-    if backend == "numpy":
-        mask = overlap_mask(robot_shape, R, worker_shape, T)
-        gaps = separation_distances(robot_shape, R, worker_shape, T)
-    else:
-        pair = FclPair(robot_shape, worker_shape)
-        mask = pair.overlap_mask(R, T)
-        gaps = np.array([pair.distance(R[i], T[i]) for i in range(t.shape[0])])
-    min_gap = float(gaps.min())
-    hits = np.flatnonzero(mask)
-    if hits.size == 0:
-        return CollisionAssessment(
-            t_o=float(t[0]), present_distance=present, impact=False, min_separation=min_gap
-        )
-    i = int(hits[0])
-    ratio = float(overlap_ratios(robot_shape, R[i], worker_shape, T[i])[0])
-    return CollisionAssessment(
-        t_o=float(t[0]),
-        present_distance=present,
-        impact=True,
-        t_c=float(t[i]),
-        time_to_impact=float(t[i] - t[0]),
-        overlap_ratio=ratio,
-        index=i,
-        worker_position_at_t_c=T[i].copy(),
-        robot_position_at_t_c=R[i].copy(),
-        distance_at_t_c=float(np.hypot(*(T[i] - R[i]))),
-        min_separation=min_gap,
-    )

@@ -7,8 +7,10 @@ Each safety cycle (:meth:`PredictiveSafeguard.update`):
    :class:`safety.perception.ForegroundFilter`. A sensor *sees the worker* when its range is
    shorter than its empty-cell reference by more than ``background_margin_m``. Any fault of a
    configured sensor (missing, stale -- older than ``stale_after_s`` --, NaN, wrong shape,
-   inconsistent) gives ``s = 0`` in the same cycle, reason ``"fault:<kind>"``.
-2. **Localization** (paper eqs 1-5, :mod:`safety.localization`), in the floor plane: sensor
+   inconsistent) gives ``s = 0`` in the same cycle, reason ``"fault:<kind>"``. This is the
+   shared update path of every safeguard (:meth:`safety.base.Safeguard.update`).
+2. **Localization** (paper eqs 1-5, :class:`safety.localization.RangeLocalizer`), in the floor
+   plane: sensor
    positions are projected on xy and each range is corrected from the body surface to the body
    centre, ``r + body_radius_m``. The worker is a vertical column spanning the sensors' height,
    so the nearest echo is horizontal and no height correction is applied. With two sensors
@@ -34,7 +36,8 @@ Each safety cycle (:meth:`PredictiveSafeguard.update`):
    ``position + (range + body_radius) * direction`` over the sensor's rays, and the nearest point
    of that arc to the robot is used as ``D_c`` for the proximity term ``x2`` only (reason
    ``"near_partial"``). Nobody seen and no fault: the area is clear, ``s = 1``.
-3. **Prediction** (eqs 6-8, :mod:`safety.prediction`). A new fix is stored whenever a used
+3. **Prediction** (eqs 6-8, :class:`safety.prediction.MotionTracker`). A new fix is stored
+   whenever a used
    reading is new (the fix time is the mean of the used readings' times), so the history runs at
    the sensors' rate, not the safety rate. Velocity and acceleration come from backward
    differences over a baseline ``h = difference_dt_s`` (the samples nearest to ``t0 - h`` and
@@ -65,7 +68,8 @@ Each safety cycle (:meth:`PredictiveSafeguard.update`):
    horizon`` give the paper's eqs 6-8 exactly. With two fixes the prediction is constant
    velocity, with one constant position. The worker's predicted positions are taken at
    ``t + dt`` for ``dt = 0, Δt_p, ..., horizon_s`` (the fix's age ``t - t_fix`` is compensated).
-4. **Collision model** (eqs 9-11, :mod:`safety.collision`). The robot at the same future times
+4. **Collision model** (eqs 9-11, :class:`safety.collision.HorizonCheck`). The robot at the
+   same future times
    comes from ``path.tool_positions(dt, path_speed=1.0)`` and ``path.link_segments(dt,
    path_speed=1.0)``: **nominal timing**. The question answered is "is it safe to run at full
    speed?". With the current timing, a slowed robot's look-ahead shrinks and a stopped robot's
@@ -102,28 +106,22 @@ inconsistent fix, a non-finite or malformed robot state or planned path.
 from __future__ import annotations
 
 import math
-from collections import deque
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
-from safety.base import (
-    Decision,
-    PlannedPathView,
-    RobotState,
-    Safeguard,
-    SafeguardConfig,
-    SafeguardContext,
-    SensorReading,
-    SensorSpec,
-)
-from safety.collision import SHAPE_KINDS, Shape, overlap_mask, overlap_ratios
+from safety.base import Safeguard, SafeguardConfig, SafeguardContext
+from safety.collision import SHAPE_KINDS, HorizonCheck, Shape
 from safety.cost import CostConfig, cost, inverse_attenuation, speed_override, state_vector
+from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
-from safety.localization import locate_least_squares, locate_two
-from safety.perception import ForegroundFilter, Perception, points_near_capsules
-from safety.prediction import MotionEstimate, prediction_times
+from safety.geometry import segment_distances
+from safety.localization import InconsistentFixError, RangeLocalizer, WorkerFix
+from safety.perception import ForegroundFilter, Perception
+from safety.prediction import MotionTracker, TrackerSettings, prediction_times
+from safety.registry import register_safeguard
+from safety.robot import PlannedPathView, RobotState, robot_geometry
 
 PAPER_ATTENUATOR_A = 1.0 / 0.24
 """The paper's attenuator: ``1/A = 0.24`` (A = max C over its case study)."""
@@ -131,10 +129,8 @@ PAPER_ATTENUATOR_A = 1.0 / 0.24
 ATTENUATOR_SOURCES = ("paper", "calibrated", "manual")
 DISTANCE_TO = ("robot", "tool")
 RANGE_SENSOR_KINDS = ("ultrasonic", "laser")
-REASONS = ("clear", "near", "near_partial", "predicted_collision")
+REASONS = ("clear", "near", "near_partial", "predicted_collision", "inconsistent_fix")
 """Reasons of a non-fault decision; faults are ``"fault:<kind>"``."""
-
-_OVERLAP_TOL = 1e-12
 
 
 def _paper_weights(alpha: float) -> tuple[tuple[float, ...], ...]:
@@ -353,65 +349,6 @@ def calibrate_attenuator(costs: Iterable[float | None]) -> float:
 
 
 @dataclass(frozen=True)
-class RangeSensorGeometry:
-    """A single-range sensor as the localization sees it (floor plane).
-
-    Attributes:
-        name: sensor name.
-        position_xy: sensor position projected on the floor [m], shape (2,).
-        boresight_xy: unit boresight in the floor plane (mean ray direction), shape (2,).
-        half_angle: largest angle between a ray (in xy) and the boresight [rad].
-        arc_xy: unit xy directions of the rays, shape (n_rays, 2).
-    """
-
-    name: str
-    position_xy: np.ndarray
-    boresight_xy: np.ndarray
-    half_angle: float
-    arc_xy: np.ndarray
-
-    @classmethod
-    def of(cls, spec: SensorSpec) -> RangeSensorGeometry:
-        """Geometry of a ``SensorSpec``; raises when its rays do not look sideways."""
-        d = spec.ray_directions_in_world[:, :2]
-        norms = np.hypot(d[:, 0], d[:, 1])
-        mean = d.sum(axis=0)
-        m = float(np.hypot(*mean))
-        if m < 1e-6 * spec.n_rays or np.any(norms < 1e-6):
-            raise SafetyError(
-                f"sensor {spec.name!r} looks (nearly) vertically: its rays have no horizontal "
-                "direction, so its range cannot locate a worker in the floor plane"
-            )
-        bore = mean / m
-        arc = d / norms[:, None]
-        cos = np.clip(arc @ bore, -1.0, 1.0)
-        return cls(
-            name=spec.name,
-            position_xy=spec.position_in_world[:2].copy(),
-            boresight_xy=bore,
-            half_angle=float(np.arccos(cos.min())),
-            arc_xy=arc,
-        )
-
-
-@dataclass(frozen=True)
-class WorkerFix:
-    """One localization fix.
-
-    Attributes:
-        t: fix time: mean time of the readings used [s].
-        position: worker centre in the floor plane [m], shape (2,).
-        sensors: names of the sensors used.
-        residual: RMS range residual at the fix [m].
-    """
-
-    t: float
-    position: np.ndarray
-    sensors: tuple[str, ...]
-    residual: float
-
-
-@dataclass(frozen=True)
 class Assessment:
     """What the collision model found in one cycle (for plots and debugging).
 
@@ -439,88 +376,82 @@ class Assessment:
 class _FaultError(Exception):
     """Internal: a condition that stops the robot this cycle (reason ``fault:<kind>``)."""
 
-    def __init__(self, kind: str, detail: str) -> None:
-        super().__init__(detail)
+    def __init__(self, kind: str) -> None:
+        super().__init__(kind)
         self.kind = kind
 
 
-def _segment_distances(points: np.ndarray, seg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance from point i to segment (i, j) and the nearest axis points.
-
-    Args:
-        points: shape (n, 2). seg: shape (n, m, 2, 2).
-
-    Returns:
-        distances (n, m) [m] and nearest points (n, m, 2) [m].
-    """
-    a = seg[:, :, 0, :]
-    ab = seg[:, :, 1, :] - a
-    ap = points[:, None, :] - a
-    len2 = np.einsum("nmk,nmk->nm", ab, ab)
-    dot = np.einsum("nmk,nmk->nm", ap, ab)
-    u = np.clip(np.where(len2 > 1e-18, dot / np.where(len2 > 1e-18, len2, 1.0), 0.0), 0.0, 1.0)
-    nearest = a + u[:, :, None] * ab
-    diff = points[:, None, :] - nearest
-    return np.sqrt(np.einsum("nmk,nmk->nm", diff, diff)), nearest
-
-
-class PredictiveSafeguard(Safeguard):
+@register_safeguard
+class PredictiveSafeguard(Safeguard[PredictiveConfig]):
     """The paper's predictive method from range sensors; see the module docstring.
 
-    Attributes after each update: ``protective_stops`` (entries into s = 0 from the cost),
-    ``fault_stops`` (entries into s = 0 from a fault), ``last_fix`` (:class:`WorkerFix` or
-    None), ``last_assessment`` (:class:`Assessment` or None).
+    Composition: the shared foreground filter (faults), a :class:`RangeLocalizer` (fixes), a
+    :class:`MotionTracker` (eqs 6-8), a :class:`HorizonCheck` (eqs 9-11) and the cost
+    (eq 12). Attributes after each update: ``protective_stops`` (entries into s = 0 from the
+    cost), ``fault_stops`` (entries into s = 0 from a fault), ``last_fix``
+    (:class:`WorkerFix` or None), ``last_assessment`` (:class:`Assessment` or None).
     """
 
     name = "predictive"
     config_class = PredictiveConfig
+    filter: ForegroundFilter
 
-    def __init__(self, config: SafeguardConfig, context: SafeguardContext) -> None:
+    def __init__(self, config: PredictiveConfig, context: SafeguardContext) -> None:
         super().__init__(config, context)
-        assert isinstance(config, PredictiveConfig)
-        self.cfg: PredictiveConfig = config
-        by_name = {s.name: s for s in context.sensors}
-        names = config.sensors or tuple(
-            s.name for s in context.sensors if s.kind in RANGE_SENSOR_KINDS
+        specs = [context.sensor(n) for n in self.filter.sensor_names]
+        self.localizer = RangeLocalizer(
+            specs,
+            body_radius_m=config.body_radius_m,
+            fov_margin_deg=config.fov_margin_deg,
+            max_residual_m=config.max_residual_m,
+            self_filter_margin_m=config.self_filter_margin_m,
         )
-        self._filter = ForegroundFilter(
-            context.sensors,
-            context.background,
-            names=names,
-            margin_m=config.background_margin_m,
-            stale_after_s=config.stale_after_s,
-            max_nan_run=0,
+        self.prediction_dt = prediction_times(config.horizon_s, config.prediction_step_s)
+        self.prediction_dt.setflags(write=False)
+        self.tracker = MotionTracker(
+            TrackerSettings(
+                difference_dt_s=config.difference_dt_s,
+                smoothing_s=config.smoothing_s,
+                acceleration_deadband_mps2=config.acceleration_deadband_mps2,
+                max_acceleration_mps2=config.max_acceleration_mps2,
+                max_speed_mps=config.max_speed_mps,
+                acceleration_time_s=config.acceleration_time_s,
+            ),
+            self.prediction_dt,
         )
-        for n in names:
-            spec = by_name[n]
-            if spec.kind not in RANGE_SENSOR_KINDS or (spec.kind == "laser" and spec.n_rays != 1):
-                raise SafetyError(
-                    f"sensor {n!r} is a {spec.kind!r} with {spec.n_rays} rays; the predictive "
-                    f"safeguard locates from one range per sensor: expected kind in "
-                    f"{RANGE_SENSOR_KINDS} (a laser with one ray)"
-                )
-        self._specs = [by_name[n] for n in names]
-        self._geometry = [RangeSensorGeometry.of(s) for s in self._specs]
+        self.horizon = HorizonCheck(
+            Shape(config.robot_shape, config.robot_size_m),
+            Shape(config.worker_shape, config.worker_size_m),
+        )
         self._cost = config.cost_config()
-        self._robot_shape = Shape(config.robot_shape, config.robot_size_m)
-        self._worker_shape = Shape(config.worker_shape, config.worker_size_m)
-        self._worker_reach = (
-            config.worker_size_m
-            if config.worker_shape == "circle"
-            else 0.5 * config.worker_size_m * math.sqrt(2.0)
-        )
-        self._dt = prediction_times(config.horizon_s, config.prediction_step_s)
-        self._fov_margin = math.radians(config.fov_margin_deg)
-        self._history: deque[tuple[float, np.ndarray]] = deque()
-        self._fix_key: tuple[tuple[str, float], ...] | None = None
         self._stopped = False
         self.protective_stops = 0
         self.fault_stops = 0
         self.last_fix: WorkerFix | None = None
         self.last_assessment: Assessment | None = None
-        self._segs3: tuple[np.ndarray, np.ndarray] | None = None
-        self._estimate: tuple[tuple[int, float, float], MotionEstimate] | None = None
-        self._last_added: WorkerFix | None = None
+
+    def make_filter(self) -> ForegroundFilter:
+        """The configured range sensors' filter; each must give one range per update."""
+        names = self.config.sensors or tuple(
+            s.name for s in self.context.sensors if s.kind in RANGE_SENSOR_KINDS
+        )
+        for n in names:
+            spec = next((s for s in self.context.sensors if s.name == n), None)
+            if spec is not None and spec.n_ranges != 1:
+                raise SafetyError(
+                    f"sensor {n!r} is a {spec.kind!r} giving {spec.n_ranges} ranges per update; "
+                    "the predictive safeguard locates from one range per sensor: expected "
+                    f"sensors of kind {RANGE_SENSOR_KINDS} with one range (a nearest echo or a "
+                    "one-ray laser)"
+                )
+        return ForegroundFilter(
+            self.context.sensors,
+            self.context.background,
+            names=names,
+            margin_m=self.config.background_margin_m,
+            stale_after_s=self.config.stale_after_s,
+            max_nan_run=0,
+        )
 
     # ------------------------------------------------------------------ reporting
 
@@ -528,72 +459,56 @@ class PredictiveSafeguard(Safeguard):
         """Config plus the derived values (sensors, W, A and its source) for ``summary.json``."""
         out = super().settings()
         out["derived"] = {
-            "sensors": list(self._filter.sensor_names),
-            "weights": [list(r) for r in self.cfg.weight_matrix()],
-            "attenuator_A": self.cfg.attenuator_A,
-            "attenuator_source": self.cfg.attenuator_source,
-            "prediction_samples": int(self._dt.size),
-            "sensor_half_angles_deg": {g.name: math.degrees(g.half_angle) for g in self._geometry},
+            "sensors": list(self.filter.sensor_names),
+            "weights": [list(r) for r in self.config.weight_matrix()],
+            "attenuator_A": self.config.attenuator_A,
+            "attenuator_source": self.config.attenuator_source,
+            "prediction_samples": int(self.prediction_dt.size),
+            "sensor_half_angles_deg": {
+                g.name: math.degrees(g.half_angle) for g in self.localizer.geometry
+            },
         }
         return out
 
     # ------------------------------------------------------------------ cycle
 
-    def update(
-        self,
-        t: float,
-        readings: Mapping[str, SensorReading],
-        robot: RobotState,
-        path: PlannedPathView,
-    ) -> Decision:
-        """The override for this cycle (module docstring, steps 1-5)."""
-        seen = self._filter(t, readings)
-        times = {
-            name: float(readings[name].t) for name in self._filter.sensor_names if name in readings
-        }
-        return self._decide(t, seen, times, robot, path)
-
     def decide(
         self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView
     ) -> Decision:
-        """The override from an already computed :class:`Perception`.
+        """The override from this cycle's :class:`Perception` (module docstring, steps 1-5).
 
         An oracle perception (``seen.is_oracle``, ablation only) gives the fix directly: the mean
         of its points in xy (e.g. :func:`safety.perception.column_points` around the worker).
-        Otherwise every reading is taken at ``seen.newest_reading_t``.
         """
-        times = {name: seen.newest_reading_t for name in self._filter.sensor_names}
-        return self._decide(t, seen, times, robot, path)
-
-    def _decide(
-        self,
-        t: float,
-        seen: Perception,
-        times: Mapping[str, float],
-        robot: RobotState,
-        path: PlannedPathView,
-    ) -> Decision:
+        cfg = self.config
         if seen.faults:
             return self._fault(seen.faults[0].kind)
+        geometry = robot_geometry(robot)
+        if geometry is None:
+            return self._fault("invalid_robot_state")
+        tool_now = geometry.tool_in_world[:2]
+        segs_now = geometry.segments_in_world[:, :, :2]
+        radii = geometry.radii
+        capsules = (geometry.segments_in_world, radii)
         try:
-            tool_now, segs_now, radii = self._robot_now(robot)
             try:
-                fix = self._localize(seen, times, tool_now, segs_now)
-            except _FaultError as bad_fix:
-                if bad_fix.kind != "inconsistent_fix" or self.cfg.inconsistent_fix_override <= 0:
-                    raise
-                return self._inconsistent_fix(seen, tool_now, segs_now)
+                fix = self._locate(seen, capsules, tool_now, segs_now)
+            except InconsistentFixError:
+                if cfg.inconsistent_fix_override <= 0:
+                    raise _FaultError("inconsistent_fix") from None
+                return self._inconsistent_fix(seen, capsules, tool_now, segs_now)
             if fix is not None:
-                self._add_fix(fix)
-            elif self._history and t - self._history[-1][0] > self.cfg.hold_s:
-                self._history.clear()
-                self._fix_key = None
-            if self._history:
+                self.last_fix = fix
+                self.tracker.add(fix.t, fix.position, token=fix)
+            elif not self.tracker.empty and t - self.tracker.newest_time > cfg.hold_s:
+                self.tracker.clear()
+                self.localizer.forget()
+            if not self.tracker.empty:
                 return self._predictive(t, fix is None, tool_now, segs_now, radii, path)
             self.last_assessment = None
-            if self.cfg.single_sensor_proximity and not seen.is_oracle:
-                d = self._partial_distance(seen, tool_now, segs_now)
-                if d is not None and d <= self.cfg.monitored_distance_m:
+            if cfg.single_sensor_proximity and not seen.is_oracle:
+                d = self._partial_distance(seen, capsules, tool_now, segs_now)
+                if d is not None and d <= cfg.monitored_distance_m:
                     return self._decision(None, d, None, "near_partial")
             return self._decision(None, math.inf, None, "clear")
         except _FaultError as fault:
@@ -601,97 +516,10 @@ class PredictiveSafeguard(Safeguard):
 
     # ------------------------------------------------------------------ pieces
 
-    def _inconsistent_fix(
-        self, seen: Perception, tool_xy: np.ndarray, segs_xy: np.ndarray
-    ) -> Decision:
-        """Ranges that give no consistent position: slow to at most
-        ``inconsistent_fix_override``, and lower still if an echo arc comes near the robot."""
-        d = self._partial_distance(seen, tool_xy, segs_xy)
-        near = self._decision(None, math.inf if d is None else d, None, "inconsistent_fix")
-        s = min(near.override, self.cfg.inconsistent_fix_override)
-        return Decision(s, "inconsistent_fix", distance_m=near.distance_m, cost=near.cost)
-
-    def _fault(self, kind: str) -> Decision:
-        if not self._stopped:
-            self.fault_stops += 1
-        self._stopped = True
-        return Decision(0.0, f"fault:{kind}")
-
-    def _robot_now(self, robot: RobotState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        tool = np.asarray(robot.tool_position_in_world, dtype=float)
-        segs = np.asarray(robot.link_segments_in_world, dtype=float)
-        radii = np.asarray(robot.link_radii, dtype=float)
-        if (
-            tool.shape != (3,)
-            or segs.ndim != 3
-            or segs.shape[1:] != (2, 3)
-            or radii.shape != (segs.shape[0],)
-            or not np.all(np.isfinite(tool))
-            or not np.all(np.isfinite(segs))
-            or not np.all(np.isfinite(radii))
-            or np.any(radii < 0.0)
-        ):
-            raise _FaultError("invalid_robot_state", "robot state malformed or not finite")
-        self._segs3 = (segs, radii)
-        return tool[:2], segs[:, :, :2], radii
-
-    def _distance_to_robot(
-        self, points: np.ndarray, tool_xy: np.ndarray, segs_xy: np.ndarray
-    ) -> np.ndarray:
-        """D from worker centres (k, 2) to the tool point or the nearest part, shape (k,)."""
-        d = np.hypot(points[:, 0] - tool_xy[0], points[:, 1] - tool_xy[1])
-        if self.cfg.distance_to == "robot" and segs_xy.shape[0]:
-            seg = np.broadcast_to(segs_xy, (points.shape[0], *segs_xy.shape))
-            dl, _ = _segment_distances(points, seg)
-            d = np.minimum(d, dl.min(axis=1))
-        return d
-
-    def _seeing(
-        self, seen: Perception, segs_now3: tuple[np.ndarray, np.ndarray] | None
-    ) -> list[tuple[int, float]]:
-        """(sensor index, range to the body surface [m]) of every sensor that sees the worker."""
-        out: list[tuple[int, float]] = []
-        if seen.points_in_world.shape[0] == 0:
-            return out
-        idx = seen.sensor_index
-        for i, spec in enumerate(self._specs):
-            mask = idx == i
-            if not mask.any():
-                continue
-            pts = seen.points_in_world[mask]
-            if segs_now3 is not None and self.cfg.self_filter_margin_m is not None:
-                segs, radii = segs_now3
-                if points_near_capsules(pts, segs, radii, self.cfg.self_filter_margin_m).any():
-                    continue
-            out.append((i, float(np.linalg.norm(pts[0] - spec.position_in_world))))
-        return out
-
-    def _fov_excess(self, i: int, p: np.ndarray) -> tuple[float, float]:
-        """How far [rad] fix ``p`` lies outside sensor i's field of view.
-
-        Returns ``(centre, body)``: the excess of the direction to the centre over the cone's
-        half-angle, and the excess over the half-angle + the body's angular radius
-        ``asin(body_radius / distance)`` + ``fov_margin_deg`` (slack for noise). ``centre <= 0``:
-        the centre is in view
-        (the nearest echo is along the centre direction, the range is exact); ``body <= 0 <
-        centre``: the body is only partly in view (the range is too long); ``body > 0``: the
-        body cannot have sent the echo.
-        """
-        g = self._geometry[i]
-        v = p - g.position_xy
-        dist = float(np.hypot(*v))
-        if dist < 1e-9:
-            return math.inf, math.inf
-        ang = math.acos(max(-1.0, min(1.0, float(v @ g.boresight_xy) / dist)))
-        centre = ang - g.half_angle
-        return centre, centre - math.asin(
-            min(1.0, self.cfg.body_radius_m / dist)
-        ) - self._fov_margin
-
-    def _localize(
+    def _locate(
         self,
         seen: Perception,
-        times: Mapping[str, float],
+        capsules: tuple[np.ndarray, np.ndarray],
         tool_xy: np.ndarray,
         segs_xy: np.ndarray,
     ) -> WorkerFix | None:
@@ -700,152 +528,70 @@ class PredictiveSafeguard(Safeguard):
                 return None
             p = seen.points_in_world[:, :2].mean(axis=0)
             return WorkerFix(seen.newest_reading_t, p, ("oracle",), 0.0)
-        seeing = self._seeing(seen, self._segs3)
-        if len(seeing) < 2:
-            return None
-        key = tuple((self._specs[i].name, times[self._specs[i].name]) for i, _ in seeing)
-        if key == self._fix_key and self.last_fix is not None:
-            return self.last_fix
-        S = np.array([self._geometry[i].position_xy for i, _ in seeing])
-        r = np.array([rng for _, rng in seeing]) + self.cfg.body_radius_m
-        idx = [i for i, _ in seeing]
-        # The pair farthest apart gives the two mirror roots; keep the one in view.
-        dists = np.hypot(S[:, None, 0] - S[None, :, 0], S[:, None, 1] - S[None, :, 1])
-        a, b = np.unravel_index(int(np.argmax(dists)), dists.shape)
-        start: np.ndarray | None = None
-        try:
-            roots = [locate_two(S[a], r[a], S[b], r[b], side=s) for s in (+1, -1)]
-        except SafetyError:
-            roots = []
-        if roots:
-            excess = [max(self._fov_excess(i, p)[1] for i in idx) for p in roots]
-            inside = [p for p, e in zip(roots, excess, strict=True) if e <= 0.0]
-            if len(inside) == 2:
-                d = self._distance_to_robot(np.array(inside), tool_xy, segs_xy)
-                start = inside[int(np.argmin(d))]
-            else:
-                start = roots[int(np.argmin(excess))]
-        if len(seeing) == 2 and start is not None:
-            position, residual = start, 0.0
-        else:
-            fix = locate_least_squares(S, r, initial_guess=start)
-            position, residual = fix.position, fix.residual
-        if residual > self.cfg.max_residual_m:
-            raise _FaultError(
-                "inconsistent_fix",
-                f"range residual {residual:.3g} m > max_residual_m={self.cfg.max_residual_m}",
-            )
-        views = [self._fov_excess(i, position) for i in idx]
-        if max(e[1] for e in views) > 0.0:
-            raise _FaultError("inconsistent_fix", "fix outside a seeing sensor's field of view")
-        if max(e[0] for e in views) > 0.0:
-            return None  # the body is only partly in a cone: its range is biased, no fix
-        names = tuple(self._specs[i].name for i in idx)
-        t_fix = float(np.mean([times[n] for n in names]))
-        self._fix_key = key
-        return WorkerFix(t_fix, np.asarray(position, dtype=float), names, float(residual))
+        seeing = self.localizer.seeing(seen, capsules)
+        return self.localizer.locate(
+            seeing,
+            seen.reading_times,
+            lambda pts: self._distance_to_robot(pts, tool_xy, segs_xy),
+        )
 
-    def _add_fix(self, fix: WorkerFix) -> None:
-        self.last_fix = fix
-        if self._history and fix.t == self._history[-1][0] and fix is self._last_added:
-            return  # the same fix again (no new reading): nothing changes
-        self._last_added = fix
-        self._estimate = None
-        if self._history and fix.t <= self._history[-1][0] + 1e-9:
-            if fix.t >= self._history[-1][0] - 1e-9:
-                self._history[-1] = (fix.t, fix.position)
-            return
-        self._history.append((fix.t, fix.position))
-        keep = fix.t - 3.0 * self.cfg.difference_dt_s - self.cfg.smoothing_s - 1e-9
-        while len(self._history) > 3 and self._history[1][0] < keep:
-            self._history.popleft()
+    def _inconsistent_fix(
+        self,
+        seen: Perception,
+        capsules: tuple[np.ndarray, np.ndarray],
+        tool_xy: np.ndarray,
+        segs_xy: np.ndarray,
+    ) -> Decision:
+        """Ranges that give no consistent position: slow to at most
+        ``inconsistent_fix_override``, and lower still if an echo arc comes near the robot."""
+        d = self._partial_distance(seen, capsules, tool_xy, segs_xy)
+        near = self._decision(None, math.inf if d is None else d, None, "inconsistent_fix")
+        s = min(near.override, self.config.inconsistent_fix_override)
+        return Decision(s, "inconsistent_fix", near.info)
 
-    def _smoothed(self, times: np.ndarray, pts: np.ndarray, j: int) -> tuple[float, np.ndarray]:
-        """Fix j averaged with the fixes of the preceding ``smoothing_s`` (time and position)."""
-        w = self.cfg.smoothing_s
-        if w <= 0.0:
-            return float(times[j]), pts[j]
-        sel = slice(int(np.searchsorted(times, times[j] - w, side="right")), j + 1)
-        return float(times[sel].mean()), pts[sel].mean(axis=0)
+    def _fault(self, kind: str) -> Decision:
+        if not self._stopped:
+            self.fault_stops += 1
+        self._stopped = True
+        return Decision(0.0, fault_reason(kind))
 
-    def motion_estimate(self) -> MotionEstimate | None:
-        """Velocity and acceleration at the newest fix from the history (module doc, step 3)."""
-        if not self._history:
-            return None
-        key = (len(self._history), self._history[-1][0], self._history[0][0])
-        if self._estimate is not None and self._estimate[0] == key:
-            return self._estimate[1]
-        est = self._estimate_motion()
-        self._estimate = (key, est)
-        return est
+    def _distance_to_robot(
+        self, points: np.ndarray, tool_xy: np.ndarray, segs_xy: np.ndarray
+    ) -> np.ndarray:
+        """D from worker centres (k, 2) to the tool point or the nearest part, shape (k,)."""
+        d = np.hypot(points[:, 0] - tool_xy[0], points[:, 1] - tool_xy[1])
+        if self.config.distance_to == "robot" and segs_xy.shape[0]:
+            seg = np.broadcast_to(segs_xy, (points.shape[0], *segs_xy.shape))
+            dl, _ = segment_distances(points, seg)
+            d = np.minimum(d, dl.min(axis=1))
+        return d
 
-    def _estimate_motion(self) -> MotionEstimate:
-        h = self.cfg.difference_dt_s
-        times = np.array([s[0] for s in self._history])
-        pts = np.array([s[1] for s in self._history])
-        n = times.size
-        zero = np.zeros(2)
-        t0, p0 = self._smoothed(times, pts, n - 1)
-        if n < 2:
-            return MotionEstimate(pts[-1].copy(), zero, zero.copy())
-        j1 = int(np.argmin(np.abs(times[:-1] - (times[-1] - h))))
-        t1, p1 = self._smoothed(times, pts, j1)
-        if t0 - t1 <= 1e-9:
-            return MotionEstimate(pts[-1].copy(), zero, zero.copy())
-        v = (p0 - p1) / (t0 - t1)
-        a = zero.copy()
-        if j1 >= 1:
-            j2 = int(np.argmin(np.abs(times[:j1] - (times[j1] - h))))
-            t2, p2 = self._smoothed(times, pts, j2)
-            if t1 - t2 > 1e-9:
-                a = 2.0 * (v - (p1 - p2) / (t1 - t2)) / (t0 - t2)
-        na = float(np.hypot(*a))
-        if na > 0.0:
-            shrunk = max(0.0, na - self.cfg.acceleration_deadband_mps2)
-            a = a * (min(shrunk, self.cfg.max_acceleration_mps2) / na)
-        nv = float(np.hypot(*v))
-        if nv > self.cfg.max_speed_mps:
-            v = v * (self.cfg.max_speed_mps / nv)
-        # Smoothing delays the estimate to t0 (mean time of the newest window): bring the
-        # position forward to the newest fix's time along the estimated motion.
-        lead = float(times[-1]) - t0
-        position = p0 + v * lead + 0.5 * a * lead * lead
-        return MotionEstimate(position, v + a * lead, a)
-
-    def predict(self, t: float) -> np.ndarray:
-        """Worker centres [m] at ``t + dt`` for the prediction times ``dt``, shape (n, 2).
-
-        Constant acceleration from the newest fix (the fix's age compensated), with the speed
-        ``|v + a τ|`` capped at ``max_speed_mps`` and integrated (trapezoid rule: exact when the
-        cap is not reached).
-        """
-        est = self.motion_estimate()
-        if est is None:
-            raise SafetyError("no fix in the history: nothing to predict")
-        lag = max(0.0, float(t) - self._history[-1][0])
-        tau = np.concatenate(([0.0], lag + self._dt))
-        t_acc = np.minimum(tau, self.cfg.acceleration_time_s)
-        vel = est.velocity[None, :] + t_acc[:, None] * est.acceleration[None, :]
-        speed = np.hypot(vel[:, 0], vel[:, 1])
-        vmax = self.cfg.max_speed_mps
-        vel = vel * np.minimum(1.0, vmax / np.maximum(speed, 1e-12))[:, None]
-        step = 0.5 * (vel[1:] + vel[:-1]) * np.diff(tau)[:, None]
-        return est.position[None, :] + np.cumsum(step, axis=0)
+    def _partial_distance(
+        self,
+        seen: Perception,
+        capsules: tuple[np.ndarray, np.ndarray],
+        tool_xy: np.ndarray,
+        segs_xy: np.ndarray,
+    ) -> float | None:
+        """Smallest D over the echo arcs of the seeing sensors (no fix), or None."""
+        best: float | None = None
+        for i, rng in self.localizer.seeing(seen, capsules):
+            centres = self.localizer.echo_arc(i, rng)
+            d = float(self._distance_to_robot(centres, tool_xy, segs_xy).min())
+            best = d if best is None else min(best, d)
+        return best
 
     def _planned(self, path: PlannedPathView, m: int) -> tuple[np.ndarray, np.ndarray | None]:
-        n = self._dt.size
-        tool = np.asarray(path.tool_positions(self._dt, path_speed=1.0), dtype=float)
+        dt = self.prediction_dt
+        n = dt.size
+        tool = np.asarray(path.tool_positions(dt, path_speed=1.0), dtype=float)
         if tool.shape != (n, 3) or not np.all(np.isfinite(tool)):
-            raise _FaultError(
-                "invalid_path", f"tool positions shape {tool.shape}, expected ({n}, 3)"
-            )
-        if not self.cfg.include_links:
+            raise _FaultError("invalid_path")
+        if not self.config.include_links:
             return tool[:, :2], None
-        segs = np.asarray(path.link_segments(self._dt, path_speed=1.0), dtype=float)
+        segs = np.asarray(path.link_segments(dt, path_speed=1.0), dtype=float)
         if segs.shape != (n, m, 2, 3) or not np.all(np.isfinite(segs)):
-            raise _FaultError(
-                "invalid_path", f"link segments shape {segs.shape}, expected ({n}, {m}, 2, 3)"
-            )
+            raise _FaultError("invalid_path")
         return tool[:, :2], segs[:, :, :, :2]
 
     def _predictive(
@@ -857,84 +603,42 @@ class PredictiveSafeguard(Safeguard):
         radii: np.ndarray,
         path: PlannedPathView,
     ) -> Decision:
-        worker = self.predict(t)
+        worker = self.tracker.predict(t)
         tool, segs = self._planned(path, radii.shape[0])
-        hit = overlap_mask(self._robot_shape, tool, self._worker_shape, worker, _OVERLAP_TOL)
-        link_hit: np.ndarray | None = None
-        nearest: np.ndarray | None = None
-        if segs is not None and radii.size:
-            dl, nearest = _segment_distances(worker, segs)
-            link_hit = dl < radii[None, :] + self._worker_reach - _OVERLAP_TOL
-            any_hit = hit | link_hit.any(axis=1)
-        else:
-            any_hit = hit
+        hit = self.horizon.first_overlap(tool, segs, radii, worker)
         present = float(self._distance_to_robot(worker[:1], tool_now, segs_now)[0])
-        hits = np.flatnonzero(any_hit)
-        tti: float | None = None
-        ratio: float | None = None
-        part: str | None = None
-        if hits.size:
-            k = int(hits[0])
-            tti = float(self._dt[k])
-            best = -1.0
-            if hit[k]:
-                best = float(
-                    overlap_ratios(self._robot_shape, tool[k], self._worker_shape, worker[k])[0]
-                )
-                part = "tool"
-            if link_hit is not None and nearest is not None:
-                for j in np.flatnonzero(link_hit[k]):
-                    r = 0.0
-                    if radii[j] > 0.0:
-                        disc = Shape.circle(float(radii[j]))
-                        r = float(
-                            overlap_ratios(disc, nearest[k, j], self._worker_shape, worker[k])[0]
-                        )
-                    if r > best:
-                        best, part = r, f"link{int(j)}"
-            ratio = min(1.0, max(0.0, best))
+        tti = None if hit is None else float(self.prediction_dt[hit.index])
+        ratio = None if hit is None else hit.overlap_ratio
         self.last_assessment = Assessment(
             held=held,
             worker_predicted=worker,
-            dt=self._dt,
-            impact=tti is not None,
+            dt=self.prediction_dt,
+            impact=hit is not None,
             time_to_impact=tti,
             overlap_ratio=ratio,
-            part=part,
+            part=None if hit is None else hit.part,
             present_distance=present,
         )
         if tti is not None:
             return self._decision(tti, present, ratio, "predicted_collision")
-        reason = "near" if present <= self.cfg.monitored_distance_m else "clear"
+        reason = "near" if present <= self.config.monitored_distance_m else "clear"
         return self._decision(None, present, None, reason)
-
-    def _partial_distance(
-        self, seen: Perception, tool_xy: np.ndarray, segs_xy: np.ndarray
-    ) -> float | None:
-        """Smallest D over the echo arcs of the seeing sensors (no fix), or None."""
-        best: float | None = None
-        for i, rng in self._seeing(seen, self._segs3):
-            g = self._geometry[i]
-            centres = g.position_xy[None, :] + (rng + self.cfg.body_radius_m) * g.arc_xy
-            d = float(self._distance_to_robot(centres, tool_xy, segs_xy).min())
-            best = d if best is None else min(best, d)
-        return best
 
     def _decision(
         self, tti: float | None, distance: float, ratio: float | None, reason: str
     ) -> Decision:
-        gated = tti is None and not distance <= self.cfg.monitored_distance_m
+        gated = tti is None and not distance <= self.config.monitored_distance_m
         X = state_vector(
             tti,
             distance if math.isfinite(distance) else 0.0,
             ratio,
-            self.cfg.auxiliary,
+            self.config.auxiliary,
             self._cost,
         )
         if gated:
             X[1] = 0.0
         C = float(cost(X, self._cost))
-        s = float(speed_override(C, self.cfg.attenuator_A))
+        s = float(speed_override(C, self.config.attenuator_A))
         if s <= 0.0:
             if not self._stopped:
                 self.protective_stops += 1
@@ -944,7 +648,9 @@ class PredictiveSafeguard(Safeguard):
         return Decision(
             s,
             reason,
-            distance_m=distance if math.isfinite(distance) else None,
-            cost=C,
-            time_to_impact_s=tti,
+            {
+                "distance_m": distance if math.isfinite(distance) else None,
+                "cost": C,
+                "time_to_impact_s": tti,
+            },
         )

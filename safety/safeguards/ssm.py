@@ -25,17 +25,22 @@ How the safeguard applies it each cycle:
   S_p(s) <= S: s = 1 when S_p(1) <= S, s = 0 when S < S_p(0) = v_h T_r + C + Z_d + Z_r, and
   otherwise the root of S_p(s) = S (closed form -- a quadratic -- in the trapezoidal-deceleration
   regime, a bracketing root finder in the triangular one). s varies continuously with S: no
-  on/off switching. ``Decision.margin_m = S - S_p(s)``. The robot's path timer slews τ̇ towards
-  s with bounded deceleration; the transient is small because S changes at most at the human's
-  speed, and it is covered by the stopping behaviour being evaluated from the commanded speed.
+  on/off switching. ``Decision.info["margin_m"] = S - S_p(s)``. The robot's path timer slews τ̇
+  towards s with bounded deceleration; the transient is small because S changes at most at the
+  human's speed, and it is covered by the stopping behaviour being evaluated from the commanded
+  speed.
 * Human speed. ``human_speed="constant"`` uses ``v_h_mps`` (1.6 m/s, ISO 13855). With
   ``"measured"`` the speed is the displacement of the foreground point nearest to the robot
   between successive readings divided by their time difference, the largest value over the last
   ``speed_window_s`` and at least ``v_h_min_mps``; until two readings of a visible worker exist,
   ``v_h_mps`` is used. Jumps of the nearest point (from one leg to the other, or to another
   person) read as high speeds, which only makes the robot slower.
-* Fail safe. Any sensor fault (missing, stale, NaN, wrong shape, inconsistent) or a non-finite
-  robot state gives s = 0 in the same cycle.
+* Fail safe. Any sensor fault (missing, stale, NaN, wrong shape, inconsistent; reason
+  ``fault:<kind>``) or a malformed or non-finite robot state (``fault:invalid_robot_state``)
+  gives s = 0 in the same cycle.
+
+The formulas are in :mod:`safety.standards` (:func:`~safety.standards.
+protective_separation_distance`, :class:`~safety.standards.SsmParameters`).
 """
 
 from __future__ import annotations
@@ -45,164 +50,24 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
-from safety.base import (
-    Decision,
-    PlannedPathView,
-    RobotState,
-    SafeguardConfig,
-    SafeguardContext,
-    StoppingBehaviour,
-)
+from safety.base import Safeguard, SafeguardConfig, SafeguardContext
+from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
-from safety.perception import (
-    FilteredSafeguard,
-    Perception,
-    horizontal_distances_to_segments,
-    points_near_capsules,
-    scanner_filter,
+from safety.geometry import horizontal_distances_to_segments, points_near_capsules
+from safety.perception import ForegroundFilter, Perception, scanner_filter
+from safety.registry import register_safeguard
+from safety.robot import PlannedPathView, RobotState, robot_geometry
+from safety.standards import (
+    SsmParameters,
+    iso13855_intrusion_distance,
+    max_override_for_separation,
+    separation_at_override,
 )
-from safety.zones import iso13855_intrusion_distance
+from safety.validation import check_count
 
 HUMAN_SPEED_MODES = ("constant", "measured")
 _MIN_PATH_SPEED_FOR_RATIO = 0.05
-
-
-def protective_separation_distance(
-    *,
-    v_h: float,
-    v_r: float,
-    t_r: float,
-    t_s: float,
-    s_s: float,
-    c: float,
-    z_d: float,
-    z_r: float,
-) -> float:
-    """ISO/TS 15066 protective separation distance S_p [m].
-
-    ``S_p = v_h (t_r + t_s) + v_r t_r + s_s + c + z_d + z_r``.
-
-    Args:
-        v_h: human speed [m/s].
-        v_r: robot speed during the reaction time [m/s].
-        t_r: reaction time of the system [s].
-        t_s: robot stopping time [s].
-        s_s: robot stopping distance [m].
-        c: intrusion distance [m].
-        z_d: position uncertainty of the sensing [m].
-        z_r: position uncertainty of the robot [m].
-
-    Raises:
-        SafetyError: an argument is negative, NaN or infinite.
-    """
-    args = {"v_h": v_h, "v_r": v_r, "t_r": t_r, "t_s": t_s, "s_s": s_s, "c": c, "z_d": z_d}
-    args["z_r"] = z_r
-    for name, value in args.items():
-        v = float(value)
-        if not (math.isfinite(v) and v >= 0.0):
-            raise SafetyError(f"protective_separation_distance: {name}={value}, expected >= 0")
-    return (
-        float(v_h) * (float(t_r) + float(t_s))
-        + float(v_r) * float(t_r)
-        + float(s_s)
-        + float(c)
-        + float(z_d)
-        + float(z_r)
-    )
-
-
-def separation_at_override(
-    s: float,
-    *,
-    v_h: float,
-    robot_speed_bound: float,
-    t_r: float,
-    c: float,
-    z_d: float,
-    z_r: float,
-    stopping: StoppingBehaviour,
-) -> float:
-    """S_p [m] when the robot runs at override ``s``: v_r = s V, T_s, S_s from ``stopping``.
-
-    Args:
-        s: override (path speed) in [0, 1].
-        robot_speed_bound: V, speed bound of any robot point per unit path speed [m/s].
-        Others as in :func:`protective_separation_distance`.
-    """
-    return protective_separation_distance(
-        v_h=v_h,
-        v_r=s * robot_speed_bound,
-        t_r=t_r,
-        t_s=stopping.stop_time(s),
-        s_s=robot_speed_bound * stopping.stop_path_distance(s),
-        c=c,
-        z_d=z_d,
-        z_r=z_r,
-    )
-
-
-def max_override_for_separation(
-    separation_m: float,
-    *,
-    v_h: float,
-    robot_speed_bound: float,
-    t_r: float,
-    c: float,
-    z_d: float,
-    z_r: float,
-    stopping: StoppingBehaviour,
-) -> float:
-    """The largest override s in [0, 1] with S_p(s) <= ``separation_m`` (0 when none exists).
-
-    Closed form in the trapezoidal stopping regime (s >= a^2/j: S_p is quadratic in s), a
-    bracketing root finder (Brent) in the triangular one; the closed-form root is checked against
-    ``separation_at_override`` and replaced by the root finder if they disagree.
-    """
-    d = float(separation_m)
-    if math.isnan(d):
-        return 0.0
-
-    def sp(s: float) -> float:
-        return separation_at_override(
-            s,
-            v_h=v_h,
-            robot_speed_bound=robot_speed_bound,
-            t_r=t_r,
-            c=c,
-            z_d=z_d,
-            z_r=z_r,
-            stopping=stopping,
-        )
-
-    if sp(1.0) <= d:
-        return 1.0
-    if sp(0.0) > d:
-        return 0.0
-    a, j = stopping.max_path_acceleration, stopping.max_path_jerk
-    s_knee = a * a / j
-    V = robot_speed_bound
-    k0 = v_h * t_r + v_h * a / j + c + z_d + z_r
-    if s_knee < 1.0 and sp(s_knee) <= d:
-        # Trapezoidal regime: S_p = A s^2 + B s + k0 with T_s = s/a + a/j, S_s = V s T_s / 2.
-        qa = V / (2.0 * a)
-        qb = v_h / a + V * t_r + V * a / (2.0 * j)
-        rhs = d - k0
-        s = 2.0 * rhs / (qb + math.sqrt(qb * qb + 4.0 * qa * rhs)) if qb > 0.0 else 1.0
-        s = min(1.0, max(s_knee, s))
-        if abs(sp(s) - d) <= 1e-9 * max(1.0, d):
-            return s
-        lo, hi = s_knee, 1.0
-    else:
-        lo, hi = 0.0, min(1.0, s_knee)
-    root = float(brentq(lambda s: sp(s) - d, lo, hi, xtol=1e-12, rtol=4 * np.finfo(float).eps))
-    # Never exceed the feasible set because of the root finder's tolerance.
-    for _ in range(64):
-        if root <= lo or sp(root) <= d:
-            break
-        root = max(lo, root - 1e-12)
-    return root
 
 
 class HumanSpeedEstimator:
@@ -306,11 +171,11 @@ class SsmConfig(SafeguardConfig):
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v >= 0.0):
                 raise SafetyError(f"{name}={v}, expected None or a finite value >= 0")
-        if int(self.max_nan_run) != self.max_nan_run or self.max_nan_run < 0:
-            raise SafetyError(f"max_nan_run={self.max_nan_run}, expected an integer >= 0")
+        check_count("max_nan_run", self.max_nan_run)
 
 
-class SsmSafeguard(FilteredSafeguard):
+@register_safeguard
+class SsmSafeguard(Safeguard[SsmConfig]):
     """ISO/TS 15066 speed and separation monitoring; see the module docstring.
 
     Attributes after each update: ``protective_stops`` (entries into s = 0 because of the
@@ -320,13 +185,11 @@ class SsmSafeguard(FilteredSafeguard):
 
     name = "ssm"
     config_class = SsmConfig
+    filter: ForegroundFilter
 
-    def __init__(self, config: SafeguardConfig, context: SafeguardContext) -> None:
+    def __init__(self, config: SsmConfig, context: SafeguardContext) -> None:
         super().__init__(config, context)
-        assert isinstance(config, SsmConfig)
-        self.cfg: SsmConfig = config
-        self._filter = scanner_filter(context, config)
-        names = self._filter.sensor_names
+        names = self.filter.sensor_names
         stop = context.stopping
         for attr in ("max_path_acceleration", "max_path_jerk"):
             v = getattr(stop, attr)
@@ -334,8 +197,7 @@ class SsmSafeguard(FilteredSafeguard):
                 raise SafetyError(f"stopping.{attr}={v}, expected a finite value > 0")
         if not (math.isfinite(stop.max_tool_speed) and stop.max_tool_speed >= 0.0):
             raise SafetyError(f"stopping.max_tool_speed={stop.max_tool_speed}, expected >= 0")
-        by_name = {s.name: s for s in context.sensors}
-        self.sensor_height_m = min(float(by_name[n].position_in_world[2]) for n in names)
+        self.sensor_height_m = min(float(context.sensor(n).position_in_world[2]) for n in names)
         if config.c_m is None:
             if self.sensor_height_m > 1.0:
                 raise SafetyError(
@@ -356,6 +218,10 @@ class SsmSafeguard(FilteredSafeguard):
         self.protective_stops = 0
         self.fault_stops = 0
 
+    def make_filter(self) -> ForegroundFilter:
+        """The scanners' foreground filter (see :func:`safety.perception.scanner_filter`)."""
+        return scanner_filter(self.context.sensors, self.context.background, self.config)
+
     def settings(self) -> dict[str, object]:
         """Config plus the derived C and the robot speed bound V for ``summary.json``."""
         out = super().settings()
@@ -363,22 +229,24 @@ class SsmSafeguard(FilteredSafeguard):
             "c_m": self.c_m,
             "sensor_height_m": self.sensor_height_m,
             "robot_speed_bound_mps": self.robot_speed_bound,
-            "sensors": list(self._filter.sensor_names),
+            "sensors": list(self.filter.sensor_names),
         }
         return out
 
-    def required_separation(self, s: float, v_h: float | None = None) -> float:
-        """S_p [m] at override ``s`` with the current V and ``v_h`` (default: the last used)."""
-        return separation_at_override(
-            s,
+    def parameters(self, v_h: float | None = None) -> SsmParameters:
+        """The S_p terms with the current V and ``v_h`` (default: the last used)."""
+        return SsmParameters(
             v_h=self.last_v_h if v_h is None else v_h,
             robot_speed_bound=self.robot_speed_bound,
-            t_r=self.cfg.t_r_s,
+            t_r=self.config.t_r_s,
             c=self.c_m,
-            z_d=self.cfg.z_d_m,
-            z_r=self.cfg.z_r_m,
-            stopping=self.context.stopping,
+            z_d=self.config.z_d_m,
+            z_r=self.config.z_r_m,
         )
+
+    def required_separation(self, s: float, v_h: float | None = None) -> float:
+        """S_p [m] at override ``s`` with the current V and ``v_h`` (default: the last used)."""
+        return separation_at_override(s, self.parameters(v_h), self.context.stopping)
 
     def _stop(
         self,
@@ -394,7 +262,7 @@ class SsmSafeguard(FilteredSafeguard):
             else:
                 self.protective_stops += 1
         self._stopped = True
-        return Decision(0.0, reason, distance_m=distance_m, margin_m=margin_m)
+        return Decision(0.0, reason, {"distance_m": distance_m, "margin_m": margin_m})
 
     def decide(
         self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView
@@ -403,58 +271,43 @@ class SsmSafeguard(FilteredSafeguard):
         if seen.faults:
             self._speed.reset()
             return self._stop(seen.faults[0].reason, fault=True)
-        segments = np.asarray(robot.link_segments_in_world, dtype=float)
-        radii = np.asarray(robot.link_radii, dtype=float)
-        speeds = np.asarray(robot.link_speeds, dtype=float)
-        ps = float(robot.path_speed)
-        if (
-            segments.ndim != 3
-            or segments.shape[1:] != (2, 3)
-            or radii.shape != (segments.shape[0],)
-            or speeds.shape != (segments.shape[0],)
-            or segments.shape[0] == 0
-            or not np.all(np.isfinite(segments))
-            or not np.all(np.isfinite(radii))
-            or not np.all(np.isfinite(speeds))
-            or not math.isfinite(ps)
-        ):
-            return self._stop("invalid_robot_state", fault=True)
+        geometry = robot_geometry(robot)
+        if geometry is None:
+            return self._stop(fault_reason("invalid_robot_state"), fault=True)
+        segments, radii, speeds, ps = (
+            geometry.segments_in_world,
+            geometry.radii,
+            geometry.speeds,
+            geometry.path_speed,
+        )
         if ps >= _MIN_PATH_SPEED_FOR_RATIO:
             ratio = max(float(speeds.max()), float(robot.tool_speed)) / ps
             if math.isfinite(ratio):
                 self.robot_speed_bound = max(self.robot_speed_bound, ratio)
         points = seen.points_in_world
-        if self.cfg.self_filter_margin_m is not None and points.shape[0]:
+        if self.config.self_filter_margin_m is not None and points.shape[0]:
             points = points[
-                ~points_near_capsules(points, segments, radii, self.cfg.self_filter_margin_m)
+                ~points_near_capsules(points, segments, radii, self.config.self_filter_margin_m)
             ]
         if points.shape[0] == 0:
             self._speed.reset()
             self._stopped = False
-            return Decision(1.0, "clear")
+            return Decision(1.0, "clear", {"distance_m": None, "margin_m": None})
         dist = horizontal_distances_to_segments(points, segments, radii)
         k = int(np.argmin(dist))
         separation = float(dist.flat[k])
         nearest = points[k // dist.shape[1]]
-        if self.cfg.human_speed == "measured":
+        if self.config.human_speed == "measured":
             self.last_v_h = self._speed.update(seen.newest_reading_t, nearest)
         else:
-            self.last_v_h = self.cfg.v_h_mps
-        s = max_override_for_separation(
-            separation,
-            v_h=self.last_v_h,
-            robot_speed_bound=self.robot_speed_bound,
-            t_r=self.cfg.t_r_s,
-            c=self.c_m,
-            z_d=self.cfg.z_d_m,
-            z_r=self.cfg.z_r_m,
-            stopping=self.context.stopping,
-        )
-        margin = separation - self.required_separation(s)
+            self.last_v_h = self.config.v_h_mps
+        params = self.parameters()
+        s = max_override_for_separation(separation, params, self.context.stopping)
+        margin = separation - separation_at_override(s, params, self.context.stopping)
         if s <= 0.0:
             return self._stop(
                 "protective_stop", fault=False, distance_m=separation, margin_m=margin
             )
         self._stopped = False
         reason = "separation_ok" if s >= 1.0 else "reduced_speed"
-        return Decision(s, reason, distance_m=separation, margin_m=margin)
+        return Decision(s, reason, {"distance_m": separation, "margin_m": margin})

@@ -11,18 +11,19 @@ move with the arm):
 * slow-down field, ``R_s = R_p + slow_margin_m``;
 * warning field, ``R_w = R_s + warning_margin_m``.
 
-The envelope radius is the robot's reach from the J1 axis (the cell reads it from the URDF). A
-field is occupied when a foreground point (see :mod:`safety.perception`) lies within its radius,
-measured horizontally from the J1 axis: the scanner sees legs, and the worker is treated as a
-vertical column.
+The envelope radius is the robot's reach from the J1 axis, from the cell
+(``SafeguardContext.envelope_radius_m``, read from the URDF) unless set. A field is occupied
+when a foreground point (see :mod:`safety.perception`) lies within its radius, measured
+horizontally from the J1 axis: the scanner sees legs, and the worker is treated as a vertical
+column.
 
 State machine (one step per safety cycle):
 
 * ``running``: warning field occupied -> s = 1 (recorded); slow field -> s = slow override
   (a tool speed such as ISO 10218's 0.25 m/s turned into an override with
   ``StoppingBehaviour.max_tool_speed``, or a fixed fraction); leaving the slow field restores s = 1
-  at once (automatic speed switching). Protective field occupied, or any sensor fault -> go to
-  ``stopped`` (a protective stop, counted; faults are counted apart).
+  at once (automatic speed switching). Protective field occupied, or any sensor fault (reason
+  ``fault:<kind>``) -> go to ``stopped`` (a protective stop, counted; faults are counted apart).
 * ``stopped``: s = 0. The robot restarts only after every field up to ``restart_clear_of``
   has been clear, with valid readings, for ``restart_delay_s`` without interruption; any
   occupancy of those fields or any fault restarts the clock. Default ``"protective"``: as with
@@ -35,74 +36,20 @@ State machine (one step per safety cycle):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
-from safety.base import (
-    Decision,
-    PlannedPathView,
-    RobotState,
-    SafeguardConfig,
-    SafeguardContext,
-)
+from safety.base import Safeguard, SafeguardConfig, SafeguardContext
+from safety.decision import Decision
 from safety.errors import SafetyError
-from safety.perception import (
-    FilteredSafeguard,
-    Perception,
-    horizontal_distances_to_axis,
-    scanner_filter,
-)
-
-ISO13855_K_MPS = 1.6
-"""ISO 13855 approach speed K for a horizontal approach with S > 500 mm [m/s] (1600 mm/s)."""
+from safety.geometry import horizontal_distances_to_axis
+from safety.perception import ForegroundFilter, Perception, scanner_filter
+from safety.registry import register_safeguard
+from safety.robot import PlannedPathView, RobotState
+from safety.standards import ISO13855_K_MPS, iso13855_protective_distance
+from safety.validation import check_count, check_nonneg
 
 FIELDS = ("protective", "slow", "warning")
 SLOW_MODES = ("tool_speed", "fraction")
-
-
-def _check_nonneg(name: str, value: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v >= 0.0):
-        raise SafetyError(f"{name}={value}, expected a finite value >= 0")
-    return v
-
-
-def iso13855_intrusion_distance(scan_height_m: float) -> float:
-    """ISO 13855 intrusion distance C [m] for a horizontal scan plane at height H [m].
-
-    C = 1.2 m - 0.4 H, and never below 0.85 m. H must be in [0, 1] m (the standard's range for
-    horizontally mounted devices).
-    """
-    h = _check_nonneg("scan_height_m", scan_height_m)
-    if h > 1.0:
-        raise SafetyError(
-            f"scan_height_m={scan_height_m}, expected <= 1.0 m (ISO 13855 horizontal approach)"
-        )
-    return max(0.85, 1.2 - 0.4 * h)
-
-
-def iso13855_protective_distance(
-    *,
-    response_time_s: float,
-    stopping_time_s: float,
-    scan_height_m: float,
-    k: float = ISO13855_K_MPS,
-) -> tuple[float, float]:
-    """ISO 13855 minimum distance for a horizontally mounted protective device.
-
-    Args:
-        response_time_s: response time of the protective device (scanner) [s].
-        stopping_time_s: the machine's stopping time, control response included [s].
-        scan_height_m: scan plane height H above the floor [m], in [0, 1].
-        k: approach speed K [m/s] (1.6 m/s = 1600 mm/s).
-
-    Returns:
-        ``(S, C)`` [m]: S = K (response + stopping time) + C, C = max(0.85, 1.2 - 0.4 H).
-    """
-    t1 = _check_nonneg("response_time_s", response_time_s)
-    t2 = _check_nonneg("stopping_time_s", stopping_time_s)
-    kk = _check_nonneg("k", k)
-    c = iso13855_intrusion_distance(scan_height_m)
-    return kk * (t1 + t2) + c, c
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -110,9 +57,10 @@ class ZonesConfig(SafeguardConfig):
     """Settings of the zone-based safeguard (SI units).
 
     Attributes:
-        envelope_radius_m: the robot's reach from the J1 axis [m] (required; from the URDF).
+        envelope_radius_m: the robot's reach from the J1 axis [m]; None = the cell's
+            (``SafeguardContext.envelope_radius_m``, from the URDF).
         scanners: names of the scanners used; empty = every sensor of kind ``"scanner"``.
-        axis_xy_m: the J1 axis position in the world xy plane [m] (the world origin by default).
+        axis_xy_m: the J1 axis position in the world xy plane [m]; None = the cell's.
         response_time_s: scanner response time [s] (typical safety scanners: 60-100 ms).
         cycle_time_s: safety-cycle period added to the robot's stopping time [s].
         slow_mode: ``"tool_speed"`` (override = slow_tool_speed_mps / max tool speed) or
@@ -127,9 +75,9 @@ class ZonesConfig(SafeguardConfig):
         max_nan_run: longest run of NaN rays tolerated per reading (0: any NaN is a fault).
     """
 
-    envelope_radius_m: float
+    envelope_radius_m: float | None = None
     scanners: tuple[str, ...] = ()
-    axis_xy_m: tuple[float, float] = (0.0, 0.0)
+    axis_xy_m: tuple[float, float] | None = None
     response_time_s: float = 0.08
     cycle_time_s: float = 0.01
     slow_mode: str = "tool_speed"
@@ -147,12 +95,16 @@ class ZonesConfig(SafeguardConfig):
         object.__setattr__(self, "scanners", tuple(self.scanners))
         if not all(isinstance(n, str) for n in self.scanners):
             raise SafetyError(f"scanners={self.scanners!r}, expected sensor names (strings)")
-        axis = tuple(float(x) for x in self.axis_xy_m)
-        if len(axis) != 2 or not all(math.isfinite(x) for x in axis):
-            raise SafetyError(f"axis_xy_m={self.axis_xy_m!r}, expected two finite numbers [m]")
-        object.__setattr__(self, "axis_xy_m", axis)
-        if not (math.isfinite(self.envelope_radius_m) and self.envelope_radius_m > 0.0):
-            raise SafetyError(f"envelope_radius_m={self.envelope_radius_m}, expected > 0 m")
+        if self.axis_xy_m is not None:
+            axis = tuple(float(x) for x in self.axis_xy_m)
+            if len(axis) != 2 or not all(math.isfinite(x) for x in axis):
+                raise SafetyError(
+                    f"axis_xy_m={self.axis_xy_m!r}, expected None or two finite numbers [m]"
+                )
+            object.__setattr__(self, "axis_xy_m", axis)
+        r = self.envelope_radius_m
+        if r is not None and not (math.isfinite(r) and r > 0.0):
+            raise SafetyError(f"envelope_radius_m={r}, expected None or a finite value > 0 m")
         for name in (
             "response_time_s",
             "cycle_time_s",
@@ -161,7 +113,7 @@ class ZonesConfig(SafeguardConfig):
             "warning_margin_m",
             "background_margin_m",
         ):
-            _check_nonneg(name, getattr(self, name))
+            check_nonneg(name, getattr(self, name))
         if self.slow_mode not in SLOW_MODES:
             raise SafetyError(f"slow_mode={self.slow_mode!r}, expected one of {SLOW_MODES}")
         if not (math.isfinite(self.slow_tool_speed_mps) and self.slow_tool_speed_mps > 0.0):
@@ -172,11 +124,11 @@ class ZonesConfig(SafeguardConfig):
             raise SafetyError(
                 f"restart_clear_of={self.restart_clear_of!r}, expected one of {FIELDS}"
             )
-        if int(self.max_nan_run) != self.max_nan_run or self.max_nan_run < 0:
-            raise SafetyError(f"max_nan_run={self.max_nan_run}, expected an integer >= 0")
+        check_count("max_nan_run", self.max_nan_run)
 
 
-class ZonesSafeguard(FilteredSafeguard):
+@register_safeguard
+class ZonesSafeguard(Safeguard[ZonesConfig]):
     """Static warning / slow / protective fields around the J1 axis, sized with ISO 13855.
 
     See the module docstring for the field sizes and the restart state machine. Counters:
@@ -186,17 +138,22 @@ class ZonesSafeguard(FilteredSafeguard):
 
     name = "zones"
     config_class = ZonesConfig
+    filter: ForegroundFilter
 
-    def __init__(self, config: SafeguardConfig, context: SafeguardContext) -> None:
+    def __init__(self, config: ZonesConfig, context: SafeguardContext) -> None:
         super().__init__(config, context)
-        assert isinstance(config, ZonesConfig)
-        self.cfg: ZonesConfig = config
-        self._filter = scanner_filter(context, config)
-        names = self._filter.sensor_names
-        by_name = {s.name: s for s in context.sensors}
-        self.scan_height_m = min(float(by_name[n].position_in_world[2]) for n in names)
+        envelope = config.envelope_radius_m or context.envelope_radius_m
+        if envelope is None:
+            raise SafetyError(
+                "zones: envelope_radius_m is not set and the cell gives none; expected the "
+                "robot's reach from its base axis [m]"
+            )
+        self.envelope_radius_m = float(envelope)
+        self.axis_xy_m = config.axis_xy_m if config.axis_xy_m is not None else context.axis_xy_m
+        names = self.filter.sensor_names
+        self.scan_height_m = min(float(context.sensor(n).position_in_world[2]) for n in names)
         stop = context.stopping
-        self.robot_stopping_time_s = _check_nonneg(
+        self.robot_stopping_time_s = check_nonneg(
             "stopping.stop_time_full_speed", stop.stop_time_full_speed
         )
         self.stopping_time_s = self.robot_stopping_time_s + config.cycle_time_s
@@ -206,7 +163,7 @@ class ZonesSafeguard(FilteredSafeguard):
             scan_height_m=self.scan_height_m,
         )
         self.radii_m = {
-            "protective": config.envelope_radius_m + self.protective_distance_m,
+            "protective": self.envelope_radius_m + self.protective_distance_m,
         }
         self.radii_m["slow"] = self.radii_m["protective"] + config.slow_margin_m
         self.radii_m["warning"] = self.radii_m["slow"] + config.warning_margin_m
@@ -226,33 +183,38 @@ class ZonesSafeguard(FilteredSafeguard):
         self.protective_stops = 0
         self.fault_stops = 0
 
+    def make_filter(self) -> ForegroundFilter:
+        """The scanners' foreground filter (see :func:`safety.perception.scanner_filter`)."""
+        return scanner_filter(self.context.sensors, self.context.background, self.config)
+
     def fields(self) -> dict[str, object]:
         """Field radii and the ISO 13855 inputs, as plain JSON-able values (SI units)."""
         return {
-            "scanners": list(self._filter.sensor_names),
-            "axis_xy_m": list(self.cfg.axis_xy_m),
+            "scanners": list(self.filter.sensor_names),
+            "axis_xy_m": list(self.axis_xy_m),
             "K_mps": ISO13855_K_MPS,
-            "scanner_response_time_s": self.cfg.response_time_s,
+            "scanner_response_time_s": self.config.response_time_s,
             "robot_stopping_time_s": self.robot_stopping_time_s,
-            "cycle_time_s": self.cfg.cycle_time_s,
-            "T_s": self.cfg.response_time_s + self.stopping_time_s,
+            "cycle_time_s": self.config.cycle_time_s,
+            "T_s": self.config.response_time_s + self.stopping_time_s,
             "scan_height_m": self.scan_height_m,
             "C_m": self.intrusion_distance_m,
             "S_m": self.protective_distance_m,
-            "envelope_radius_m": self.cfg.envelope_radius_m,
+            "envelope_radius_m": self.envelope_radius_m,
             "protective_radius_m": self.radii_m["protective"],
             "slow_radius_m": self.radii_m["slow"],
             "warning_radius_m": self.radii_m["warning"],
             "slow_override": self.slow_override,
-            "restart_delay_s": self.cfg.restart_delay_s,
-            "restart_clear_of": self.cfg.restart_clear_of,
+            "restart_delay_s": self.config.restart_delay_s,
+            "restart_clear_of": self.config.restart_clear_of,
         }
 
     def settings(self) -> dict[str, object]:
-        """Config plus the derived field sizes (``fields``) for ``summary.json``."""
-        out = super().settings()
-        out["fields"] = self.fields()
-        return out
+        """Config (envelope and axis as used) plus the derived field sizes (``fields``)."""
+        config = asdict(self.config)
+        config["envelope_radius_m"] = self.envelope_radius_m
+        config["axis_xy_m"] = tuple(self.axis_xy_m)
+        return {"name": self.name, **config, "fields": self.fields()}
 
     def decide(
         self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView
@@ -263,8 +225,8 @@ class ZonesSafeguard(FilteredSafeguard):
                 self.fault_stops += 1
             self.state = "stopped"
             self._clear_since = None
-            return Decision(0.0, seen.faults[0].reason, zone=None)
-        rho = horizontal_distances_to_axis(seen.points_in_world, self.cfg.axis_xy_m)
+            return Decision(0.0, seen.faults[0].reason, {"zone": None})
+        rho = horizontal_distances_to_axis(seen.points_in_world, self.axis_xy_m)
         nearest = float(rho.min()) if rho.size else math.inf
         zone: str | None = None
         for f in FIELDS:
@@ -277,19 +239,19 @@ class ZonesSafeguard(FilteredSafeguard):
                 self.protective_stops += 1
             self.state = "stopped"
             self._clear_since = None
-            return Decision(0.0, "protective_field", zone=zone, distance_m=dist)
+            return Decision(0.0, "protective_field", {"zone": zone, "distance_m": dist})
         if self.state == "stopped":
             if nearest <= self._restart_radius:
                 self._clear_since = None
-                return Decision(0.0, "stopped_field_occupied", zone=zone, distance_m=dist)
+                return Decision(0.0, "stopped_field_occupied", {"zone": zone, "distance_m": dist})
             if self._clear_since is None:
                 self._clear_since = t
-            if t - self._clear_since < self.cfg.restart_delay_s - 1e-9:
-                return Decision(0.0, "restart_delay", zone=zone, distance_m=dist)
+            if t - self._clear_since < self.config.restart_delay_s - 1e-9:
+                return Decision(0.0, "restart_delay", {"zone": zone, "distance_m": dist})
             self.state = "running"
             self._clear_since = None
         if zone == "slow":
-            return Decision(self.slow_override, "slow_field", zone=zone, distance_m=dist)
+            return Decision(self.slow_override, "slow_field", {"zone": zone, "distance_m": dist})
         if zone == "warning":
-            return Decision(1.0, "warning_field", zone=zone, distance_m=dist)
-        return Decision(1.0, "clear", zone=None, distance_m=dist)
+            return Decision(1.0, "warning_field", {"zone": zone, "distance_m": dist})
+        return Decision(1.0, "clear", {"zone": None, "distance_m": dist})

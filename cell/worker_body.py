@@ -1,0 +1,123 @@
+"""The worker's body in a PyBullet world, moved kinematically from a motion model's state."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from cell.bullet import DynamicsInfo
+from cell.errors import CellError
+from cell.motion.base import WorkerMotion, as_xy, nonneg
+from cell.world import World
+
+_EPS = 1e-12
+
+HEADING_MODES = ("velocity", "fixed")
+
+
+class WorkerBody:
+    """The worker URDF in a world, moved kinematically.
+
+    The URDF's root link frame is the worker's feet on the floor, z up, facing +x. After loading
+    (free base), every link's mass is set to 0 with ``changeDynamics``: Bullet then treats the body
+    as kinematic — gravity and contacts never move it, and between two :meth:`set_state` calls it
+    coasts at the velocity last set (a first-order hold; Bullet integrates a zero-mass base's
+    velocity), so calling :meth:`set_state` every physics step gives the model's motion exactly.
+
+    Args:
+        world: the world to load into.
+        urdf_path: the worker URDF.
+        heading_mode: ``"velocity"`` — face along the velocity when moving faster than
+            ``min_heading_speed`` and keep the last heading otherwise; ``"fixed"`` — always
+            ``initial_heading``.
+        initial_heading: yaw about world z [rad] (0 = facing +x).
+        min_heading_speed: speed below which the heading is held [m/s].
+
+    Raises:
+        CellError: bad heading mode, missing or unloadable URDF.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        urdf_path: str | Path,
+        heading_mode: str = "velocity",
+        initial_heading: float = 0.0,
+        min_heading_speed: float = 0.05,
+    ) -> None:
+        if heading_mode not in HEADING_MODES:
+            raise CellError(f"heading_mode={heading_mode!r}: expected one of {HEADING_MODES}")
+        if not math.isfinite(initial_heading):
+            raise CellError(f"initial_heading={initial_heading!r}: expected a finite angle [rad]")
+        nonneg(min_heading_speed, "min_heading_speed")
+        self.world = world
+        self.heading_mode = heading_mode
+        self.min_heading_speed = float(min_heading_speed)
+        self.heading = float(initial_heading)
+        c = world.client
+        self.body_id = world.load_urdf(urdf_path, fixed_base=False)
+        for link in range(-1, c.getNumJoints(self.body_id)):
+            c.changeDynamics(self.body_id, link, mass=0.0)
+        # PyBullet's base pose is the base's inertial frame, not the URDF link frame.
+        info = c.getDynamicsInfo(self.body_id, -1)
+        self._pos_base_inertial = tuple(
+            float(v) for v in info[DynamicsInfo.LOCAL_INERTIAL_POSITION]
+        )
+        self._quat_base_inertial = tuple(
+            float(v) for v in info[DynamicsInfo.LOCAL_INERTIAL_ORIENTATION]
+        )
+        self._position_xy = np.zeros(2)
+        self._velocity_xy = np.zeros(2)
+        self.set_state(np.zeros(2), np.zeros(2))
+
+    def set_state(self, position_xy: np.ndarray, velocity_xy: np.ndarray) -> None:
+        """Put the feet at ``position_xy`` [m], shape (2,), moving at ``velocity_xy`` [m/s]."""
+        p = as_xy(position_xy, "position_xy")
+        v = as_xy(velocity_xy, "velocity_xy")
+        if self.heading_mode == "velocity" and float(np.hypot(v[0], v[1])) > max(
+            self.min_heading_speed, _EPS
+        ):
+            self.heading = math.atan2(float(v[1]), float(v[0]))
+        c = self.world.client
+        quat_world_base = c.getQuaternionFromEuler((0.0, 0.0, self.heading))
+        pos_com, quat_com = c.multiplyTransforms(
+            (float(p[0]), float(p[1]), 0.0),
+            quat_world_base,
+            self._pos_base_inertial,
+            self._quat_base_inertial,
+        )
+        c.resetBasePositionAndOrientation(self.body_id, pos_com, quat_com)
+        c.resetBaseVelocity(self.body_id, (float(v[0]), float(v[1]), 0.0), (0.0, 0.0, 0.0))
+        self._position_xy = p.copy()
+        self._velocity_xy = v.copy()
+
+    def follow(self, motion: WorkerMotion, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Set the body to ``motion.state(t)`` and return that state."""
+        p, v = motion.state(t)
+        self.set_state(p, v)
+        return p, v
+
+    def pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The feet frame as Bullet has it now: position [m], shape (3,), quat_xyzw, shape (4,)."""
+        c = self.world.client
+        pos_com, quat_com = c.getBasePositionAndOrientation(self.body_id)
+        inv_pos, inv_quat = c.invertTransform(self._pos_base_inertial, self._quat_base_inertial)
+        pos, quat = c.multiplyTransforms(pos_com, quat_com, inv_pos, inv_quat)
+        return np.array(pos, dtype=float), np.array(quat, dtype=float)
+
+    def velocity(self) -> np.ndarray:
+        """Linear velocity of the body as Bullet has it now [m/s], shape (3,)."""
+        lin, _ = self.world.client.getBaseVelocity(self.body_id)
+        return np.array(lin, dtype=float)
+
+    @property
+    def position_xy(self) -> np.ndarray:
+        """The floor position last set [m], shape (2,)."""
+        return self._position_xy.copy()
+
+    @property
+    def velocity_xy(self) -> np.ndarray:
+        """The velocity last set [m/s], shape (2,)."""
+        return self._velocity_xy.copy()

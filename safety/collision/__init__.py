@@ -1,0 +1,40 @@
+"""The collision model (paper eqs 9-11) and the live horizon check.
+
+* :mod:`~safety.collision.shapes`: planar areas and closed-form overlap queries (numpy);
+* :mod:`~safety.collision.fcl_pair`: the same queries through python-fcl (cross-check);
+* :mod:`~safety.collision.assess`: the paper's first overlap, time to impact, S_c, distance;
+* :mod:`~safety.collision.horizon`: the live predictive safeguard's tool and link check.
+
+python-fcl is used in this package only.
+"""
+
+from safety.collision.assess import BACKENDS, CollisionAssessment, assess_collision
+from safety.collision.fcl_pair import EXTRUSION_HEIGHT, FclPair
+from safety.collision.horizon import OVERLAP_TOLERANCE_M, HorizonCheck, HorizonHit
+from safety.collision.shapes import (
+    SHAPE_KINDS,
+    Shape,
+    intersection_areas,
+    max_overlap_ratio,
+    overlap_mask,
+    overlap_ratios,
+    separation_distances,
+)
+
+__all__ = [
+    "BACKENDS",
+    "EXTRUSION_HEIGHT",
+    "OVERLAP_TOLERANCE_M",
+    "SHAPE_KINDS",
+    "CollisionAssessment",
+    "FclPair",
+    "HorizonCheck",
+    "HorizonHit",
+    "Shape",
+    "assess_collision",
+    "intersection_areas",
+    "max_overlap_ratio",
+    "overlap_mask",
+    "overlap_ratios",
+    "separation_distances",
+]

@@ -1,0 +1,114 @@
+"""What a range sensor is and what it reports: the contract between the cell and the safeguards.
+
+A range sensor gives ranges only [m]: ``inf`` when no echo comes back within its maximum range,
+``nan`` when the reading is missing (dropout, fault). A sensor either reports one range per ray
+(a scanner's beams) or, with ``nearest_echo``, ONE range per update: the nearest echo anywhere in
+its beam, without a direction (an ultrasonic ranger hears the first echo). The cell's sensor
+kinds (``cell.sensor_kinds``) fill these structures; the safety code never imports the simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from safety.errors import SafetyError
+from safety.validation import readonly
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """Where a range sensor is and which rays it casts (all in the world frame).
+
+    Attributes:
+        name: unique sensor name.
+        kind: the sensor kind's name (``"scanner"``, ``"ultrasonic"``, ``"laser"``, ...;
+            safeguards select their sensors by it).
+        position_in_world: ray origin [m], shape (3,), read-only.
+        ray_directions_in_world: unit ray directions, shape (n_rays, 3), read-only.
+        min_range: shortest range reported [m]; closer echoes read as ``min_range``.
+        max_range: longest range [m]; beyond it the reading is ``inf`` (no echo).
+        rate_hz: update rate [Hz].
+        noise_std: Gaussian range noise, one standard deviation [m].
+        dropout: probability that a reported range is missing (NaN) in an update.
+        nearest_echo: the reading is one range, the nearest echo over all rays (shape (1,));
+            otherwise one range per ray (shape (n_rays,)).
+    """
+
+    name: str
+    kind: str
+    position_in_world: np.ndarray
+    ray_directions_in_world: np.ndarray
+    min_range: float
+    max_range: float
+    rate_hz: float
+    noise_std: float = 0.0
+    dropout: float = 0.0
+    nearest_echo: bool = False
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.kind, str) and self.kind):
+            raise SafetyError(f"sensor {self.name!r}: kind {self.kind!r}, expected a kind name")
+        p = np.array(self.position_in_world, dtype=float)
+        d = np.array(self.ray_directions_in_world, dtype=float)
+        if p.shape != (3,):
+            raise SafetyError(
+                f"sensor {self.name!r}: position_in_world has shape {p.shape}, expected (3,)"
+            )
+        if d.ndim != 2 or d.shape[1] != 3 or d.shape[0] < 1:
+            raise SafetyError(
+                f"sensor {self.name!r}: ray_directions_in_world has shape {d.shape}, "
+                "expected (n_rays, 3) with n_rays >= 1"
+            )
+        norms = np.linalg.norm(d, axis=1)
+        if not np.all(np.isfinite(norms)) or np.any(norms < 1e-9):
+            raise SafetyError(f"sensor {self.name!r}: ray directions must be finite and non-zero")
+        if not (0.0 <= self.min_range < self.max_range < math.inf):
+            raise SafetyError(
+                f"sensor {self.name!r}: ranges min={self.min_range}, max={self.max_range}; "
+                "expected 0 <= min_range < max_range < inf"
+            )
+        if not self.rate_hz > 0.0:
+            raise SafetyError(f"sensor {self.name!r}: rate_hz={self.rate_hz}, expected > 0")
+        if not self.noise_std >= 0.0:
+            raise SafetyError(f"sensor {self.name!r}: noise_std={self.noise_std}, expected >= 0")
+        if not 0.0 <= self.dropout < 1.0:
+            raise SafetyError(f"sensor {self.name!r}: dropout={self.dropout}, expected in [0, 1)")
+        unit = d / norms[:, None]
+        for a in (p, unit):
+            a.setflags(write=False)
+        object.__setattr__(self, "position_in_world", p)
+        object.__setattr__(self, "ray_directions_in_world", unit)
+        object.__setattr__(self, "nearest_echo", bool(self.nearest_echo))
+
+    @property
+    def n_rays(self) -> int:
+        """Number of rays."""
+        return int(self.ray_directions_in_world.shape[0])
+
+    @property
+    def n_ranges(self) -> int:
+        """Length of a reading: 1 for a nearest-echo sensor, else ``n_rays``."""
+        return 1 if self.nearest_echo else self.n_rays
+
+
+@dataclass(frozen=True)
+class SensorReading:
+    """One update of one range sensor.
+
+    Attributes:
+        sensor: the sensor's name.
+        t: time of the measurement [s].
+        ranges: range per reported ray [m], shape (n_ranges,) (a read-only view when an
+            array); ``inf`` = no echo within range, ``nan`` = no valid reading (dropout, fault).
+            Not validated here: a safeguard checks every reading it uses.
+    """
+
+    sensor: str
+    t: float
+    ranges: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ranges", readonly(self.ranges))
