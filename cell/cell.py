@@ -160,9 +160,9 @@ class Cell:
         """Indices of the waypoints where the tool is on a part frame."""
         self.timer_config = PathTimerConfig.for_limits(self.limits, dt=self.world.time_step)
         self.geometry = PathGeometry(self.path, self.kinematics)
-        self.max_tool_speed = self._max_tool_speed()
+        self.max_tool_speed, self.max_point_speed = self._max_speeds()
         self.stopping: StoppingBehaviour = PathTimer(self.timer_config).stopping_behaviour(
-            self.max_tool_speed
+            self.max_tool_speed, self.max_point_speed
         )
         self.link_radii = self.kinematics.link_radii
         self.envelope_radius = float(self.spec.reach + np.max(self.link_radii))
@@ -190,10 +190,18 @@ class Cell:
                 sims.append(RangeSensorSim(spec, self.world, r))
         return sims
 
-    def _max_tool_speed(self) -> float:
+    def _max_speeds(self) -> tuple[float, float]:
+        """Largest tool speed and largest speed of any robot point [m/s] on the nominal path
+        (τ̇ = 1; 4001 samples per cycle; a link's point-speed bound covers its whole capsule)."""
         taus = np.linspace(0.0, self.path.duration, 4001)
         q, dq, _ = self.path.sample_many(taus)
-        return float(max(self.tool_speed(qi, dqi) for qi, dqi in zip(q, dq, strict=True)))
+        tool = 0.0
+        point = 0.0
+        for qi, dqi in zip(q, dq, strict=True):
+            ks = self.kinematics.evaluate(qi, dqi)
+            tool = max(tool, ks.tool_speed)
+            point = max(point, float(ks.link_speeds.max()), ks.tool_speed)
+        return tool, point
 
     # ------------------------------------------------------------------ before the episode
 
@@ -207,14 +215,18 @@ class Cell:
         self.world.client.performCollisionDetection()
         return ref
 
-    def safeguard_context(self, background: Mapping[str, np.ndarray]) -> SafeguardContext:
-        """What a safeguard is told about this cell (sensors, stopping, background, envelope)."""
+    def safeguard_context(
+        self, background: Mapping[str, np.ndarray], cycle_time_s: float | None = None
+    ) -> SafeguardContext:
+        """What a safeguard is told about this cell (sensors, stopping, background, envelope)
+        and the period [s] at which it will be updated."""
         return SafeguardContext(
             sensors=self.sensor_specs,
             stopping=self.stopping,
             background=background,
             envelope_radius_m=self.envelope_radius,
             axis_xy_m=(0.0, 0.0),
+            cycle_time_s=cycle_time_s,
         )
 
     # ------------------------------------------------------------------ the control cycle

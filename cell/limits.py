@@ -52,6 +52,9 @@ class JointLimitSource(Protocol):
     @property
     def max_velocity(self) -> np.ndarray: ...
 
+    @property
+    def max_acceleration(self) -> np.ndarray | None: ...
+
 
 def _vector(name: str, value: object, n: int | None = None) -> np.ndarray:
     """``value`` as a read-only float vector; CellError on a bad shape."""
@@ -189,8 +192,13 @@ class MotionLimits:
     ) -> MotionLimits:
         """Limits from a robot spec read from the URDF (``joint_names``, ``lower``, ``upper``,
         ``max_velocity``), with acceleration and jerk from ``t_acc`` and ``t_jerk``
-        (see :meth:`from_velocity_limits`)."""
-        return cls.from_velocity_limits(
+        (see :meth:`from_velocity_limits`).
+
+        Raises:
+            CellError: a resulting acceleration exceeds the robot's own acceleration limit
+                (``spec.max_acceleration``, when the robot gives one).
+        """
+        limits = cls.from_velocity_limits(
             spec.max_velocity,
             lower=spec.lower,
             upper=spec.upper,
@@ -199,3 +207,14 @@ class MotionLimits:
             t_acc=t_acc,
             t_jerk=t_jerk,
         )
+        cap = spec.max_acceleration
+        if cap is not None:
+            over = limits.max_acceleration > np.asarray(cap) * (1.0 + 1e-12)
+            if np.any(over):
+                i = int(np.argmax(over))
+                raise CellError(
+                    f"joint {limits.names[i]!r}: program acceleration "
+                    f"{limits.max_acceleration[i]:.4g} exceeds the robot's limit {cap[i]:.4g}; "
+                    "expected a longer t_acc or a lower velocity_scale"
+                )
+        return limits

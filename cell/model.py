@@ -119,6 +119,8 @@ class RobotSpec:
         parent_joint: for each non-root link, the joint whose child it is.
         masses: mass per link [kg].
         collision_shapes: collision primitives per link (links without collision map to ``()``).
+        max_acceleration: joint acceleration limits [rad/s² or m/s²], shape (n,), from the
+            sidecar ``<urdf stem>.joint_limits.toml`` (a URDF has no field for them), or None.
     """
 
     urdf_path: Path
@@ -137,6 +139,7 @@ class RobotSpec:
     parent_joint: Mapping[str, str] = field(default_factory=dict)
     masses: Mapping[str, float] = field(default_factory=dict)
     collision_shapes: Mapping[str, tuple[CollisionShape, ...]] = field(default_factory=dict)
+    max_acceleration: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -200,6 +203,14 @@ class RobotSpec:
             )
         if self.base_link not in self.link_names:
             raise CellError(f"{where}: base link {self.base_link!r} is not a link")
+        if self.max_acceleration is not None:
+            acc = np.array(self.max_acceleration, dtype=float).reshape(-1)
+            if acc.shape != (n,) or not np.all(np.isfinite(acc)) or np.any(acc <= 0.0):
+                raise CellError(
+                    f"{where}: max_acceleration {acc.tolist()}, expected {n} finite values > 0"
+                )
+            acc.setflags(write=False)
+            object.__setattr__(self, "max_acceleration", acc)
         object.__setattr__(self, "parent_joint", MappingProxyType(dict(self.parent_joint)))
         object.__setattr__(self, "masses", MappingProxyType(dict(self.masses)))
         object.__setattr__(self, "collision_shapes", MappingProxyType(dict(self.collision_shapes)))

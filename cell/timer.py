@@ -165,41 +165,23 @@ class PathTimer:
         self.t += self.config.dt
         return tau, tau_dot, tau_ddot
 
-    def stop_time_from(self, path_speed: float) -> float:
-        """Time [s] Ruckig takes to bring τ̇ from ``path_speed`` (τ̈ = 0) to 0, planned offline."""
-        v = float(path_speed)
-        if not (math.isfinite(v) and v >= 0.0):
-            raise CellError(f"path_speed={path_speed}, expected a finite value >= 0")
-        if v == 0.0:
-            return 0.0
-        inp = ruckig.InputParameter(1)
-        inp.control_interface = ruckig.ControlInterface.Velocity
-        inp.current_position = [0.0]
-        inp.current_velocity = [v]
-        inp.current_acceleration = [0.0]
-        inp.target_velocity = [0.0]
-        inp.target_acceleration = [0.0]
-        inp.max_velocity = [max(1.0, v)]
-        inp.max_acceleration = [self.config.max_path_acceleration]
-        inp.max_jerk = [self.config.max_path_jerk]
-        traj = ruckig.Trajectory(1)
-        result = ruckig.Ruckig(1).calculate(inp, traj)
-        if result != ruckig.Result.Working:
-            raise CellError(f"path timer: Ruckig could not plan a stop from {v}: {result}")
-        return float(traj.duration)
-
-    def stopping_behaviour(self, max_tool_speed: float) -> StoppingBehaviour:
-        """The robot's stopping behaviour for the safety code.
+    def stopping_behaviour(
+        self, max_tool_speed: float, max_point_speed: float = 0.0
+    ) -> StoppingBehaviour:
+        """The robot's stopping behaviour for the safety code (the timer's bounds).
 
         Args:
             max_tool_speed: largest tool speed on the nominal path [m/s] (needs kinematics, so
                 the caller gives it), finite and >= 0.
+            max_point_speed: largest speed of any robot point on the nominal path [m/s]
+                (0: the tool's).
         """
-        if not (math.isfinite(max_tool_speed) and max_tool_speed >= 0.0):
-            raise CellError(f"max_tool_speed={max_tool_speed} m/s, expected a finite value >= 0")
+        for name, v in (("max_tool_speed", max_tool_speed), ("max_point_speed", max_point_speed)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise CellError(f"{name}={v} m/s, expected a finite value >= 0")
         return StoppingBehaviour(
-            stop_time_full_speed=self.stop_time_from(1.0),
             max_path_acceleration=self.config.max_path_acceleration,
             max_path_jerk=self.config.max_path_jerk,
             max_tool_speed=float(max_tool_speed),
+            max_point_speed=float(max_point_speed),
         )

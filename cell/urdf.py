@@ -148,7 +148,36 @@ def read_robot_spec(path: str | Path, tool_frame: str = "tool") -> RobotSpec:
         parent_joint=parent_joint,
         masses=masses,
         collision_shapes=shapes,
+        max_acceleration=_read_acceleration_limits(p, actuated),
     )
+
+
+def _read_acceleration_limits(urdf: Path, joints: list[str]) -> np.ndarray | None:
+    """Acceleration limits from ``<stem>.joint_limits.toml`` beside the URDF, or None if absent.
+
+    Raises:
+        CellError: the file does not parse, lacks a joint, or has a bad value.
+    """
+    import tomllib
+
+    path = urdf.with_name(f"{urdf.stem}.joint_limits.toml")
+    if not path.is_file():
+        return None
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise CellError(f"joint limits {str(path)!r} are not valid TOML: {exc}") from None
+    out = []
+    for jn in joints:
+        entry = data.get(jn)
+        value = entry.get("max_acceleration") if isinstance(entry, dict) else None
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+            raise CellError(
+                f"joint limits {str(path)!r}: [{jn}] max_acceleration = {value!r}, expected a "
+                "number > 0"
+            )
+        out.append(float(value))
+    return np.array(out)
 
 
 def read_frames(urdf_path: str | Path) -> dict[str, np.ndarray]:

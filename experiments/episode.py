@@ -116,11 +116,11 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
     config = CellConfig(time_step_s=1.0 / sc.physics_hz, gui=cfg.gui, oracle=cfg.oracle)
     with Cell(config, worker=motion, rng=np.random.default_rng(sensor_seq)) as cell:
         background = cell.record_background()
-        context = cell.safeguard_context(background)
-        safeguard = make_safeguard(cfg.safeguard, context, **cfg.safeguard_settings)
         dt = cell.world.time_step
         n_steps = round(cfg.duration_s / dt)
         safety_every = max(1, round(sc.physics_hz / sc.safety_hz))
+        context = cell.safeguard_context(background, cycle_time_s=safety_every * dt)
+        safeguard = make_safeguard(cfg.safeguard, context, **cfg.safeguard_settings)
         trace_every = max(1, round(sc.physics_hz / sc.trace_hz))
         recorder = Recorder(dt, monitor_only=cfg.monitor_only)
         trace = TraceWriter(cell.spec.joint_names, [s.name for s in cell.sensor_specs])
@@ -184,12 +184,7 @@ def _summary(
         "worker_model": "csv" if cfg.worker_csv else sc.worker.model,
         "worker_csv": str(cfg.worker_csv) if cfg.worker_csv else None,
         "safeguard_settings": settings,
-        "stopping": {
-            "stop_time_full_speed_s": round(stopping.stop_time_full_speed, 6),
-            "max_tool_speed_mps": round(stopping.max_tool_speed, 6),
-            "max_path_acceleration": stopping.max_path_acceleration,
-            "max_path_jerk": stopping.max_path_jerk,
-        },
+        "stopping": stopping.summary(),
         "rates_hz": {"physics": sc.physics_hz, "safety": sc.safety_hz, "trace": sc.trace_hz},
         "steps": n_steps,
         "cost_per_step_us": round(1e6 * step_time / n_steps, 3),

@@ -58,6 +58,7 @@ class SafeguardContext:
         envelope_radius_m: radius of the robot's hazard envelope around its base axis [m]
             (reach + largest link radius), or None when unknown.
         axis_xy_m: the base (J1) axis in the world floor plane [m].
+        cycle_time_s: the safety-cycle period [s] (how often ``update`` is called), or None.
     """
 
     sensors: Sequence[SensorSpec]
@@ -65,6 +66,7 @@ class SafeguardContext:
     background: Mapping[str, np.ndarray] = field(default_factory=dict)
     envelope_radius_m: float | None = None
     axis_xy_m: tuple[float, float] = (0.0, 0.0)
+    cycle_time_s: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensors", tuple(self.sensors))
@@ -76,6 +78,9 @@ class SafeguardContext:
         if len(axis) != 2 or not all(math.isfinite(v) for v in axis):
             raise SafetyError(f"axis_xy_m={self.axis_xy_m!r}, expected two finite numbers [m]")
         object.__setattr__(self, "axis_xy_m", axis)
+        c = self.cycle_time_s
+        if c is not None and not (math.isfinite(c) and c > 0.0):
+            raise SafetyError(f"cycle_time_s={c}, expected None or a finite value > 0 s")
 
     def sensor(self, name: str) -> SensorSpec:
         """The sensor called ``name`` (SafetyError listing the valid names otherwise)."""

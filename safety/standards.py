@@ -1,10 +1,20 @@
 """The standards' formulas, in one place: ISO 13855 minimum distances, ISO/TS 15066 SSM.
 
-* ISO 13855:2010, minimum distance of a horizontally mounted protective device (a scanner's
-  field) for a horizontal approach: ``S = K T + C`` with ``K = 1600 mm/s`` (for S > 500 mm),
-  ``T`` the overall stopping time (device response + machine stopping time) and the intrusion
-  distance ``C = 1200 mm − 0.4 H``, never below 850 mm, for a detection plane at height
-  ``H`` in [0, 1000] mm.
+* ISO 13855, minimum distance of a horizontally mounted protective device (a scanner's field)
+  for a horizontal approach (detection zone parallel to the direction of approach):
+  ``S = K T + C + Z`` with ``K = 1600 mm/s`` (for S > 500 mm), ``T`` the overall stopping time
+  (device response + machine stopping time), ``Z`` a supplemental distance (device tolerances,
+  0 unless the device's datasheet asks for one) and the intrusion distance ``C``, which depends
+  on the edition (``edition``, default ``"2024"``):
+
+  - ISO 13855:2010 (6.5, eq. 9): ``C = 1200 mm − 0.4 H``, never below 850 mm, for a detection
+    plane at height ``H`` in [0, 1000] mm;
+  - ISO 13855:2024 (clause 9, "detection zone parallel to the direction of approach"): a fixed
+    ``D_DS = 1200 mm``, with no credit for the plane's height (H in [0, 1000] mm; above 200 mm
+    the standard warns that a person may pass under the plane). We could not read the 2024 text
+    here: this is as stated in the project's issue #8 and in the summary of EN ISO 13855 by GT
+    Engineering (gt-engineering.it, "9 - Detection zone parallel to the direction of approach",
+    edited 2023-07-13: ``S = K T + D_DS + Z``, ``K = 1600 mm/s``, ``D_DS = 1200 mm``).
 * ISO/TS 15066:2016, clause 5.5.4, speed and separation monitoring: the protective separation
   distance ``S_p = S_h + S_r + S_s + C + Z_d + Z_r`` with ``S_h = v_h (T_r + T_s)`` and
   ``S_r = v_r T_r``.
@@ -18,7 +28,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from safety.errors import SafetyError
 from safety.stopping import StoppingBehaviour
@@ -27,19 +36,29 @@ from safety.validation import check_nonneg
 ISO13855_K_MPS = 1.6
 """ISO 13855 approach speed K for a horizontal approach with S > 500 mm [m/s] (1600 mm/s)."""
 
+ISO13855_EDITIONS = ("2010", "2024")
+"""Editions of ISO 13855 whose intrusion distance is implemented."""
 
-def iso13855_intrusion_distance(scan_height_m: float) -> float:
-    """ISO 13855:2010 intrusion distance C [m] for a horizontal scan plane at height H [m].
+ISO13855_2024_DDS_M = 1.2
+"""ISO 13855:2024's distance D_DS for a detection zone parallel to the approach [m]."""
 
-    C = 1.2 m - 0.4 H, and never below 0.85 m. H must be in [0, 1] m (the standard's range for
-    horizontally mounted devices).
+
+def iso13855_intrusion_distance(scan_height_m: float, edition: str = "2024") -> float:
+    """ISO 13855 intrusion distance C [m] for a horizontal scan plane at height H [m].
+
+    2010: ``C = 1.2 m - 0.4 H``, never below 0.85 m; 2024: ``D_DS = 1.2 m`` whatever H. H must be
+    in [0, 1] m (the standard's range for horizontally mounted devices).
     """
+    if edition not in ISO13855_EDITIONS:
+        raise SafetyError(f"ISO 13855 edition {edition!r}, expected one of {ISO13855_EDITIONS}")
     h = check_nonneg("scan_height_m", scan_height_m)
     if h > 1.0:
         raise SafetyError(
             f"scan_height_m={scan_height_m}, expected <= 1.0 m (ISO 13855 horizontal approach)"
         )
-    return max(0.85, 1.2 - 0.4 * h)
+    if edition == "2010":
+        return max(0.85, 1.2 - 0.4 * h)
+    return ISO13855_2024_DDS_M
 
 
 def iso13855_protective_distance(
@@ -47,6 +66,8 @@ def iso13855_protective_distance(
     response_time_s: float,
     stopping_time_s: float,
     scan_height_m: float,
+    edition: str = "2024",
+    supplemental_m: float = 0.0,
     k: float = ISO13855_K_MPS,
 ) -> tuple[float, float]:
     """ISO 13855 minimum distance for a horizontally mounted protective device.
@@ -55,16 +76,19 @@ def iso13855_protective_distance(
         response_time_s: response time of the protective device (scanner) [s].
         stopping_time_s: the machine's stopping time, control response included [s].
         scan_height_m: scan plane height H above the floor [m], in [0, 1].
+        edition: ``"2010"`` or ``"2024"`` (the intrusion distance, see the module docstring).
+        supplemental_m: supplemental distance Z [m] (device tolerances), >= 0.
         k: approach speed K [m/s] (1.6 m/s = 1600 mm/s).
 
     Returns:
-        ``(S, C)`` [m]: S = K (response + stopping time) + C, C = max(0.85, 1.2 - 0.4 H).
+        ``(S, C)`` [m]: ``S = K (response + stopping time) + C + Z``.
     """
     t1 = check_nonneg("response_time_s", response_time_s)
     t2 = check_nonneg("stopping_time_s", stopping_time_s)
     kk = check_nonneg("k", k)
-    c = iso13855_intrusion_distance(scan_height_m)
-    return kk * (t1 + t2) + c, c
+    z = check_nonneg("supplemental_m", supplemental_m)
+    c = iso13855_intrusion_distance(scan_height_m, edition)
+    return kk * (t1 + t2) + c + z, c
 
 
 def protective_separation_distance(
@@ -113,16 +137,19 @@ def protective_separation_distance(
 
 @dataclass(frozen=True)
 class SsmParameters:
-    """The terms of ISO/TS 15066's S_p that do not depend on the robot's speed.
+    """The terms of ISO/TS 15066's S_p that do not depend on the override.
 
     Attributes:
         v_h: human speed [m/s].
         robot_speed_bound: V, bound on the speed of any robot point per unit path speed [m/s]
-            (the robot runs at v_r = s V at override s).
+            (at path speed τ̇ every robot point moves at most τ̇ V).
         t_r: reaction time T_r [s].
         c: intrusion distance C [m].
         z_d: sensing position uncertainty Z_d [m].
         z_r: robot position uncertainty Z_r [m].
+        speed_floor: a path speed the robot may reach whatever the new override [-]: its
+            current τ̇ plus what a positive τ̈ adds before it is released
+            (``StoppingBehaviour.speed_bound_after``); 0 = at rest.
     """
 
     v_h: float
@@ -131,68 +158,50 @@ class SsmParameters:
     c: float
     z_d: float
     z_r: float
+    speed_floor: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("v_h", "robot_speed_bound", "t_r", "c", "z_d", "z_r"):
+        for name in ("v_h", "robot_speed_bound", "t_r", "c", "z_d", "z_r", "speed_floor"):
             check_nonneg(name, getattr(self, name))
 
 
-def separation_at_override(s: float, params: SsmParameters, stopping: StoppingBehaviour) -> float:
-    """S_p [m] when the robot runs at override ``s`` in [0, 1]: v_r = s V, T_s and S_s from
-    ``stopping`` (S_s = V times the stopping path distance)."""
+def separation_at_override(
+    s: np.ndarray | float, params: SsmParameters, stopping: StoppingBehaviour
+) -> np.ndarray:
+    """S_p [m] if the override is set to ``s`` now (vectorised over ``s``).
+
+    Until the stop, the path speed stays below ``b = max(s, speed_floor)``, so the robot moves
+    at most at ``v_r = b V`` during T_r, and the stop that may follow comes from a reachable
+    state with τ̇ <= b: T_s and S_s = V times the stopping path distance are the worst case
+    over those states (:meth:`StoppingBehaviour.worst_case_at`: from any state, not only from
+    steady speed; conservative).
+    """
     V = params.robot_speed_bound
-    return protective_separation_distance(
-        v_h=params.v_h,
-        v_r=s * V,
-        t_r=params.t_r,
-        t_s=stopping.stop_time(s),
-        s_s=V * stopping.stop_path_distance(s),
-        c=params.c,
-        z_d=params.z_d,
-        z_r=params.z_r,
+    b = np.maximum(np.asarray(s, dtype=float), params.speed_floor)
+    t_s, d_s = stopping.worst_case_at(b)
+    return (
+        params.v_h * (params.t_r + t_s)
+        + b * V * params.t_r
+        + V * d_s
+        + params.c
+        + params.z_d
+        + params.z_r
     )
 
 
 def max_override_for_separation(
     separation_m: float, params: SsmParameters, stopping: StoppingBehaviour
 ) -> float:
-    """The largest override s in [0, 1] with S_p(s) <= ``separation_m`` (0 when none exists).
+    """The largest override s on the grid of ``StoppingBehaviour.worst_case_table`` with
+    ``S_p(s) <= separation_m`` (0 when none exists; a NaN separation gives 0).
 
-    Closed form in the trapezoidal stopping regime (s >= a^2/j: S_p is quadratic in s), a
-    bracketing root finder (Brent) in the triangular one; the closed-form root is checked against
-    :func:`separation_at_override` and replaced by the root finder if they disagree.
+    ``S_p`` grows with ``s``, so the answer is found by a binary search on the tabulated
+    grid (0.0005 apart): it is at most one grid step below the exact root (conservative).
     """
     d = float(separation_m)
     if math.isnan(d):
         return 0.0
-
-    def sp(s: float) -> float:
-        return separation_at_override(s, params, stopping)
-
-    if sp(1.0) <= d:
-        return 1.0
-    if sp(0.0) > d:
-        return 0.0
-    a, j = stopping.max_path_acceleration, stopping.max_path_jerk
-    s_knee = a * a / j
-    V, v_h, t_r = params.robot_speed_bound, params.v_h, params.t_r
-    k0 = v_h * t_r + v_h * a / j + params.c + params.z_d + params.z_r
-    if s_knee < 1.0 and sp(s_knee) <= d:
-        # Trapezoidal regime: S_p = A s^2 + B s + k0 with T_s = s/a + a/j, S_s = V s T_s / 2.
-        qa = V / (2.0 * a)
-        qb = v_h / a + V * t_r + V * a / (2.0 * j)
-        rhs = d - k0
-        s = 2.0 * rhs / (qb + math.sqrt(qb * qb + 4.0 * qa * rhs)) if qb > 0.0 else 1.0
-        s = min(1.0, max(s_knee, s))
-        if abs(sp(s) - d) <= 1e-9 * max(1.0, d):
-            return s
-        lo, hi = s_knee, 1.0
-    else:
-        lo, hi = 0.0, min(1.0, s_knee)
-    root = float(brentq(lambda s: sp(s) - d, lo, hi, xtol=1e-12, rtol=4 * np.finfo(float).eps))
-    # Never exceed the feasible set because of the root finder's tolerance.
-    for _ in range(64):
-        if root <= lo or sp(root) <= d:
-            break
-        root = max(lo, root - 1e-12)
-    return root
+    grid = stopping.worst_case_table[0]
+    sp = separation_at_override(grid, params, stopping)
+    k = int(np.searchsorted(sp, d, side="right"))  # sp[:k] <= d
+    return 0.0 if k == 0 else float(grid[k - 1])

@@ -11,19 +11,29 @@
   (work-table top at 0.75 m: the fingers reach a part standing on it).
 
   Limits (values and where they come from):
-    The RH-6FH series spec sheet (Mitsubishi Electric MELFA F-series catalogue, "RH-6FH5520"
-    column) could not be retrieved from this workplace; the values below are those of that
-    column as recalled and must be checked against the sheet:
-      arm lengths      No.1 arm 325 mm, No.2 arm 225 mm (max reach 550 mm)
-      operating range  J1 +-170 deg, J2 +-150 deg, J3 200 mm stroke, J4 +-360 deg
-      maximum speed    J1 420 deg/s, J2 720 deg/s, J3 1100 mm/s, J4 2500 deg/s
-      payload          3 kg rated, 6 kg maximum; robot mass approx. 36 kg
-    In SI units here: J1 [-2.9671, 2.9671] rad, 7.3304 rad/s; J2 [-2.6180, 2.6180] rad,
-    12.5664 rad/s; J3 [0, 0.2] m, 1.1 m/s; J4 [-6.2832, 6.2832] rad, 43.6332 rad/s.
+    The URDF follows the paper's robot, the RH-6FHD5520 (arm lengths 325 / 225 mm), with the
+    joint ranges, speeds and (in scara_rh6fhd.joint_limits.toml) acceleration limits of its
+    successor, the RH-6FRH5520, as Mitsubishi Electric publishes them in its ROS 2 description:
+      repository Mitsubishi-Electric-Asia/melfa_ros2_driver
+      melfa_description/urdf/rh6frh5520/rh6frh5520_macro.xacro
+        (commit 2e3e50942fec6d60d6107710845f020044b5dd88): joint origins 0.325 and 0.225 m,
+        J1 [-2.9670597283903604, 2.9670597283903604] rad (+-170 deg), 6.981317007977318 rad/s
+        (400 deg/s); J2 [-2.5307274153917776, 2.5307274153917776] rad (+-145 deg),
+        11.693705988362007 rad/s (670 deg/s); J3 stroke 0.200 m ([0.133, 0.333] m in the
+        maker's frame), 2.4 m/s; J4 [-6.283185307179586, 6.283185307179586] rad (+-360 deg),
+        43.63323129985824 rad/s (2500 deg/s)
+      melfa_moveit_config/melfa_rh6frh5520_moveit_config/config/joint_limits.yaml
+        (commit 9afe01f300c177472e576da0da28360e4ef682bb): max_acceleration J1 125.64 rad/s^2,
+        J2 210.42 rad/s^2, J3 43.02 m/s^2, J4 785.34 rad/s^2
+    The earlier version of this file had recalled RH-6FH catalogue values (J2 +-150 deg, J1
+    420 deg/s, J2 720 deg/s, J3 1.1 m/s); four of nine disagreed with the maker's data above.
+    Here J3's range is expressed as [0, 0.2] m from the top of the stroke (this model's frame).
+    Payload 3 kg rated, 6 kg maximum; robot mass approx. 36 kg (catalogue, recalled).
     Effort limits are ESTIMATES: the catalogue gives no joint torques. They are
     3 x (rated motor power / maximum joint speed), with motor powers J1 400 W, J2 200 W,
-    J3 100 W, J4 100 W (also recalled, unverified) and a peak-to-rated torque ratio of 3
-    typical of AC servos: J1 160 N m, J2 48 N m, J3 270 N, J4 7 N m.
+    J3 100 W, J4 100 W (recalled, unverified) and a peak-to-rated torque ratio of 3
+    typical of AC servos, computed with the earlier speeds: J1 160 N m, J2 48 N m, J3 270 N,
+    J4 7 N m (the simulation moves the arm kinematically and never uses them).
 
   Masses: the catalogue gives only the total (approx. 36 kg, recalled). Split here as
   robot base 23.8 kg (J1/J2 drives, cabling), arm 1 6.0 kg (J2 motor at the elbow), arm 2 5.0 kg
@@ -115,7 +125,7 @@
     <child link="arm1"/>
     <origin xyz="0 0 0.32" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.9671" upper="2.9671" velocity="7.3304" effort="160"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" velocity="6.981317007977318" effort="160"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="arm1">
@@ -159,7 +169,7 @@
     <child link="arm2"/>
     <origin xyz="0.325 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.6180" upper="2.6180" velocity="12.5664" effort="48"/>
+    <limit lower="-2.5307274153917776" upper="2.5307274153917776" velocity="11.693705988362007" effort="48"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="arm2">
@@ -203,7 +213,7 @@
     <child link="quill"/>
     <origin xyz="0.225 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="0.0000" upper="0.2000" velocity="1.1000" effort="270"/>
+    <limit lower="0.0000" upper="0.2000" velocity="2.4" effort="270"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <!-- spline shaft (quill); frame on the J3 axis in the arm plane at q3 = 0 -->
@@ -230,7 +240,7 @@
     <child link="flange"/>
     <origin xyz="0 0 -0.06" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.2832" upper="6.2832" velocity="43.6332" effort="7"/>
+    <limit lower="-6.283185307179586" upper="6.283185307179586" velocity="43.63323129985824" effort="7"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="flange">

@@ -14,27 +14,35 @@ How the safeguard applies it each cycle:
   horizontal plane to the floor projection of **every** robot link capsule, minus its radius (the
   worker is a vertical column: a scanner sees legs, the arm moves at ~1 m). The upper body's reach
   beyond the legs is C, by default ISO 13855's ``max(0.85, 1.2 - 0.4 H)`` for the scan height H.
-* Robot speed. At override s the path runs at τ̇ = s, so every point of the robot moves at most
-  ``s * V``, where V is a bound on the speed of any robot point per unit path speed:
-  ``V = max(StoppingBehaviour.max_tool_speed, the largest link_speeds / path_speed seen so far)``
-  (the second term only when path_speed >= 0.05, where the ratio is well conditioned). Using the
-  path's *largest* tool speed rather than the current one is conservative: the robot may
-  accelerate along its path during T_r + T_s. Then ``v_r = s V``,
-  ``T_s = stopping.stop_time(s)`` and ``S_s = V * stopping.stop_path_distance(s)``.
-* Override. S_p(s) increases with s, so the override is the largest s in [0, 1] with
-  S_p(s) <= S: s = 1 when S_p(1) <= S, s = 0 when S < S_p(0) = v_h T_r + C + Z_d + Z_r, and
-  otherwise the root of S_p(s) = S (closed form -- a quadratic -- in the trapezoidal-deceleration
-  regime, a bracketing root finder in the triangular one). s varies continuously with S: no
-  on/off switching. ``Decision.info["margin_m"] = S - S_p(s)``. The robot's path timer slews τ̇
-  towards s with bounded deceleration; the transient is small because S changes at most at the
-  human's speed, and it is covered by the stopping behaviour being evaluated from the commanded
-  speed.
+* Robot speed. At path speed τ̇ every point of the robot moves at most ``τ̇ V``, where V bounds
+  the speed of ANY robot point per unit path speed -- every link capsule, not only the tool:
+  ``V = max(StoppingBehaviour.max_point_speed, the largest link_speeds / path_speed seen so
+  far)`` (the cell computes ``max_point_speed`` over the whole nominal path; the second term,
+  only when path_speed >= 0.05 where the ratio is well conditioned, guards against a cell that
+  under-reports it). If the override is set to s now, the path speed stays below
+  ``b = max(s, τ̇ + max(τ̈, 0)²/(2J))`` (the robot may still be accelerating: Ruckig never
+  overshoots its target, and a positive τ̈ adds at most τ̈²/(2J) before it is released). So
+  ``v_r = b V``, and T_s, S_s are the **worst case over every reachable state with τ̇ <= b**
+  (:meth:`~safety.stopping.StoppingBehaviour.worst_case`): a stop from any state, not from
+  steady speed -- conservative, and state-dependent through b.
+* Override. S_p(s) grows with s, so the override is the largest s with S_p(s) <= S, found on
+  the 0.0005 grid of the stopping table (:func:`~safety.standards.max_override_for_separation`,
+  at most one grid step below the exact root): s = 1 when S_p(1) <= S, s = 0 when even S_p(0)
+  (a stop from where the robot is now) exceeds S. s varies continuously with S: no on/off
+  switching. ``Decision.info["margin_m"] = S - S_p(s)``.
 * Human speed. ``human_speed="constant"`` uses ``v_h_mps`` (1.6 m/s, ISO 13855). With
   ``"measured"`` the speed is the displacement of the foreground point nearest to the robot
   between successive readings divided by their time difference, the largest value over the last
   ``speed_window_s`` and at least ``v_h_min_mps``; until two readings of a visible worker exist,
   ``v_h_mps`` is used. Jumps of the nearest point (from one leg to the other, or to another
   person) read as high speeds, which only makes the robot slower.
+* Stops run to standstill: once the override is 0 (a protective stop or a fault), it stays 0
+  until the robot is at rest (reason ``stopping``), then the speed is computed afresh from rest.
+  Resuming a half-finished stop would re-accelerate into the same shortfall.
+* Headroom. The override commanded is the largest feasible one for the separation minus
+  ``v_h * headroom_s`` (one scanner period by default): tracking the boundary exactly, a robot
+  that has just accelerated cannot follow an allowance that shrinks as the human approaches,
+  and has to stop.
 * Fail safe. Any sensor fault (missing, stale, NaN, wrong shape, inconsistent; reason
   ``fault:<kind>``) or a malformed or non-finite robot state (``fault:invalid_robot_state``)
   gives s = 0 in the same cycle.
@@ -45,6 +53,7 @@ protective_separation_distance`, :class:`~safety.standards.SsmParameters`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -59,6 +68,7 @@ from safety.perception import ForegroundFilter, Perception, scanner_filter
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState, robot_geometry
 from safety.standards import (
+    ISO13855_EDITIONS,
     SsmParameters,
     iso13855_intrusion_distance,
     max_override_for_separation,
@@ -68,6 +78,8 @@ from safety.validation import check_count
 
 HUMAN_SPEED_MODES = ("constant", "measured")
 _MIN_PATH_SPEED_FOR_RATIO = 0.05
+_STANDSTILL_PATH_SPEED = 1e-3
+"""Path speed below which a stop is complete (the recorder's ``STOPPED_PATH_SPEED``)."""
 
 
 class HumanSpeedEstimator:
@@ -121,9 +133,16 @@ class SsmConfig(SafeguardConfig):
         v_h_mps: human speed when not measured [m/s] (ISO 13855 / ISO/TS 15066: 1.6).
         v_h_min_mps: lower bound of a measured human speed [m/s].
         speed_window_s: window of the measured speed's maximum [s].
-        t_r_s: reaction time T_r: sensor response + safety cycle [s].
-        c_m: intrusion distance C [m]; None = ISO 13855 ``max(0.85, 1.2 - 0.4 H)`` for the lowest
-            used sensor's height H.
+        t_r_s: reaction time T_r [s]; None = the scanners' response time (two scan periods of
+            the slowest used scanner) + the safety cycle (``SafeguardContext.cycle_time_s``).
+        c_m: intrusion distance C [m]; None = ISO 13855's for the lowest used sensor's height H
+            and ``iso13855_edition`` (2024: 1.2 m; 2010: ``max(0.85, 1.2 - 0.4 H)``).
+        iso13855_edition: the edition behind the default C (``"2024"`` or ``"2010"``).
+        headroom_s: the override is chosen for the separation minus ``v_h * headroom_s`` [s]
+            (when the robot does not have to stop anyway); None = one scanner period (the
+            human may come that much closer before the next scan). A control choice, not part
+            of S_p: on the default scenario it cut the stop/restart cycles from 33 to 7
+            (measured in 30 s episodes).
         z_d_m: sensing position uncertainty Z_d [m].
         z_r_m: robot position uncertainty Z_r [m].
         background_margin_m: foreground threshold against the empty-cell reference [m].
@@ -138,8 +157,10 @@ class SsmConfig(SafeguardConfig):
     v_h_mps: float = 1.6
     v_h_min_mps: float = 0.0
     speed_window_s: float = 0.5
-    t_r_s: float = 0.1
+    t_r_s: float | None = None
     c_m: float | None = None
+    iso13855_edition: str = "2024"
+    headroom_s: float | None = None
     z_d_m: float = 0.05
     z_r_m: float = 0.01
     background_margin_m: float = 0.05
@@ -159,7 +180,6 @@ class SsmConfig(SafeguardConfig):
             "v_h_mps",
             "v_h_min_mps",
             "speed_window_s",
-            "t_r_s",
             "z_d_m",
             "z_r_m",
             "background_margin_m",
@@ -167,7 +187,11 @@ class SsmConfig(SafeguardConfig):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise SafetyError(f"{name}={v}, expected a finite value >= 0")
-        for name in ("c_m", "self_filter_margin_m"):
+        if self.iso13855_edition not in ISO13855_EDITIONS:
+            raise SafetyError(
+                f"iso13855_edition={self.iso13855_edition!r}, expected one of {ISO13855_EDITIONS}"
+            )
+        for name in ("c_m", "self_filter_margin_m", "t_r_s", "headroom_s"):
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v >= 0.0):
                 raise SafetyError(f"{name}={v}, expected None or a finite value >= 0")
@@ -191,12 +215,6 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         super().__init__(config, context)
         names = self.filter.sensor_names
         stop = context.stopping
-        for attr in ("max_path_acceleration", "max_path_jerk"):
-            v = getattr(stop, attr)
-            if not (math.isfinite(v) and v > 0.0):
-                raise SafetyError(f"stopping.{attr}={v}, expected a finite value > 0")
-        if not (math.isfinite(stop.max_tool_speed) and stop.max_tool_speed >= 0.0):
-            raise SafetyError(f"stopping.max_tool_speed={stop.max_tool_speed}, expected >= 0")
         self.sensor_height_m = min(float(context.sensor(n).position_in_world[2]) for n in names)
         if config.c_m is None:
             if self.sensor_height_m > 1.0:
@@ -204,10 +222,27 @@ class SsmSafeguard(Safeguard[SsmConfig]):
                     f"lowest sensor is at {self.sensor_height_m} m, above ISO 13855's 1.0 m: "
                     "set c_m explicitly"
                 )
-            self.c_m = iso13855_intrusion_distance(max(0.0, self.sensor_height_m))
+            self.c_m = iso13855_intrusion_distance(
+                max(0.0, self.sensor_height_m), config.iso13855_edition
+            )
         else:
             self.c_m = float(config.c_m)
-        self.robot_speed_bound = float(stop.max_tool_speed)
+        if config.t_r_s is not None:
+            self.t_r_s = float(config.t_r_s)
+        else:
+            if context.cycle_time_s is None:
+                raise SafetyError(
+                    "ssm: t_r_s is not set and the cell gives no safety cycle; expected the "
+                    "reaction time [s]"
+                )
+            response = 2.0 / min(context.sensor(n).rate_hz for n in names)
+            self.t_r_s = response + context.cycle_time_s
+        self.robot_speed_bound = float(stop.max_point_speed)
+        self._speed_floor = 0.0
+        # Headroom: the human may come closer by v_h before the next scan; a command on the
+        # boundary itself cannot follow a shrinking allowance and ends in a stop.
+        period = 1.0 / min(context.sensor(n).rate_hz for n in names)
+        self._headroom_s = config.headroom_s if config.headroom_s is not None else period
         self._speed = HumanSpeedEstimator(
             default_mps=config.v_h_mps,
             minimum_mps=config.v_h_min_mps,
@@ -227,6 +262,7 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         out = super().settings()
         out["derived"] = {
             "c_m": self.c_m,
+            "t_r_s": self.t_r_s,
             "sensor_height_m": self.sensor_height_m,
             "robot_speed_bound_mps": self.robot_speed_bound,
             "sensors": list(self.filter.sensor_names),
@@ -238,15 +274,17 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         return SsmParameters(
             v_h=self.last_v_h if v_h is None else v_h,
             robot_speed_bound=self.robot_speed_bound,
-            t_r=self.config.t_r_s,
+            t_r=self.t_r_s,
             c=self.c_m,
             z_d=self.config.z_d_m,
             z_r=self.config.z_r_m,
+            speed_floor=self._speed_floor,
         )
 
     def required_separation(self, s: float, v_h: float | None = None) -> float:
-        """S_p [m] at override ``s`` with the current V and ``v_h`` (default: the last used)."""
-        return separation_at_override(s, self.parameters(v_h), self.context.stopping)
+        """S_p [m] at override ``s`` with the current V, speed floor and ``v_h`` (default: the
+        last used)."""
+        return float(separation_at_override(s, self.parameters(v_h), self.context.stopping))
 
     def _stop(
         self,
@@ -284,6 +322,10 @@ class SsmSafeguard(Safeguard[SsmConfig]):
             ratio = max(float(speeds.max()), float(robot.tool_speed)) / ps
             if math.isfinite(ratio):
                 self.robot_speed_bound = max(self.robot_speed_bound, ratio)
+        pa = float(robot.path_acceleration)
+        self._speed_floor = self.context.stopping.speed_bound_after(
+            ps, pa if math.isfinite(pa) else self.context.stopping.max_path_acceleration, 0.0
+        )
         points = seen.points_in_world
         if self.config.self_filter_margin_m is not None and points.shape[0]:
             points = points[
@@ -302,8 +344,19 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         else:
             self.last_v_h = self.config.v_h_mps
         params = self.parameters()
-        s = max_override_for_separation(separation, params, self.context.stopping)
-        margin = separation - separation_at_override(s, params, self.context.stopping)
+        stopping = self.context.stopping
+        # Feasible overrides (from the robot's state: its speed floor) for the separation now;
+        # the command keeps a headroom below that so it can follow a shrinking allowance.
+        s = max_override_for_separation(separation, params, stopping)
+        if s > 0.0:
+            at_rest = dataclasses.replace(params, speed_floor=0.0)
+            headroom = self.last_v_h * self._headroom_s
+            s = min(s, max_override_for_separation(separation - headroom, at_rest, stopping))
+        margin = separation - float(separation_at_override(s, params, stopping))
+        if self._stopped and ps >= _STANDSTILL_PATH_SPEED:
+            # A protective stop runs to standstill before the speed is recomputed from rest:
+            # resuming from a half-finished stop would re-accelerate into the same shortfall.
+            return Decision(0.0, "stopping", {"distance_m": separation, "margin_m": margin})
         if s <= 0.0:
             return self._stop(
                 "protective_stop", fault=False, distance_m=separation, margin_m=margin

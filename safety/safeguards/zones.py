@@ -5,9 +5,11 @@ concentric circular fields around the J1 axis (as fields are configured in pract
 move with the arm):
 
 * protective (stop) field, radius ``R_p = envelope_radius_m + S``, with S the ISO 13855 minimum
-  distance ``S = K T + C`` for a horizontal approach (K = 1.6 m/s; T = scanner response time +
-  the robot's stopping time from full speed + one safety cycle; C = 1.2 m - 0.4 H, at least
-  0.85 m, H the scan plane height);
+  distance ``S = K T + C + Z`` for a horizontal approach (:mod:`safety.standards`; K = 1.6 m/s;
+  T = scanner response time + the robot's WORST-CASE stopping time over every state its path
+  timer can reach (a stop may come while it speeds up, :mod:`safety.stopping`) + one safety
+  cycle; C = 1.2 m for the 2024 edition, the default, or ``max(0.85, 1.2 - 0.4 H)`` m for the
+  2010 edition (``iso13855_edition``), H the scan plane height; Z = ``supplemental_distance_m``);
 * slow-down field, ``R_s = R_p + slow_margin_m``;
 * warning field, ``R_w = R_s + warning_margin_m``.
 
@@ -38,6 +40,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from safety.decision import Decision
 from safety.errors import SafetyError
@@ -45,7 +49,7 @@ from safety.geometry import horizontal_distances_to_axis
 from safety.perception import ForegroundFilter, Perception, scanner_filter
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState
-from safety.standards import ISO13855_K_MPS, iso13855_protective_distance
+from safety.standards import ISO13855_EDITIONS, ISO13855_K_MPS, iso13855_protective_distance
 from safety.validation import check_count, check_nonneg
 
 FIELDS = ("protective", "slow", "warning")
@@ -61,8 +65,14 @@ class ZonesConfig(SafeguardConfig):
             (``SafeguardContext.envelope_radius_m``, from the URDF).
         scanners: names of the scanners used; empty = every sensor of kind ``"scanner"``.
         axis_xy_m: the J1 axis position in the world xy plane [m]; None = the cell's.
-        response_time_s: scanner response time [s] (typical safety scanners: 60-100 ms).
-        cycle_time_s: safety-cycle period added to the robot's stopping time [s].
+        response_time_s: scanner response time [s]; None = two scan periods of the slowest
+            used scanner (a safety scanner's response time is a whole number of scans, at
+            least two; 80 ms for the cell's 25 Hz scanners).
+        cycle_time_s: safety-cycle period added to the robot's stopping time [s]; None = the
+            cell's (``SafeguardContext.cycle_time_s``, from the safety rate).
+        iso13855_edition: ``"2024"`` (C = 1.2 m) or ``"2010"`` (C = 1.2 m - 0.4 H >= 0.85 m).
+        supplemental_distance_m: ISO 13855's supplemental distance Z [m] (device tolerances
+            from the scanner's datasheet; 0 here).
         slow_mode: ``"tool_speed"`` (override = slow_tool_speed_mps / max tool speed) or
             ``"fraction"`` (override = slow_fraction).
         slow_tool_speed_mps: reduced tool speed in the slow field [m/s] (ISO 10218: 0.25).
@@ -78,8 +88,10 @@ class ZonesConfig(SafeguardConfig):
     envelope_radius_m: float | None = None
     scanners: tuple[str, ...] = ()
     axis_xy_m: tuple[float, float] | None = None
-    response_time_s: float = 0.08
-    cycle_time_s: float = 0.01
+    response_time_s: float | None = None
+    cycle_time_s: float | None = None
+    iso13855_edition: str = "2024"
+    supplemental_distance_m: float = 0.0
     slow_mode: str = "tool_speed"
     slow_tool_speed_mps: float = 0.25
     slow_fraction: float = 0.3
@@ -106,14 +118,20 @@ class ZonesConfig(SafeguardConfig):
         if r is not None and not (math.isfinite(r) and r > 0.0):
             raise SafetyError(f"envelope_radius_m={r}, expected None or a finite value > 0 m")
         for name in (
-            "response_time_s",
-            "cycle_time_s",
             "restart_delay_s",
             "slow_margin_m",
             "warning_margin_m",
             "background_margin_m",
+            "supplemental_distance_m",
         ):
             check_nonneg(name, getattr(self, name))
+        for name in ("response_time_s", "cycle_time_s"):
+            if getattr(self, name) is not None:
+                check_nonneg(name, getattr(self, name))
+        if self.iso13855_edition not in ISO13855_EDITIONS:
+            raise SafetyError(
+                f"iso13855_edition={self.iso13855_edition!r}, expected one of {ISO13855_EDITIONS}"
+            )
         if self.slow_mode not in SLOW_MODES:
             raise SafetyError(f"slow_mode={self.slow_mode!r}, expected one of {SLOW_MODES}")
         if not (math.isfinite(self.slow_tool_speed_mps) and self.slow_tool_speed_mps > 0.0):
@@ -151,17 +169,40 @@ class ZonesSafeguard(Safeguard[ZonesConfig]):
         self.envelope_radius_m = float(envelope)
         self.axis_xy_m = config.axis_xy_m if config.axis_xy_m is not None else context.axis_xy_m
         names = self.filter.sensor_names
-        self.scan_height_m = min(float(context.sensor(n).position_in_world[2]) for n in names)
-        stop = context.stopping
-        self.robot_stopping_time_s = check_nonneg(
-            "stopping.stop_time_full_speed", stop.stop_time_full_speed
+        specs = [context.sensor(n) for n in names]
+        self.scan_height_m = min(float(s.position_in_world[2]) for s in specs)
+        self.response_time_s = (
+            config.response_time_s
+            if config.response_time_s is not None
+            else 2.0 / min(s.rate_hz for s in specs)
         )
-        self.stopping_time_s = self.robot_stopping_time_s + config.cycle_time_s
+        cycle = config.cycle_time_s if config.cycle_time_s is not None else context.cycle_time_s
+        if cycle is None:
+            raise SafetyError(
+                "zones: cycle_time_s is not set and the cell gives no safety cycle; expected "
+                "the safety-cycle period [s]"
+            )
+        self.cycle_time_s = float(cycle)
+        stop = context.stopping
+        self.robot_stopping_time_s = stop.worst_case_stop_time_s
+        self.stopping_time_s = self.robot_stopping_time_s + self.cycle_time_s
         self.protective_distance_m, self.intrusion_distance_m = iso13855_protective_distance(
-            response_time_s=config.response_time_s,
+            response_time_s=self.response_time_s,
             stopping_time_s=self.stopping_time_s,
             scan_height_m=self.scan_height_m,
+            edition=config.iso13855_edition,
+            supplemental_m=config.supplemental_distance_m,
         )
+        axis = np.asarray(self.axis_xy_m)
+        reach = min(s.max_range - float(np.hypot(*(axis - s.position_in_world[:2]))) for s in specs)
+        if self.envelope_radius_m + self.protective_distance_m > reach:
+            raise SafetyError(
+                f"zones: the protective field needs a radius of "
+                f"{self.envelope_radius_m + self.protective_distance_m:.3f} m (envelope "
+                f"{self.envelope_radius_m:.3f} m + S = {self.protective_distance_m:.3f} m with a "
+                f"{self.cycle_time_s:.4g} s cycle), beyond what the scanners see "
+                f"({reach:.3f} m); expected a faster safety cycle or longer-range scanners"
+            )
         self.radii_m = {
             "protective": self.envelope_radius_m + self.protective_distance_m,
         }
@@ -192,11 +233,14 @@ class ZonesSafeguard(Safeguard[ZonesConfig]):
         return {
             "scanners": list(self.filter.sensor_names),
             "axis_xy_m": list(self.axis_xy_m),
+            "iso13855_edition": self.config.iso13855_edition,
             "K_mps": ISO13855_K_MPS,
-            "scanner_response_time_s": self.config.response_time_s,
+            "scanner_response_time_s": self.response_time_s,
             "robot_stopping_time_s": self.robot_stopping_time_s,
-            "cycle_time_s": self.config.cycle_time_s,
-            "T_s": self.config.response_time_s + self.stopping_time_s,
+            "robot_stopping_time_full_speed_s": self.context.stopping.stop_time_full_speed,
+            "cycle_time_s": self.cycle_time_s,
+            "T_s": self.response_time_s + self.stopping_time_s,
+            "Z_m": self.config.supplemental_distance_m,
             "scan_height_m": self.scan_height_m,
             "C_m": self.intrusion_distance_m,
             "S_m": self.protective_distance_m,
@@ -214,6 +258,8 @@ class ZonesSafeguard(Safeguard[ZonesConfig]):
         config = asdict(self.config)
         config["envelope_radius_m"] = self.envelope_radius_m
         config["axis_xy_m"] = tuple(self.axis_xy_m)
+        config["response_time_s"] = self.response_time_s
+        config["cycle_time_s"] = self.cycle_time_s
         return {"name": self.name, **config, "fields": self.fields()}
 
     def decide(
