@@ -15,6 +15,7 @@ from lxml import etree
 
 from cell.kinematics import Kinematics
 from cell.model import RobotSpec, read_frames
+from cell.reach import arm_link_names
 from cell.world import URDF_DIR, World
 from safety.errors import CellError
 
@@ -90,14 +91,19 @@ def test_urdf_loads_in_pybullet_with_its_inertias(world: World, path: Path) -> N
 
 @pytest.mark.parametrize("path", ALL_URDFS, ids=lambda p: p.name)
 def test_urdf_loads_in_pinocchio(path: Path) -> None:
-    """Pinocchio builds a model with one frame per URDF link; the robot's moving mass is the sum
-    of its moving links' masses (fixed links are merged into the fixed base)."""
+    """Pinocchio builds a model with one frame per URDF link; the moving mass is the sum of the
+    moving links' masses (the robot's arm, the worker's arms; fixed links are merged into the
+    fixed base)."""
     model = pin.buildModelFromUrdf(str(path))
     urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
     bodies = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
     assert bodies == {lk.name for lk in urdf.robot.links}
-    moving = sum(urdf.link_map[n].inertial.mass for n in MOVING_LINKS) if path == SCARA else 0.0
-    assert model.nq == (4 if path == SCARA else 0)
+    moving_links = {
+        SCARA: MOVING_LINKS,
+        WORKER: arm_link_names("left") + arm_link_names("right"),
+    }.get(path, ())
+    moving = sum(urdf.link_map[n].inertial.mass for n in moving_links)
+    assert model.nq == {SCARA: 4, WORKER: 6}.get(path, 0)
     assert pin.computeTotalMass(model, model.createData()) == pytest.approx(moving)
 
 
@@ -337,17 +343,27 @@ def test_worker_is_175_tall_and_045_wide_standing_on_the_floor(world: World) -> 
 
 @pytest.mark.parametrize(
     ("z", "part"),
-    [(0.1, "legs"), (0.2, "legs"), (0.4, "legs"), (1.2, "torso"), (1.0, "arm_left")],
+    [
+        (0.1, "legs"),
+        (0.2, "legs"),
+        (0.4, "legs"),
+        (1.2, "torso"),
+        (0.75, "hand_left"),
+        (1.0, "forearm_left"),
+        (1.3, "upper_arm_left"),
+    ],
 )
 def test_worker_is_seen_at_its_real_heights(world: World, z: float, part: str) -> None:
-    """Horizontal rays at scanner, torso and arm height hit the body part that is there."""
+    """Horizontal rays at scanner, torso and hanging-arm heights hit the body part that is
+    there (a ray from the left side meets the left arm's hand, forearm or upper arm)."""
     body = world.load_urdf(WORKER)
     links = _links(world, body)
     c = world.client
     c.performCollisionDetection()
-    y = {"legs": 0.09, "torso": 0.0, "arm_left": 0.21}[part]
-    start = (2.0, y, z) if part != "arm_left" else (0.0, 2.0, z)
-    end = (-2.0, y, z) if part != "arm_left" else (0.0, -2.0, z)
+    side_on = part.endswith("_left")
+    y = {"legs": 0.09, "torso": 0.0}.get(part, 0.0)
+    start = (0.0, 2.0, z) if side_on else (2.0, y, z)
+    end = (0.0, -2.0, z) if side_on else (-2.0, y, z)
     hit = c.rayTest(start, end)[0]
     assert hit[0] == body
     assert hit[1] == links[part]
