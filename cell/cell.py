@@ -19,7 +19,7 @@ robot state (from the commanded = encoder joints) and a view of the planned path
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -29,13 +29,14 @@ from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
 from cell.errors import CellError
 from cell.ground_truth import GroundTruth
 from cell.kinematics import Kinematics
-from cell.layout import sensors_from_frames
+from cell.layout import Layout
 from cell.limits import MotionLimits
 from cell.model import RobotSpec
 from cell.motion import PARKED_XY, Parked, WorkerMotion
 from cell.path import TimedPath, time_path
 from cell.planned import PathGeometry, PathView
 from cell.program import GRIPPER_DWELL_S, VELOCITY_SCALE, program_waypoints
+from cell.reach import ReachSchedule
 from cell.robot import Robot
 from cell.sensor_sim import OracleSensorSim, RangeSensorSim, record_background, sense_many
 from cell.timer import PathTimer, PathTimerConfig
@@ -55,16 +56,35 @@ class CellConfig:
     Attributes:
         time_step_s: physics time step [s], in (0, 0.1].
         gui: open PyBullet's GUI (needs a display).
-        oracle: ablation: sensors see only the worker, with no noise or dropout.
+        oracle: ablation: sensors see only the workers, with no noise or dropout.
+        layout: the sensor layout (:data:`cell.layout.LAYOUTS` has the named ones).
+        velocity_scale: share of the catalogue joint speeds the program runs at, in (0, 1].
     """
 
     time_step_s: float = 1e-3
     gui: bool = False
     oracle: bool = False
+    layout: Layout = field(default_factory=Layout)
+    velocity_scale: float = VELOCITY_SCALE
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.time_step_s) and 0.0 < self.time_step_s <= 0.1):
             raise CellError(f"time_step_s={self.time_step_s} s, expected in (0, 0.1]")
+        if not (math.isfinite(self.velocity_scale) and 0.0 < self.velocity_scale <= 1.0):
+            raise CellError(f"velocity_scale={self.velocity_scale}, expected in (0, 1]")
+
+
+@dataclass(frozen=True)
+class Worker:
+    """One person in the cell.
+
+    Attributes:
+        motion: where the body goes (a :mod:`cell.motion` model).
+        reaches: what the arms do (none: they hang).
+    """
+
+    motion: WorkerMotion
+    reaches: ReachSchedule = field(default_factory=ReachSchedule)
 
 
 @dataclass(frozen=True)
@@ -76,10 +96,13 @@ class StepResult:
         tau: path time [s]; path_speed: τ̇ [-]; path_acceleration: τ̈ [1/s].
         q: commanded joint positions, shape (n,); qd: their velocities, shape (n,).
         tool_speed: commanded tool speed [m/s].
-        worker_position_xy: the worker's floor position [m], shape (2,).
+        worker_position_xy: the first worker's floor position [m], shape (2,).
         worker_velocity_xy: its velocity [m/s], shape (2,).
-        in_contact: the worker touches the robot (ground truth).
-        separation_m: ground-truth distance worker-robot [m] (see :class:`GroundTruth`).
+        in_contact: a worker touches the robot (ground truth).
+        separation_m: ground-truth distance robot - nearest worker [m] (:class:`GroundTruth`).
+        separation_moving_m: the same, to the robot points moving faster than 0.01 m/s [m].
+        workers_xy: every worker's floor position [m], shape (k, 2).
+        workers_velocity_xy: their velocities [m/s], shape (k, 2).
         readings: the readings of the sensors that fired in this step.
     """
 
@@ -94,7 +117,10 @@ class StepResult:
     worker_velocity_xy: np.ndarray
     in_contact: bool
     separation_m: float
+    separation_moving_m: float = math.inf
     readings: Mapping[str, SensorReading] = field(default_factory=dict)
+    workers_xy: np.ndarray | None = None
+    workers_velocity_xy: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -119,8 +145,12 @@ class Cell:
 
     Args:
         config: how to build it.
-        worker: the worker's motion model (None: nobody in the cell).
+        worker: one worker's motion model (a shorthand for ``workers=[Worker(worker,
+            reaches)]``; None with no ``workers``: nobody in the cell).
         rng: seeded generator for sensor noise and dropout (each sensor gets its own child).
+        reaches: that worker's reaches.
+        workers: the people in the cell (each gets a body; at least one body is always
+            built, parked far away when nobody is there).
     """
 
     def __init__(
@@ -128,10 +158,19 @@ class Cell:
         config: CellConfig | None = None,
         worker: WorkerMotion | None = None,
         rng: np.random.Generator | None = None,
+        reaches: ReachSchedule | None = None,
+        workers: Sequence[Worker] | None = None,
     ) -> None:
         self.config = config or CellConfig()
         rng = np.random.default_rng(0) if rng is None else rng
-        self.motion: WorkerMotion = Parked() if worker is None else worker
+        if workers is not None and worker is not None:
+            raise CellError("give worker= or workers=, not both")
+        if workers is None:
+            motion = Parked() if worker is None else worker
+            workers = [Worker(motion, reaches or ReachSchedule())]
+        if not workers:
+            workers = [Worker(Parked())]
+        self.people: tuple[Worker, ...] = tuple(workers)
         # Every body is moved kinematically (the ideal position-controlled arm, the worker),
         # so a physics step is collision detection only.
         self.world = World(time_step=self.config.time_step_s, gui=self.config.gui, dynamics=False)
@@ -148,11 +187,16 @@ class Cell:
         self.fixtures = self.world.load_urdf(fixtures_urdf, fixed_base=True)
         self.frames = read_frames(fixtures_urdf)
         self.kinematics = Kinematics(self.spec)
-        self.worker = WorkerBody(self.world, asset_path(WORKER_URDF))
-        self.worker.set_state(np.array(PARKED_XY), np.zeros(2))
-        self.truth = GroundTruth(self.robot, self.worker.body_id, self.kinematics)
+        self.bodies = [WorkerBody(self.world, asset_path(WORKER_URDF)) for _ in self.people]
+        for k, b in enumerate(self.bodies):
+            b.set_state(_parked(k), np.zeros(2))
+        self.worker = self.bodies[0]
+        """The first worker's body."""
+        self.truth = GroundTruth(self.robot, [b.body_id for b in self.bodies], self.kinematics)
 
-        self.limits = MotionLimits.from_robot_spec(self.spec, velocity_scale=VELOCITY_SCALE)
+        self.limits = MotionLimits.from_robot_spec(
+            self.spec, velocity_scale=self.config.velocity_scale
+        )
         waypoints, grasps = program_waypoints(self.kinematics, self.frames)
         dwell = np.where(grasps, GRIPPER_DWELL_S, 0.0)
         self.path: TimedPath = time_path(waypoints, self.limits, dwell_s=dwell)
@@ -168,7 +212,7 @@ class Cell:
         self.envelope_radius = float(self.spec.reach + np.max(self.link_radii))
         """Radius of the robot's envelope around the J1 axis [m] (reach + largest link radius)."""
 
-        self.sensor_specs: list[SensorSpec] = sensors_from_frames(
+        self.sensor_specs: list[SensorSpec] = self.config.layout.sensors(
             self.frames, noise_free=self.config.oracle
         )
         self.sensors = self._make_sensor_sims(rng)
@@ -185,7 +229,8 @@ class Cell:
         sims: list[RangeSensorSim] = []
         for spec, r in zip(self.sensor_specs, children, strict=True):
             if self.config.oracle:
-                sims.append(OracleSensorSim(spec, self.world, r, self.worker.body_id))
+                ids = [b.body_id for b in self.bodies]
+                sims.append(OracleSensorSim(spec, self.world, r, ids))
             else:
                 sims.append(RangeSensorSim(spec, self.world, r))
         return sims
@@ -206,12 +251,14 @@ class Cell:
     # ------------------------------------------------------------------ before the episode
 
     def record_background(self, n_sweeps: int = 10) -> dict[str, np.ndarray]:
-        """Empty-cell reference: the worker parked far away, the robot where it stands now."""
-        saved = self.worker.position_xy.copy(), self.worker.velocity_xy.copy()
-        self.worker.set_state(np.array(PARKED_XY), np.zeros(2))
+        """Empty-cell reference: the workers parked far away, the robot where it stands now."""
+        saved = [(b.position_xy.copy(), b.velocity_xy.copy()) for b in self.bodies]
+        for k, b in enumerate(self.bodies):
+            b.set_state(_parked(k), np.zeros(2))
         self.world.client.performCollisionDetection()
         ref = record_background(self.sensors, n_sweeps=n_sweeps)
-        self.worker.set_state(*saved)
+        for b, (p, v) in zip(self.bodies, saved, strict=True):
+            b.set_state(p, v)
         self.world.client.performCollisionDetection()
         return ref
 
@@ -240,8 +287,16 @@ class Cell:
         """Advance one physics step with speed override ``override`` (cleaned: NaN -> 0)."""
         self.timer.set_override(override)
         t = (self.world.steps + 1) * self.world.time_step
-        p_w, v_w = self.motion.state(t)
-        self.worker.set_state(p_w, v_w)
+        n_people = len(self.people)
+        xy = np.empty((n_people, 2))
+        vel = np.empty((n_people, 2))
+        for k, (person, body) in enumerate(zip(self.people, self.bodies, strict=True)):
+            p_k, v_k = person.motion.state(t)
+            body.set_state(p_k, v_k)
+            if person.reaches.reaches:
+                arms = person.reaches.pose(t, p_k, body.heading, v_k)
+                body.set_arms(*arms) if arms is not None else body.set_arms(None)
+            xy[k], vel[k] = p_k, v_k
         tau, tau_dot, tau_ddot = self.timer.step()
         q, dq, _ = self.path.sample(tau)
         qd = dq * tau_dot
@@ -252,8 +307,7 @@ class Cell:
             # during the step, so separation and sensors see the commanded pose.
             self.robot.set_joint_state(q, qd)
         tool_speed = self.tool_speed(q, qd)
-        in_contact = self.truth.update_contacts(t, q, qd, tool_speed)
-        separation = self.truth.separation()
+        in_contact, separation, separation_moving = self.truth.measure(t, q, qd, tool_speed)
         fired = sense_many(self.sensors, t)
         self.latest.update(fired)
         self._last = StepResult(
@@ -264,11 +318,14 @@ class Cell:
             q=q,
             qd=qd,
             tool_speed=tool_speed,
-            worker_position_xy=p_w,
-            worker_velocity_xy=v_w,
+            worker_position_xy=xy[0],
+            worker_velocity_xy=vel[0],
             in_contact=in_contact,
             separation_m=separation,
+            separation_moving_m=separation_moving,
             readings=fired,
+            workers_xy=xy,
+            workers_velocity_xy=vel,
         )
         return self._last
 
@@ -291,6 +348,10 @@ class Cell:
         )
 
     # ------------------------------------------------------------------ kinematics helpers
+
+    def hand_positions(self) -> np.ndarray:
+        """Every worker's fingertips (left, right) in the world now [m], shape (k, 2, 3)."""
+        return np.array([b.hand_positions() for b in self.bodies])
 
     def tool_speed(self, q: np.ndarray, qd: np.ndarray) -> float:
         """Tool speed [m/s] at joints ``q`` moving at ``qd`` (Pinocchio)."""
@@ -337,6 +398,10 @@ class Cell:
 
     # ------------------------------------------------------------------ lifetime
 
+    def parked_xy(self, k: int) -> np.ndarray:
+        """Where worker ``k``'s body is parked while nobody is there [m], shape (2,)."""
+        return _parked(k)
+
     def close(self) -> None:
         """Release the world (safe to call twice)."""
         self.world.close()
@@ -346,3 +411,9 @@ class Cell:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _parked(k: int) -> np.ndarray:
+    """Parking spot of worker ``k`` [m]: far outside the cell and every sensor's range, 5 m
+    apart so parked bodies never touch."""
+    return np.array(PARKED_XY) + np.array([5.0 * k, 0.0])

@@ -9,16 +9,19 @@ kinematics (PyBullet's post-step link velocities can be disturbed by contact imp
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
-from cell.bullet import contact_points
+from cell.bullet import BodyInfo, ContactPoint, JointInfo, contact_points
 from cell.robot import Robot
 
 MOVING_CONTACT_SPEED = 0.01
-"""A contact is *moving* when the touching robot link moves faster than this [m/s]."""
+"""A contact is *moving* when the touching robot point moves faster than this [m/s]; the moving
+separation counts only robot points that move faster than this."""
 
 
 @dataclass
@@ -29,6 +32,9 @@ class ContactEvent:
         t_start: first step with contact [s].
         t_end: last step with contact [s].
         links: robot link names that touched.
+        worker_links: the worker's link names that were touched (``legs``, ``torso``,
+            ``hand_left``, ...).
+        worker: index of the worker.
         max_link_speed: largest speed of a touching robot point during the event [m/s].
         tool_speed_at_start: tool speed when the event began [m/s].
     """
@@ -36,6 +42,8 @@ class ContactEvent:
     t_start: float
     t_end: float
     links: set[str] = field(default_factory=set)
+    worker_links: set[str] = field(default_factory=set)
+    worker: int = 0
     max_link_speed: float = 0.0
     tool_speed_at_start: float = 0.0
 
@@ -50,6 +58,8 @@ class ContactEvent:
             "t_start": round(self.t_start, 6),
             "t_end": round(self.t_end, 6),
             "links": sorted(self.links),
+            "worker_links": sorted(self.worker_links),
+            "worker": self.worker,
             "max_link_speed_mps": round(self.max_link_speed, 6),
             "tool_speed_at_start_mps": round(self.tool_speed_at_start, 6),
             "moving": self.moving,
@@ -67,11 +77,18 @@ class PointSpeeds(Protocol):
 
 
 class GroundTruth:
-    """Scores one episode: separation and contacts between ``robot`` and the worker body.
+    """Scores one episode: separation and contacts between ``robot`` and the worker bodies.
+
+    Every step (:meth:`measure`): the contact points of the last collision detection, grouped
+    into events per worker; the separation (minimum distance robot - nearest worker) and the
+    *moving* separation (minimum distance to the robot points that move faster than
+    ``MOVING_CONTACT_SPEED``: per robot link, the speed of its closest point, from the
+    commanded motion -- the same test as a moving contact, so a worker leaning on the still
+    pedestal or on an arm creeping below 0.01 m/s is not "moving").
 
     Args:
         robot: the robot.
-        worker_body: PyBullet body id of the worker.
+        worker_bodies: PyBullet body ids of the workers (one int is accepted).
         kinematics: gives robot point speeds from the commanded joints.
         max_distance: separations beyond this are reported as this value [m].
         near_distance: separations below this are computed exactly every step [m].
@@ -81,7 +98,7 @@ class GroundTruth:
     def __init__(
         self,
         robot: Robot,
-        worker_body: int,
+        worker_bodies: Sequence[int] | int,
         kinematics: PointSpeeds,
         max_distance: float = 10.0,
         near_distance: float = 0.3,
@@ -90,74 +107,102 @@ class GroundTruth:
         self.robot = robot
         self.kinematics = kinematics
         self.client = robot.client
-        self.worker_body = worker_body
+        bodies = [worker_bodies] if isinstance(worker_bodies, int) else list(worker_bodies)
+        self.worker_bodies = bodies
         self.max_distance = float(max_distance)
         self.near_distance = float(near_distance)
         self.far_every = int(far_every)
         self._calls = 0
-        self._last = self.max_distance
+        self._last = [(self.max_distance, self.max_distance)] * len(bodies)
         self._link_name = {i: n for n, i in robot.link_index.items()}
+        self._worker_link_name: list[dict[int, str]] = []
+        for body in bodies:
+            names = {-1: self.client.getBodyInfo(body)[BodyInfo.BASE_NAME].decode()}
+            for j in range(self.client.getNumJoints(body)):
+                names[j] = self.client.getJointInfo(body, j)[JointInfo.CHILD_LINK_NAME].decode()
+            self._worker_link_name.append(names)
         self.events: list[ContactEvent] = []
-        self._current: ContactEvent | None = None
-        self.min_separation = float("inf")
+        self._current: list[ContactEvent | None] = [None] * len(bodies)
+        self.min_separation = math.inf
+        self.min_separation_moving = math.inf
 
-    def separation(self) -> float:
-        """Minimum distance between worker and robot [m] (0 when touching), called every step.
-
-        Exact at every call when the worker is within ``near_distance`` of the robot (the
-        range that decides safety); beyond it the exact distance is recomputed every
-        ``far_every`` calls and the last value is returned in between (a query with a large
-        threshold costs about 10x one with a small threshold). So ``min_separation`` is exact
-        when below ``near_distance`` and sampled at ``1 / far_every`` of the step rate above it.
-        """
-        self._calls += 1
-        pts = contact_points(
-            self.client.getClosestPoints(
-                self.robot.body, self.worker_body, distance=self.near_distance
-            )
-        )
-        if pts:
-            d = max(0.0, float(min(p.distance for p in pts)))
-        elif (
-            self._calls % self.far_every == 1
-            or self.far_every == 1
-            or self._last < (self.near_distance)
-        ):
-            far = contact_points(
-                self.client.getClosestPoints(
-                    self.robot.body, self.worker_body, distance=self.max_distance
-                )
-            )
-            d = max(0.0, float(min((p.distance for p in far), default=self.max_distance)))
-        else:
-            d = self._last
-        self._last = d
-        self.min_separation = min(self.min_separation, d)
-        return d
-
-    def update_contacts(self, t: float, q: np.ndarray, qd: np.ndarray, tool_speed: float) -> bool:
-        """Record the contact points of the last physics step; return whether any exist.
+    def measure(
+        self, t: float, q: np.ndarray, qd: np.ndarray, tool_speed: float
+    ) -> tuple[bool, float, float]:
+        """Contacts and separations after the last collision detection.
 
         Args:
             t: time [s].
             q: commanded joint positions, shape (n,).
             qd: commanded joint velocities, shape (n,).
             tool_speed: commanded tool speed [m/s].
+
+        Returns:
+            ``(in_contact, separation [m], moving separation [m])``.
         """
+        contact = False
+        for k in range(len(self.worker_bodies)):
+            contact |= self._contacts(k, t, q, qd, tool_speed)
+        self._calls += 1
+        sep = sep_moving = self.max_distance
+        for k in range(len(self.worker_bodies)):
+            d, dm = self._separation(k, q, qd)
+            sep, sep_moving = min(sep, d), min(sep_moving, dm)
+        self.min_separation = min(self.min_separation, sep)
+        self.min_separation_moving = min(self.min_separation_moving, sep_moving)
+        return contact, sep, sep_moving
+
+    def _separation(self, k: int, q: np.ndarray, qd: np.ndarray) -> tuple[float, float]:
+        """Exact when within ``near_distance`` (every call); beyond it recomputed every
+        ``far_every`` calls and held in between (a query with a large threshold costs about
+        10x one with a small threshold). So the minima are exact when below
+        ``near_distance`` and sampled at ``1 / far_every`` of the step rate above it."""
+        body = self.worker_bodies[k]
         pts = contact_points(
-            self.client.getContactPoints(bodyA=self.robot.body, bodyB=self.worker_body)
+            self.client.getClosestPoints(self.robot.body, body, distance=self.near_distance)
+        )
+        last = self._last[k]
+        if not pts and not (
+            self._calls % self.far_every == 1 or self.far_every == 1 or last[0] < self.near_distance
+        ):
+            return last
+        if not pts:
+            pts = contact_points(
+                self.client.getClosestPoints(self.robot.body, body, distance=self.max_distance)
+            )
+        d = dm = self.max_distance
+        nearest: dict[int, ContactPoint] = {}
+        for p in pts:
+            d = min(d, p.distance)
+            if p.link_a not in nearest or p.distance < nearest[p.link_a].distance:
+                nearest[p.link_a] = p
+        for link, p in nearest.items():
+            if p.distance >= dm:
+                continue
+            name = self._link_name.get(link, str(link))
+            if self.kinematics.point_speed(q, qd, name, p.position_on_a) > MOVING_CONTACT_SPEED:
+                dm = p.distance
+        out = (max(0.0, float(d)), max(0.0, float(dm)))
+        self._last[k] = out
+        return out
+
+    def _contacts(self, k: int, t: float, q: np.ndarray, qd: np.ndarray, tool_speed: float) -> bool:
+        pts = contact_points(
+            self.client.getContactPoints(bodyA=self.robot.body, bodyB=self.worker_bodies[k])
         )
         if not pts:
-            self._current = None
+            self._current[k] = None
             return False
-        if self._current is None:
-            self._current = ContactEvent(t_start=t, t_end=t, tool_speed_at_start=tool_speed)
-            self.events.append(self._current)
-        ev = self._current
+        ev = self._current[k]
+        if ev is None:
+            ev = ContactEvent(t_start=t, t_end=t, tool_speed_at_start=tool_speed, worker=k)
+            self._current[k] = ev
+            self.events.append(ev)
         ev.t_end = t
         for p in pts:
             name = self._link_name.get(p.link_a, str(p.link_a))
             ev.links.add(name)
+            ev.worker_links.add(self._worker_link_name[k].get(p.link_b, str(p.link_b)))
             speed = self.kinematics.point_speed(q, qd, name, p.position_on_a)
             ev.max_link_speed = max(ev.max_link_speed, speed)
         return True
@@ -169,16 +214,19 @@ class GroundTruth:
 
     @property
     def contacts_moving(self) -> int:
-        """Number of contact events in which the touching robot link moved (> 0.01 m/s)."""
+        """Number of contact events in which the touching robot point moved (> 0.01 m/s)."""
         return sum(1 for e in self.events if e.moving)
 
     def summary(self) -> dict[str, object]:
         """Ground-truth part of ``summary.json``."""
+
+        def rounded(x: float) -> float | None:
+            return round(x, 6) if math.isfinite(x) else None
+
         return {
             "contacts": self.contacts,
             "contacts_moving": self.contacts_moving,
-            "min_separation_m": (
-                round(self.min_separation, 6) if np.isfinite(self.min_separation) else None
-            ),
+            "min_separation_m": rounded(self.min_separation),
+            "min_separation_moving_m": rounded(self.min_separation_moving),
             "contact_events": [e.as_dict() for e in self.events[:100]],
         }

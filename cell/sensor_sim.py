@@ -244,20 +244,25 @@ def record_background(
 
 
 class OracleSensorSim(RangeSensorSim):
-    """Ablation only: a sensor that sees the worker alone (no fixtures), noise- and dropout-free
-    when its spec says so (the cell builds oracle specs with no noise).
+    """Ablation only: a sensor that sees the workers alone (no fixtures), noise- and
+    dropout-free when its spec says so (the cell builds oracle specs with no noise).
 
     Args:
         spec, world, rng: as :class:`RangeSensorSim`.
-        worker_body: PyBullet body id of the worker; hits on any other body read as no echo.
+        worker_bodies: PyBullet body ids of the workers; hits on any other body read as no
+            echo.
     """
 
     def __init__(
-        self, spec: SensorSpec, world: World, rng: np.random.Generator, worker_body: int
+        self,
+        spec: SensorSpec,
+        world: World,
+        rng: np.random.Generator,
+        worker_bodies: Sequence[int],
     ) -> None:
         super().__init__(spec, world, rng)
-        self._worker_body = worker_body
+        self._worker_bodies = set(worker_bodies)
 
     def _reading_from_hits(self, t: float, hits: Sequence[tuple]) -> SensorReading:
-        kept = [h if h[RayHit.BODY] == self._worker_body else (-1, -1, 1.0, *h[3:]) for h in hits]
+        kept = [h if h[RayHit.BODY] in self._worker_bodies else (-1, -1, 1.0, *h[3:]) for h in hits]
         return super()._reading_from_hits(t, kept)

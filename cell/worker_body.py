@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cell.bullet import DynamicsInfo
+from cell.arm import ARM_JOINT_ORDER
+from cell.bullet import DynamicsInfo, JointInfo, LinkState
 from cell.errors import CellError
 from cell.motion.base import WorkerMotion, as_xy, nonneg
 from cell.world import World
@@ -70,6 +71,19 @@ class WorkerBody:
         )
         self._position_xy = np.zeros(2)
         self._velocity_xy = np.zeros(2)
+        by_name = {}
+        for j in range(c.getNumJoints(self.body_id)):
+            info = c.getJointInfo(self.body_id, j)
+            by_name[info[JointInfo.NAME].decode()] = j
+        missing = [n for n in ARM_JOINT_ORDER if n not in by_name]
+        if missing:
+            raise CellError(f"worker URDF {str(urdf_path)!r}: arm joints {missing} not found")
+        self._arm_joints = [by_name[n] for n in ARM_JOINT_ORDER]
+        links = {}
+        for j in range(c.getNumJoints(self.body_id)):
+            links[c.getJointInfo(self.body_id, j)[JointInfo.CHILD_LINK_NAME].decode()] = j
+        self._hand_links = [links["hand_left"], links["hand_right"]]
+        self._arms_hanging = True
         self.set_state(np.zeros(2), np.zeros(2))
 
     def set_state(self, position_xy: np.ndarray, velocity_xy: np.ndarray) -> None:
@@ -92,6 +106,33 @@ class WorkerBody:
         c.resetBaseVelocity(self.body_id, (float(v[0]), float(v[1]), 0.0), (0.0, 0.0, 0.0))
         self._position_xy = p.copy()
         self._velocity_xy = v.copy()
+
+    def set_arms(self, angles: np.ndarray | None, rates: np.ndarray | None = None) -> None:
+        """Set the six arm joints [rad] and rates [rad/s] (order ``cell.arm.ARM_JOINT_ORDER``);
+        None: both arms hang (zero)."""
+        if angles is None:
+            if self._arms_hanging:
+                return
+            angles = np.zeros(len(self._arm_joints))
+            rates = None
+        r = np.zeros(len(self._arm_joints)) if rates is None else rates
+        c = self.world.client
+        for k, j in enumerate(self._arm_joints):
+            c.resetJointState(self.body_id, j, float(angles[k]), float(r[k]))
+        self._arms_hanging = not np.any(angles)
+
+    def hand_positions(self) -> np.ndarray:
+        """The fingertips (left, right) in the world [m], shape (2, 3) (the hand link frames)."""
+        c = self.world.client
+        return np.array(
+            [
+                c.getLinkState(self.body_id, j, computeForwardKinematics=True)[
+                    LinkState.LINK_FRAME_POSITION
+                ]
+                for j in self._hand_links
+            ],
+            dtype=float,
+        )
 
     def follow(self, motion: WorkerMotion, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Set the body to ``motion.state(t)`` and return that state."""

@@ -51,8 +51,7 @@ def bench_rows(n: int = 2000) -> list[tuple[str, float, float]]:
         add("path timer step + path sample", lambda: (timer.step(), cell.path.sample(tau)))
         add("robot set_joint_state", lambda: cell.robot.set_joint_state(q, dq))
         add("tool speed (Pinocchio)", lambda: cell.tool_speed(q, dq))
-        add("ground truth: separation", cell.truth.separation)
-        add("ground truth: contacts", lambda: cell.truth.update_contacts(0.0, q, dq, 0.0))
+        add("ground truth: contacts + separation", lambda: cell.truth.measure(0.0, q, dq, 0.0))
         add("robot state for safety (Pinocchio)", lambda: cell.robot_state(0.0, q, dq, 1.0))
         by_kind = {s.spec.kind: s for s in cell.sensors}
         for kind, sim in sorted(by_kind.items()):

@@ -20,11 +20,13 @@ from typing import Any
 import numpy as np
 
 from cell import Cell, CellConfig, CellError
+from cell.cell import Worker
 from cell.motion import BuildContext, CsvTrack, WorkerMotion, build_motion
+from cell.reach import Reach, ReachSchedule
 from experiments.atomic import atomic_write_text
 from experiments.errors import ScenarioError
 from experiments.recorder import Recorder
-from experiments.scenarios import Scenario
+from experiments.scenarios import MAX_DURATION_S, Scenario, WorkerSpec, check_rates
 from experiments.trace import TraceWriter
 from safety.registry import SAFEGUARDS, make_safeguard
 
@@ -63,6 +65,8 @@ class EpisodeConfig:
             attenuator (A = max C over the run, the paper's rule).
         safeguard_settings: overrides of the safeguard config's defaults.
         trace: write the trace file.
+        max_track_speed_mps: the speed bound of a CSV track [m/s] (None: the default,
+            ``cell.motion.track.TRACK_MAX_SPEED_MPS``).
     """
 
     scenario: Scenario
@@ -75,6 +79,7 @@ class EpisodeConfig:
     monitor_only: bool = False
     safeguard_settings: dict[str, Any] = field(default_factory=dict)
     trace: bool = True
+    max_track_speed_mps: float | None = None
 
     def __post_init__(self) -> None:
         if self.safeguard not in SAFEGUARDS:
@@ -83,6 +88,15 @@ class EpisodeConfig:
             )
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ScenarioError(f"duration_s = {self.duration_s}, expected a number > 0")
+        if self.duration_s > MAX_DURATION_S:
+            raise ScenarioError(
+                f"duration_s = {self.duration_s}, expected at most {MAX_DURATION_S:g} s"
+            )
+        if self.duration_s < 1.0 / self.scenario.physics_hz:
+            raise ScenarioError(
+                f"duration_s = {self.duration_s}, expected at least one physics step "
+                f"({1.0 / self.scenario.physics_hz:g} s)"
+            )
 
 
 def _version(pkg: str) -> str:
@@ -92,15 +106,40 @@ def _version(pkg: str) -> str:
         return "unknown"
 
 
-def episode_motion(cfg: EpisodeConfig, rng: np.random.Generator) -> WorkerMotion:
-    """The worker's motion model: the CSV track if given, else the scenario's worker."""
-    if cfg.worker_csv is not None:
-        return CsvTrack.from_csv(cfg.worker_csv)  # its message names the file, line and column
+def _reaches(spec: WorkerSpec) -> list[Reach]:
+    return [
+        Reach(r.side, np.array(r.target), r.start_s, r.end_s, r.hand_speed_mps)
+        for r in spec.reaches
+    ]
+
+
+def episode_workers(cfg: EpisodeConfig, seq: np.random.SeedSequence) -> list[Worker]:
+    """The people in the cell: the scenario's workers (each drawing from its own child of
+    ``seq``), the first replaced by the CSV track when one is given.
+
+    Raises:
+        ScenarioError: a worker's parameters are invalid (the message names the scenario).
+        CellError: the CSV track is invalid (the message names the file, line and column).
+    """
     sc = cfg.scenario
-    try:
-        return build_motion(sc.worker.model, sc.worker.params, BuildContext(rng, cfg.duration_s))
-    except CellError as exc:
-        raise ScenarioError(f"scenario {sc.name!r} ({sc.source}): worker: {exc}") from None
+    children = seq.spawn(len(sc.workers))
+    out: list[Worker] = []
+    for k, (spec, child) in enumerate(zip(sc.workers, children, strict=True)):
+        reaches = _reaches(spec)
+        motion: WorkerMotion
+        if k == 0 and cfg.worker_csv is not None:
+            track = CsvTrack.from_csv(cfg.worker_csv, max_speed_mps=cfg.max_track_speed_mps)
+            motion, reaches = track, [*reaches, *track.reaches]
+        else:
+            rng = np.random.default_rng(child)
+            try:
+                motion = build_motion(spec.model, spec.params, BuildContext(rng, cfg.duration_s))
+            except CellError as exc:
+                raise ScenarioError(
+                    f"scenario {sc.name!r} ({sc.source}): worker {k}: {exc}"
+                ) from None
+        out.append(Worker(motion, ReachSchedule(tuple(reaches))))
+    return out
 
 
 def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, Any]:
@@ -111,10 +150,17 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
     """
     wall0 = time.perf_counter()
     sc = cfg.scenario
+    check_rates(sc)
     worker_seq, sensor_seq = np.random.SeedSequence(cfg.seed).spawn(2)
-    motion = episode_motion(cfg, np.random.default_rng(worker_seq))
-    config = CellConfig(time_step_s=1.0 / sc.physics_hz, gui=cfg.gui, oracle=cfg.oracle)
-    with Cell(config, worker=motion, rng=np.random.default_rng(sensor_seq)) as cell:
+    workers = episode_workers(cfg, worker_seq)
+    config = CellConfig(
+        time_step_s=1.0 / sc.physics_hz,
+        gui=cfg.gui,
+        oracle=cfg.oracle,
+        layout=sc.layout,
+        velocity_scale=sc.program_speed,
+    )
+    with Cell(config, workers=workers, rng=np.random.default_rng(sensor_seq)) as cell:
         background = cell.record_background()
         dt = cell.world.time_step
         n_steps = round(cfg.duration_s / dt)
@@ -123,7 +169,10 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
         safeguard = make_safeguard(cfg.safeguard, context, **cfg.safeguard_settings)
         trace_every = max(1, round(sc.physics_hz / sc.trace_hz))
         recorder = Recorder(dt, monitor_only=cfg.monitor_only)
-        trace = TraceWriter(cell.spec.joint_names, [s.name for s in cell.sensor_specs])
+        trace = TraceWriter(
+            cell.spec.joint_names, [s.name for s in cell.sensor_specs], len(workers)
+        )
+        resets = list(sc.resets)
 
         override = 1.0
         step_time = 0.0
@@ -131,6 +180,8 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
         for k in range(1, n_steps + 1):
             ts = time.perf_counter()
             step = cell.step(override)
+            while resets and resets[0] <= step.t + 1e-12:
+                safeguard.reset(resets.pop(0))
             if k % safety_every == 0:
                 seen = cell.observe()
                 decision = safeguard.update(seen.t, seen.readings, seen.robot, seen.path)
@@ -141,7 +192,7 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
                 time.sleep(max(0.0, (wall_start + step.t) - time.perf_counter()))
             if cfg.trace and k % trace_every == 0:
                 tool = cell.kinematics.tool_position(step.q)
-                trace.row(step, tool, override, cell.latest)
+                trace.row(step, tool, override, cell.latest, cell.hand_positions())
 
         summary = _summary(cfg, cell, recorder, safeguard.settings(), n_steps, dt, step_time)
     summary["wall_time_s"] = round(time.perf_counter() - wall0, 3)
@@ -177,12 +228,20 @@ def _summary(
         "nominal_productivity_index": metrics.pop("nominal_productivity_index"),
         "productivity_ratio": metrics.pop("productivity_ratio"),
         **truth,
-        "min_separation_moving_m": metrics.pop("min_separation_moving_m"),
         **metrics,
         "oracle": cfg.oracle,
         "monitor_only": cfg.monitor_only,
         "worker_model": "csv" if cfg.worker_csv else sc.worker.model,
+        "worker_models": [
+            "csv" if cfg.worker_csv and k == 0 else w.model for k, w in enumerate(sc.workers)
+        ],
         "worker_csv": str(cfg.worker_csv) if cfg.worker_csv else None,
+        "reaches": sum(len(p.reaches.reaches) for p in cell.people),
+        "layout": sc.layout.name,
+        "sensors": [s.name for s in cell.sensor_specs],
+        "program_speed": sc.program_speed,
+        "resets_s": list(sc.resets),
+        "path_cycle_s": round(cell.path.duration, 6),
         "safeguard_settings": settings,
         "stopping": stopping.summary(),
         "rates_hz": {"physics": sc.physics_hz, "safety": sc.safety_hz, "trace": sc.trace_hz},

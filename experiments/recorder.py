@@ -64,7 +64,6 @@ class Recorder:
         self.time_slowed = 0.0
         self.override_sum = 0.0
         self.protective_stops = 0
-        self.min_sep_moving = math.inf
         self.min_override_seen = 1.0
         self.reasons: dict[str, int] = {}
         self.info = InfoStats()
@@ -89,8 +88,6 @@ class Recorder:
         self.productivity += step.tool_speed * self.dt
         if step.path_speed < STOPPED_PATH_SPEED:
             self.time_stopped += self.dt
-        else:
-            self.min_sep_moving = min(self.min_sep_moving, step.separation_m)
         if 0.0 < override < 1.0:
             self.time_slowed += self.dt
         self.override_sum += override
@@ -105,9 +102,6 @@ class Recorder:
             "nominal_productivity_index": round(nominal_productivity, 9),
             "productivity_ratio": (
                 round(prod / nominal_productivity, 6) if nominal_productivity > 0 else None
-            ),
-            "min_separation_moving_m": (
-                round(self.min_sep_moving, 6) if math.isfinite(self.min_sep_moving) else None
             ),
             "time_stopped_s": round(self.time_stopped, 6),
             "time_slowed_s": round(self.time_slowed, 6),

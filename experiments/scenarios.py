@@ -1,9 +1,24 @@
-"""Scenarios: the cell layout is fixed by the URDFs; a scenario says what the worker does.
+"""Scenarios as data: who is in the cell and what they do, which sensors, how fast the robot runs.
 
-A scenario is a plain mapping (a built-in below, or a TOML file given by path) validated into a
-frozen :class:`Scenario`. The worker's fields are checked against the parameters its motion
-model registers (:mod:`cell.motion`). Errors name the scenario, the field, the value and what
-was expected.
+A scenario is a TOML table (a file given by path, or one of the built-in library in
+``experiments/library/``, by name) validated into a frozen :class:`Scenario`:
+
+* ``name``, ``description``, ``expect`` (what each safeguard is expected to do),
+  ``assumptions`` (empty when the worker stays within the safeguards' design assumptions; else
+  why not, e.g. running faster than ISO 13855's walking speed);
+* ``duration_s``, ``physics_hz``, ``safety_hz``, ``trace_hz``;
+* ``layout``: a named sensor layout (``cell.layout.LAYOUTS``: ``default``, ``scanners_only``,
+  ``ultrasonic_only``, ``paper_pair``) or a table ``{base = "default", sensors = [...],
+  extra = [{name, kind, position, yaw_deg, pitch_deg, settings}]}``;
+* ``program_speed``: share of the catalogue joint speeds the robot's program runs at (0.5);
+* ``resets``: times [s] of a manual reset (a person outside the hazard zone presses the reset
+  button; it releases a safeguard that holds the robot for a person it lost from view);
+* ``[worker]`` or ``[[workers]]``: each with a ``model`` (``cell.motion.MOTION_MODELS``), that
+  model's parameters, and optional ``reaches = [{side, target, start_s, end_s,
+  hand_speed_mps}]`` (``side``: ``left`` or ``right``; ``target`` [x, y, z] in the world).
+
+SI units, positions in the world frame. Unknown keys are errors; an error names the scenario,
+its file, the field, the bad value and what was expected.
 """
 
 from __future__ import annotations
@@ -12,234 +27,273 @@ import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from cell.layout import LAYOUTS, Layout, SensorMount
 from cell.motion import MOTION_MODELS
+from cell.program import VELOCITY_SCALE
+from cell.sensor_kinds import SENSOR_KINDS
 from experiments.errors import ScenarioError
+from experiments.scenario_fields import Where, model_params, number, point, text
+
+MAX_DURATION_S = 3600.0
+"""Longest episode [s] (an hour of simulated time; longer runs are refused)."""
+
+MAX_PHYSICS_HZ = 10_000.0
+"""Highest physics rate [Hz]."""
+
+REACH_SIDES = ("left", "right")
+
+_TOP_KEYS = (
+    "name",
+    "description",
+    "expect",
+    "assumptions",
+    "duration_s",
+    "physics_hz",
+    "safety_hz",
+    "trace_hz",
+    "layout",
+    "program_speed",
+    "resets",
+    "worker",
+    "workers",
+)
+_REACH_KEYS = ("side", "target", "start_s", "end_s", "hand_speed_mps")
+_LAYOUT_KEYS = ("base", "sensors", "extra")
+_EXTRA_KEYS = ("name", "kind", "position", "yaw_deg", "pitch_deg", "settings")
+
+
+@dataclass(frozen=True)
+class ReachSpec:
+    """One reach of a worker (see :class:`cell.reach.Reach`).
+
+    Attributes:
+        side: ``left`` or ``right``.
+        target: fingertip goal in the world [m], (x, y, z).
+        start_s: when the hand leaves the hanging pose [s].
+        end_s: when it starts retracting [s].
+        hand_speed_mps: fingertip speed [m/s] (ISO 13855: 2.0).
+    """
+
+    side: str
+    target: tuple[float, float, float]
+    start_s: float
+    end_s: float
+    hand_speed_mps: float = 2.0
 
 
 @dataclass(frozen=True)
 class WorkerSpec:
-    """What the worker does.
+    """What one worker does.
 
     Attributes:
         model: a registered motion model (``cell.motion.MOTION_MODELS``).
         params: the model's parameters (SI units; positions [m] in the world frame).
+        reaches: the worker's reaches.
     """
 
     model: str
     params: Mapping[str, Any] = field(default_factory=dict)
+    reaches: tuple[ReachSpec, ...] = ()
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """One scenario.
+    """One scenario (see the module docstring for the fields).
 
     Attributes:
-        name: scenario name.
-        description: one sentence.
-        worker: the worker's motion.
-        duration_s: default episode length [s].
-        physics_hz: physics rate [Hz].
-        safety_hz: safety cycle rate [Hz] (at most the physics rate).
-        trace_hz: trace sampling rate [Hz].
-        expect: documented expectation (e.g. "contact under none"), informative only.
-        source: where the scenario came from ("built-in" or the TOML file's path).
+        workers: the people in the cell (at least one; ``absent`` for nobody).
+        source: where the scenario came from (``"built-in"`` or the TOML file's path).
     """
 
     name: str
     description: str
-    worker: WorkerSpec
+    workers: tuple[WorkerSpec, ...]
     duration_s: float = 30.0
     physics_hz: float = 1000.0
     safety_hz: float = 100.0
     trace_hz: float = 50.0
     expect: str = ""
+    assumptions: str = ""
+    layout: Layout = field(default_factory=Layout)
+    program_speed: float = VELOCITY_SCALE
+    resets: tuple[float, ...] = ()
     source: str = "built-in"
 
     def __post_init__(self) -> None:
-        for key in ("duration_s", "physics_hz", "safety_hz", "trace_hz"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ScenarioError(f"scenario {self.name!r}: {key} = {v!r}, expected a number > 0")
-        if self.safety_hz > self.physics_hz:
-            raise ScenarioError(
-                f"scenario {self.name!r}: safety_hz = {self.safety_hz} exceeds physics_hz = "
-                f"{self.physics_hz}; expected safety_hz <= physics_hz"
+        w = Where(self.name, self.source)
+        number(w, "duration_s", self.duration_s, positive=True)
+        if self.duration_s > MAX_DURATION_S:
+            raise w.error("duration_s", self.duration_s, f"at most {MAX_DURATION_S:g} s")
+        for key in ("physics_hz", "safety_hz", "trace_hz"):
+            number(w, key, getattr(self, key), positive=True)
+        if self.physics_hz > MAX_PHYSICS_HZ or 1.0 / self.physics_hz > 0.1:
+            raise w.error(
+                "physics_hz", self.physics_hz, f"in [10, {MAX_PHYSICS_HZ:g}] Hz (a step <= 0.1 s)"
             )
+        if self.safety_hz > self.physics_hz:
+            raise w.error("safety_hz", self.safety_hz, f"<= physics_hz = {self.physics_hz}")
+        if self.trace_hz > self.physics_hz:
+            raise w.error("trace_hz", self.trace_hz, f"<= physics_hz = {self.physics_hz}")
+        number(w, "program_speed", self.program_speed, positive=True)
+        if self.program_speed > 1.0:
+            raise w.error("program_speed", self.program_speed, "in (0, 1]")
+        if not self.workers:
+            raise w.error("workers", [], "at least one worker (model 'absent' for nobody)")
+
+    @property
+    def worker(self) -> WorkerSpec:
+        """The first worker."""
+        return self.workers[0]
 
 
-BUILTIN: dict[str, dict[str, Any]] = {
-    "default": {
-        "description": "A worker walks from the aisle to the left feeder, into the arm's sweep, "
-        "waits, walks back, and repeats.",
-        "expect": "contact under none; no moving contact under zones, ssm, predictive",
-        "worker": {
-            "model": "approach_retreat",
-            "start": [1.0, 2.6],
-            "target": [0.15, 0.62],
-            "speed": 1.0,
-            "dwell_s": 4.0,
-            "start_time": 2.0,
-            "repeat": 4,
-            "rest_s": 1.0,
-        },
-    },
-    "outside": {
-        "description": "A worker walks back and forth along the aisle, always outside the "
-        "robot's envelope and outside the protective fields.",
-        "expect": "override stays 1 for ssm and predictive; no contact under any safeguard",
-        "worker": {
-            "model": "waypoints",
-            "points": [[-2.6, 3.3], [2.0, 3.3], [-2.6, 3.3]],
-            "speeds": [1.2, 1.2],
-            "start_time": 0.0,
-        },
-    },
-    "crossing_far": {
-        "description": "A worker crosses behind the robot, through the zones' protective field "
-        "but far from the arm, which works on the table side.",
-        "expect": "zones stops; predictive does not stop (predicted paths do not meet)",
-        "worker": {
-            "model": "crossing",
-            "start": [-1.25, -2.6],
-            "end": [-1.25, 2.6],
-            "speed": 1.0,
-            "start_time": 2.0,
-        },
-    },
-    "random_walk": {
-        "description": "A worker wanders at random around the cell (seeded).",
-        "expect": "a mixed benchmark case",
-        "worker": {
-            "model": "random_walk",
-            "start": [-1.5, 0.0],
-            "bounds_min": [-2.5, -2.5],
-            "bounds_max": [1.5, 2.5],
-            "max_speed": 1.6,
-            "speed_std": 0.8,
-            # The walker cannot walk through the fixtures: discs around the pedestal (with its
-            # scanners), the two feeders and the table, grown by the body's half-width.
-            "keep_out": [
-                [0.0, 0.0, 0.55],
-                [0.05, 0.48, 0.3],
-                [0.05, -0.48, 0.3],
-                [0.55, 0.25, 0.5],
-                [0.55, -0.25, 0.5],
-            ],
-        },
-    },
-    "empty": {
-        "description": "Nobody in the cell.",
-        "expect": "productivity equals nominal under every safeguard",
-        "worker": {"model": "absent"},
-    },
-}
-
-
-def _as_float(name: str, key: str, v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise ScenarioError(f"scenario {name!r}: {key} = {v!r}, expected a finite number")
-    return float(v)
-
-
-def _as_xy(name: str, key: str, v: Any) -> tuple[float, float]:
-    if not (isinstance(v, list | tuple) and len(v) == 2):
-        raise ScenarioError(f"scenario {name!r}: {key} = {v!r}, expected [x, y] in metres")
-    return (_as_float(name, key, v[0]), _as_float(name, key, v[1]))
-
-
-def _check_worker(name: str, raw: Any, base_dir: Path | None) -> WorkerSpec:
+def _reach(w: Where, key: str, raw: Any) -> ReachSpec:
     if not isinstance(raw, Mapping):
-        raise ScenarioError(f"scenario {name!r}: worker = {raw!r}, expected a table")
+        raise w.error(key, raw, "a table {side, target, start_s, end_s}")
+    unknown = sorted(set(raw) - set(_REACH_KEYS))
+    if unknown:
+        raise w.unknown(key, unknown, list(_REACH_KEYS))
+    for k in ("target", "start_s", "end_s"):
+        if k not in raw:
+            raise w.error(f"{key}.{k}", "(missing)", "a value")
+    start = number(w, f"{key}.start_s", raw["start_s"])
+    end = number(w, f"{key}.end_s", raw["end_s"])
+    if end < start:
+        raise w.error(f"{key}.end_s", end, f">= start_s = {start}")
+    target = point(w, f"{key}.target", raw["target"], dims=3)
+    return ReachSpec(
+        side=text(w, f"{key}.side", raw.get("side", "right"), REACH_SIDES),
+        target=(target[0], target[1], target[2]),
+        start_s=start,
+        end_s=end,
+        hand_speed_mps=number(
+            w, f"{key}.hand_speed_mps", raw.get("hand_speed_mps", 2.0), positive=True
+        ),
+    )
+
+
+def _worker(w: Where, key: str, raw: Any, base_dir: Path | None) -> WorkerSpec:
+    if not isinstance(raw, Mapping):
+        raise w.error(key, raw, "a table with a model")
     model = raw.get("model")
     if model not in MOTION_MODELS:
-        raise ScenarioError(
-            f"scenario {name!r}: worker.model = {model!r}, expected one of {sorted(MOTION_MODELS)}"
-        )
+        raise w.error(f"{key}.model", model, f"one of {sorted(MOTION_MODELS)}")
     fields = MOTION_MODELS[model].params
-    unknown = sorted(set(raw) - set(fields) - {"model"})
+    unknown = sorted(set(raw) - set(fields) - {"model", "reaches"})
     if unknown:
-        raise ScenarioError(
-            f"scenario {name!r}: unknown worker fields {unknown} for model {model!r}; "
-            f"valid fields: {sorted(fields)}"
-        )
-    params: dict[str, Any] = {}
-    for key, param in fields.items():
-        full = f"worker.{key}"
-        kind = param.kind
-        if key not in raw:
-            if not param.required:
-                params[key] = param.default
-                continue
-            raise ScenarioError(f"scenario {name!r}: missing field {full} for model {model!r}")
-        v = raw[key]
-        if kind == "float":
-            params[key] = _as_float(name, full, v)
-        elif kind == "xy":
-            params[key] = _as_xy(name, full, v)
-        elif kind == "xy_list":
-            if not (isinstance(v, list) and len(v) >= 2):
-                raise ScenarioError(f"scenario {name!r}: {full} = {v!r}, expected >= 2 [x, y]")
-            params[key] = tuple(_as_xy(name, f"{full}[{i}]", p) for i, p in enumerate(v))
-        elif kind == "float_list":
-            if not isinstance(v, list):
-                raise ScenarioError(f"scenario {name!r}: {full} = {v!r}, expected a list")
-            params[key] = tuple(_as_float(name, f"{full}[{i}]", x) for i, x in enumerate(v))
-        elif kind == "disc_list":
-            if not isinstance(v, list) or not all(isinstance(d, list) and len(d) == 3 for d in v):
-                raise ScenarioError(
-                    f"scenario {name!r}: {full} = {v!r}, expected a list of [x, y, radius]"
-                )
-            params[key] = tuple(
-                tuple(_as_float(name, f"{full}[{i}]", x) for x in d) for i, d in enumerate(v)
+        raise w.unknown(f"{key} (model {model!r})", unknown, sorted([*fields, "reaches"]))
+    reaches = raw.get("reaches", [])
+    if not isinstance(reaches, list):
+        raise w.error(f"{key}.reaches", reaches, "a list of reach tables")
+    return WorkerSpec(
+        model=model,
+        params=model_params(w, key, model, raw, base_dir),
+        reaches=tuple(_reach(w, f"{key}.reaches[{i}]", r) for i, r in enumerate(reaches)),
+    )
+
+
+def _layout(w: Where, raw: Any) -> Layout:
+    if isinstance(raw, str):
+        if raw not in LAYOUTS:
+            raise w.error("layout", raw, f"one of {sorted(LAYOUTS)} or a layout table")
+        return LAYOUTS[raw]
+    if not isinstance(raw, Mapping):
+        raise w.error("layout", raw, f"one of {sorted(LAYOUTS)} or a layout table")
+    unknown = sorted(set(raw) - set(_LAYOUT_KEYS))
+    if unknown:
+        raise w.unknown("layout", unknown, list(_LAYOUT_KEYS))
+    base = LAYOUTS[text(w, "layout.base", raw.get("base", "default"), tuple(sorted(LAYOUTS)))]
+    mounts = base.mounts
+    if "sensors" in raw:
+        s = raw["sensors"]
+        if not (isinstance(s, list) and all(isinstance(n, str) for n in s)):
+            raise w.error("layout.sensors", s, "a list of mounted sensor names")
+        mounts = tuple(s)
+    extra = []
+    for i, e in enumerate(raw.get("extra", [])):
+        key = f"layout.extra[{i}]"
+        if not isinstance(e, Mapping):
+            raise w.error(key, e, "a table {name, kind, position, yaw_deg, pitch_deg}")
+        unknown = sorted(set(e) - set(_EXTRA_KEYS))
+        if unknown:
+            raise w.unknown(key, unknown, list(_EXTRA_KEYS))
+        settings = e.get("settings", {})
+        if not isinstance(settings, Mapping):
+            raise w.error(f"{key}.settings", settings, "a table of the kind's settings")
+        pos = point(w, f"{key}.position", e.get("position"), dims=3)
+        extra.append(
+            SensorMount(
+                name=text(w, f"{key}.name", e.get("name")),
+                kind=text(w, f"{key}.kind", e.get("kind"), tuple(sorted(SENSOR_KINDS))),
+                position_m=(pos[0], pos[1], pos[2]),
+                yaw_deg=number(w, f"{key}.yaw_deg", e.get("yaw_deg", 0.0)),
+                pitch_deg=number(w, f"{key}.pitch_deg", e.get("pitch_deg", 0.0)),
+                settings=dict(settings),
             )
-        elif kind == "int":
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ScenarioError(f"scenario {name!r}: {full} = {v!r}, expected an integer >= 1")
-            params[key] = v
-        elif kind == "path":
-            p = Path(str(v))
-            if base_dir is not None and not p.is_absolute():
-                p = base_dir / p
-            params[key] = p
-    return WorkerSpec(model=model, params=params)
+        )
+    return Layout(name="custom", mounts=mounts, extra=tuple(extra))
 
 
 def scenario_from_mapping(
     name: str, raw: Mapping[str, Any], base_dir: Path | None = None, source: str = "built-in"
 ) -> Scenario:
-    """Validate a scenario mapping (built-in or parsed TOML) into a :class:`Scenario`."""
-    allowed = {
-        "name",
-        "description",
-        "worker",
-        "duration_s",
-        "physics_hz",
-        "safety_hz",
-        "trace_hz",
-        "expect",
-    }
-    unknown = sorted(set(raw) - allowed)
+    """Validate a scenario mapping (a parsed TOML table) into a :class:`Scenario`."""
+    w = Where(str(raw.get("name", name)), source)
+    unknown = sorted(set(raw) - set(_TOP_KEYS))
     if unknown:
-        raise ScenarioError(
-            f"scenario {name!r}: unknown fields {unknown}; valid fields: {sorted(allowed)}"
-        )
-    if "worker" not in raw:
-        raise ScenarioError(f"scenario {name!r}: missing table [worker]")
+        raise w.unknown("the scenario", unknown, sorted(_TOP_KEYS))
+    if ("worker" in raw) == ("workers" in raw):
+        raise w.error("worker/workers", "(both or neither)", "a [worker] table or [[workers]]")
+    workers: tuple[WorkerSpec, ...]
+    if "worker" in raw:
+        workers = (_worker(w, "worker", raw["worker"], base_dir),)
+    else:
+        items = raw["workers"]
+        if not isinstance(items, list) or not items:
+            raise w.error("workers", items, "a non-empty list of worker tables")
+        workers = tuple(_worker(w, f"workers[{i}]", r, base_dir) for i, r in enumerate(items))
     kwargs: dict[str, Any] = {}
-    for key in ("duration_s", "physics_hz", "safety_hz", "trace_hz"):
+    for key in ("duration_s", "physics_hz", "safety_hz", "trace_hz", "program_speed"):
         if key in raw:
-            kwargs[key] = _as_float(name, key, raw[key])
+            kwargs[key] = number(w, key, raw[key])
+    for key in ("description", "expect", "assumptions"):
+        if key in raw:
+            kwargs[key] = text(w, key, raw[key])
+    resets = raw.get("resets", [])
+    if not isinstance(resets, list):
+        raise w.error("resets", resets, "a list of times [s]")
     return Scenario(
-        name=str(raw.get("name", name)),
-        description=str(raw.get("description", "")),
-        worker=_check_worker(name, raw["worker"], base_dir),
-        expect=str(raw.get("expect", "")),
+        name=w.name,
+        workers=workers,
+        layout=_layout(w, raw.get("layout", "default")),
+        resets=tuple(
+            sorted(number(w, f"resets[{i}]", r, nonneg=True) for i, r in enumerate(resets))
+        ),
         source=source,
-        **kwargs,
+        **{"description": "", **kwargs},
     )
+
+
+def _library() -> dict[str, tuple[dict[str, Any], str]]:
+    out: dict[str, tuple[dict[str, Any], str]] = {}
+    folder = resources.files("experiments") / "library"
+    for entry in sorted(folder.iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            raw = tomllib.loads(entry.read_text(encoding="utf-8"))
+            out[entry.name.removesuffix(".toml")] = (raw, str(entry))
+    return out
+
+
+_LIBRARY = _library()
+
+BUILTIN: dict[str, dict[str, Any]] = {name: raw for name, (raw, _) in _LIBRARY.items()}
+"""The built-in scenario library (``experiments/library/*.toml``) as raw tables, by name."""
+
+DEFAULT_SET = tuple(BUILTIN)
+"""The scenarios ``fenceless compare`` runs by default: the whole library."""
 
 
 def load_scenario(name_or_path: str) -> Scenario:
@@ -248,19 +302,37 @@ def load_scenario(name_or_path: str) -> Scenario:
     Raises:
         ScenarioError: unknown name (with the valid choices), missing/malformed file, bad field.
     """
-    if name_or_path in BUILTIN:
-        return scenario_from_mapping(name_or_path, BUILTIN[name_or_path])
+    if name_or_path in _LIBRARY:
+        raw, path = _LIBRARY[name_or_path]
+        return scenario_from_mapping(name_or_path, raw, base_dir=Path(path).parent)
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():
             raise ScenarioError(f"scenario file {str(p)!r} does not exist")
         try:
-            raw = tomllib.loads(p.read_text())
+            raw = tomllib.loads(p.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ScenarioError(f"scenario file {str(p)!r} is not valid TOML: {exc}") from None
-        return scenario_from_mapping(
-            str(raw.get("name", p.stem)), raw, base_dir=p.parent, source=str(p)
-        )
+        return scenario_from_mapping(p.stem, raw, base_dir=p.parent, source=str(p))
     raise ScenarioError(
         f"unknown scenario {name_or_path!r}; valid choices: {sorted(BUILTIN)} or a .toml file"
     )
+
+
+def check_rates(sc: Scenario) -> None:
+    """Refuse rates whose ratio is not a whole number of physics steps (the loop runs the
+    safeguard and the trace every k-th step).
+
+    Raises:
+        ScenarioError: a rate that does not divide the physics rate (within 1e-9).
+    """
+    w = Where(sc.name, sc.source)
+    for key in ("safety_hz", "trace_hz"):
+        ratio = sc.physics_hz / getattr(sc, key)
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise w.error(
+                key,
+                getattr(sc, key),
+                f"a divisor of physics_hz = {sc.physics_hz:g} (a whole number of steps, e.g. "
+                f"{sc.physics_hz / max(1, math.floor(ratio)):g})",
+            )

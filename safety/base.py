@@ -143,6 +143,11 @@ class Safeguard(ABC, Generic[ConfigT]):
     ) -> Decision:
         """The override from an already computed :class:`Perception` (e.g. an oracle's)."""
 
+    def reset(self, t: float) -> None:
+        """A manual reset at time ``t`` [s]: a person outside the hazard zone presses the reset
+        button, confirming that nobody is inside. A safeguard that holds the robot for a person
+        it lost from view releases it (only then); the default does nothing."""
+
     def settings(self) -> dict[str, object]:
         """The safeguard's settings as plain JSON-able values (for ``summary.json``)."""
         return {"name": self.name, **asdict(self.config)}
