@@ -82,6 +82,19 @@ class LinkState:
 
     COM_POSITION = 0
     """Centre of mass in the world [m] -- not the link frame."""
+    COM_ORIENTATION = 1
+    """Centre-of-mass frame orientation in the world (quaternion xyzw)."""
     LINK_FRAME_POSITION = 4
     """Link frame origin in the world [m] (what Pinocchio's frame placement gives)."""
     LINK_FRAME_ORIENTATION = 5
+
+
+class CollisionShapeData:
+    """Field indices of one ``getCollisionShapeData`` entry."""
+
+    GEOMETRY_TYPE = 2
+    DIMENSIONS = 3
+    """Box: full extents [m]."""
+    LOCAL_POSITION = 5
+    """Position in the link's inertial (centre-of-mass) frame [m]."""
+    LOCAL_ORIENTATION = 6

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from cell.arm import ARM_JOINT_ORDER
-from cell.bullet import DynamicsInfo, JointInfo, LinkState
+from cell.bullet import CollisionShapeData, DynamicsInfo, JointInfo, LinkState
 from cell.errors import CellError
 from cell.motion.base import WorkerMotion, as_xy, nonneg
 from cell.world import World
@@ -83,6 +83,7 @@ class WorkerBody:
         for j in range(c.getNumJoints(self.body_id)):
             links[c.getJointInfo(self.body_id, j)[JointInfo.CHILD_LINK_NAME].decode()] = j
         self._hand_links = [links["hand_left"], links["hand_right"]]
+        self._init_boxes()
         self._arms_hanging = True
         self.set_state(np.zeros(2), np.zeros(2))
 
@@ -120,6 +121,44 @@ class WorkerBody:
         for k, j in enumerate(self._arm_joints):
             c.resetJointState(self.body_id, j, float(angles[k]), float(r[k]))
         self._arms_hanging = not np.any(angles)
+
+    def _init_boxes(self) -> None:
+        """The collision boxes of every link, in the link's inertial frame (PyBullet's)."""
+        c = self.world.client
+        links: list[int] = []
+        pos: list[tuple[float, ...]] = []
+        quat: list[tuple[float, ...]] = []
+        half: list[np.ndarray] = []
+        for link in range(-1, c.getNumJoints(self.body_id)):
+            for d in c.getCollisionShapeData(self.body_id, link):
+                if d[CollisionShapeData.GEOMETRY_TYPE] != c.GEOM_BOX:
+                    raise CellError(
+                        f"worker link {link}: collision geometry type "
+                        f"{d[CollisionShapeData.GEOMETRY_TYPE]}, expected boxes only"
+                    )
+                links.append(link)
+                half.append(0.5 * np.asarray(d[CollisionShapeData.DIMENSIONS], dtype=float))
+                pos.append(tuple(d[CollisionShapeData.LOCAL_POSITION]))
+                quat.append(tuple(d[CollisionShapeData.LOCAL_ORIENTATION]))
+        self._box_links = links
+        self._box_half = np.array(half)
+        self._box_local_R = _rotations(np.array(quat))
+        self._box_local_p = np.array(pos)
+        self._box_half.setflags(write=False)
+        self._moving_links = sorted({k for k in links if k >= 0})
+
+    def collision_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every collision box in the world now: centres [m] (k, 3), rotations
+        ``R_world_box`` (k, 3, 3), half extents [m] (k, 3) (from PyBullet's link states)."""
+        c = self.world.client
+        frames = {-1: c.getBasePositionAndOrientation(self.body_id)}
+        states = c.getLinkStates(self.body_id, self._moving_links, computeForwardKinematics=True)
+        for link, st in zip(self._moving_links, states, strict=True):
+            frames[link] = (st[LinkState.COM_POSITION], st[LinkState.COM_ORIENTATION])
+        p_link = np.array([frames[k][0] for k in self._box_links])
+        R_link = _rotations(np.array([frames[k][1] for k in self._box_links]))
+        centers = p_link + np.einsum("kij,kj->ki", R_link, self._box_local_p)
+        return centers, R_link @ self._box_local_R, self._box_half
 
     def hand_positions(self) -> np.ndarray:
         """The fingertips (left, right) in the world [m], shape (2, 3) (the hand link frames)."""
@@ -162,3 +201,16 @@ class WorkerBody:
     def velocity_xy(self) -> np.ndarray:
         """The velocity last set [m/s], shape (2,)."""
         return self._velocity_xy.copy()
+
+
+def _rotations(quat_xyzw: np.ndarray) -> np.ndarray:
+    """Rotation matrices, shape (k, 3, 3), from unit quaternions (x, y, z, w), shape (k, 4)."""
+    x, y, z, w = quat_xyzw.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=1,
+    )

@@ -16,10 +16,12 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import pkgutil
+import typing
+from collections.abc import Mapping
 from importlib import metadata
 from typing import Any
 
-from safety.base import Safeguard, SafeguardContext
+from safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from safety.errors import SafetyError
 
 SAFEGUARDS: dict[str, type[Safeguard[Any]]] = {}
@@ -75,35 +77,68 @@ def make_safeguard(name: str, context: SafeguardContext, **settings: object) -> 
     Args:
         name: one of ``SAFEGUARDS``.
         context: the sensor layout, stopping behaviour, background references, envelope.
-        settings: fields of the safeguard's config class (SI units, as named there).
+        settings: fields of the safeguard's config class (SI units, as named there). A field
+            that is itself a config (a layered safeguard's layers) takes a mapping, or dotted
+            keys: ``{"predictive.alpha": 10}``.
 
     Raises:
         SafetyError: unknown safeguard name, unknown setting, a required setting missing (the
             message lists the valid choices), or an invalid value (the config's validation).
     """
     cls = _lookup(name)
-    fields = settings_fields(name)
-    unknown = sorted(set(settings) - set(fields))
+    return cls(build_config(cls.config_class, settings, name), context)
+
+
+def build_config(
+    config_class: type[SafeguardConfig], settings: Mapping[str, object], where: str
+) -> SafeguardConfig:
+    """``config_class`` from keyword ``settings`` (nested configs from mappings or dotted keys).
+
+    Raises:
+        SafetyError: an unknown or missing setting, or an invalid value.
+    """
+    fields = {f.name: f for f in dataclasses.fields(config_class) if f.init}
+    hints = typing.get_type_hints(config_class)
+    flat: dict[str, object] = {}
+    nested: dict[str, dict[str, object]] = {}
+    for key, value in settings.items():
+        head, dot, rest = key.partition(".")
+        if dot:
+            nested.setdefault(head, {})[rest] = value
+        else:
+            flat[key] = value
+    unknown = sorted((set(flat) | set(nested)) - set(fields))
     if unknown:
         raise SafetyError(
-            f"safeguard {name!r}: unknown setting(s) {unknown}; valid settings: {sorted(fields)}"
+            f"safeguard {where!r}: unknown setting(s) {unknown}; valid settings: {sorted(fields)}"
         )
+    for head in list(flat) + list(nested):
+        sub_class = hints.get(head)
+        is_config = isinstance(sub_class, type) and issubclass(sub_class, SafeguardConfig)
+        if head in nested and not is_config:
+            raise SafetyError(
+                f"safeguard {where!r}: setting {head!r} has no sub-settings "
+                f"({sorted(nested[head])} given)"
+            )
+        if is_config and (head in nested or isinstance(flat.get(head), Mapping)):
+            sub = dict(flat.get(head, {}))  # type: ignore[call-overload]
+            sub.update(nested.get(head, {}))
+            flat[head] = build_config(sub_class, sub, f"{where}.{head}")  # type: ignore[arg-type]
     missing = sorted(
         n
         for n, f in fields.items()
-        if n not in settings
+        if n not in flat
         and f.default is dataclasses.MISSING
         and f.default_factory is dataclasses.MISSING
     )
     if missing:
-        raise SafetyError(f"safeguard {name!r}: required setting(s) {missing} not given")
+        raise SafetyError(f"safeguard {where!r}: required setting(s) {missing} not given")
     try:
-        config = cls.config_class(**settings)  # type: ignore[arg-type]
+        return config_class(**flat)  # type: ignore[arg-type]
     except (TypeError, ValueError) as exc:
         if isinstance(exc, SafetyError):
-            raise
-        raise SafetyError(f"safeguard {name!r}: settings {settings}: {exc}") from None
-    return cls(config, context)
+            raise SafetyError(f"safeguard {where!r}: {exc}") from None
+        raise SafetyError(f"safeguard {where!r}: settings {flat}: {exc}") from None
 
 
 def _load_builtin() -> None:

@@ -24,12 +24,14 @@
         Their posts end at z = 0.18, below the scan plane, so no scanner sees a post.
       mount_us_0 .. mount_us_7: ultrasonic / laser range sensors at z = 0.50 (leg height, well
         below the arms, which occupy z in [1.06, 1.14]), four pairs
-        about 1.8 m from the J1 axis, 0.6 m apart within a pair, parallel boresights looking
-        inward and pitched 5 deg down: the gripper at the bottom of its stroke (z = 0.758) is
-        then above every ray within 10 deg of a boresight, so a sensor with a cone of up to
-        10 deg half-angle never sees the moving robot (a level boresight would see the lowered
-        gripper across the cell with any cone wider than about 6 deg). The boresight meets the
-        floor 5.7 m away, the lower edge of a 10 deg cone 1.9 m away (near the pedestal).
+        about 1.8 m from the J1 axis, 0.6 m apart within a pair, parallel LEVEL boresights
+        looking inward. With the cell's beam (60 deg across, 8 deg up-down: +-4 deg) the lower
+        edge meets the floor 0.5 / tan(4 deg) = 7.15 m away, beyond the sensors' 7 m range, so
+        the floor never echoes; the upper edge is at most 0.5 + 2.4 tan(4 deg) = 0.67 m high
+        where the gripper can be (2.4 m from a sensor at the farthest), below the gripper's
+        lowest point (z = 0.758), so the moving robot is never in a beam (a test checks both
+        over the whole path). (Earlier versions pitched them 5 deg down: the floor then echoed
+        at 3.2 m, hiding every worker farther away.)
         Each pair covers one approach side:
           mount_us_0, mount_us_1  front-left: around (1.27, 1.27), looking along azimuth -135 deg;
                                   covers the diagonal approach past the table's left end
@@ -342,7 +344,7 @@
   <joint name="mount_us_0_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_0"/>
-    <origin xyz="1.484924 1.06066 0.5" rpy="0 0.087266 -2.356194"/>
+    <origin xyz="1.484924 1.06066 0.5" rpy="0 0 -2.356194"/>
   </joint>
   <!-- range sensor 0 (front-left pair): optical centre, x = boresight -->
   <link name="mount_us_0">
@@ -379,7 +381,7 @@
   <joint name="mount_us_1_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_1"/>
-    <origin xyz="1.06066 1.484924 0.5" rpy="0 0.087266 -2.356194"/>
+    <origin xyz="1.06066 1.484924 0.5" rpy="0 0 -2.356194"/>
   </joint>
   <!-- range sensor 1 (front-left pair): optical centre, x = boresight -->
   <link name="mount_us_1">
@@ -416,7 +418,7 @@
   <joint name="mount_us_2_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_2"/>
-    <origin xyz="-1.8 0.3 0.5" rpy="0 0.087266 0"/>
+    <origin xyz="-1.8 0.3 0.5" rpy="0 0 0"/>
   </joint>
   <!-- range sensor 2 (back pair): optical centre, x = boresight -->
   <link name="mount_us_2">
@@ -453,7 +455,7 @@
   <joint name="mount_us_3_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_3"/>
-    <origin xyz="-1.8 -0.3 0.5" rpy="0 0.087266 0"/>
+    <origin xyz="-1.8 -0.3 0.5" rpy="0 0 0"/>
   </joint>
   <!-- range sensor 3 (back pair): optical centre, x = boresight -->
   <link name="mount_us_3">
@@ -490,7 +492,7 @@
   <joint name="mount_us_4_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_4"/>
-    <origin xyz="0.3 1.8 0.5" rpy="0 0.087266 -1.570796"/>
+    <origin xyz="0.3 1.8 0.5" rpy="0 0 -1.570796"/>
   </joint>
   <!-- range sensor 4 (left pair): optical centre, x = boresight -->
   <link name="mount_us_4">
@@ -527,7 +529,7 @@
   <joint name="mount_us_5_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_5"/>
-    <origin xyz="-0.3 1.8 0.5" rpy="0 0.087266 -1.570796"/>
+    <origin xyz="-0.3 1.8 0.5" rpy="0 0 -1.570796"/>
   </joint>
   <!-- range sensor 5 (left pair): optical centre, x = boresight -->
   <link name="mount_us_5">
@@ -564,7 +566,7 @@
   <joint name="mount_us_6_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_6"/>
-    <origin xyz="-0.3 -1.8 0.5" rpy="0 0.087266 1.570796"/>
+    <origin xyz="-0.3 -1.8 0.5" rpy="0 0 1.570796"/>
   </joint>
   <!-- range sensor 6 (right pair): optical centre, x = boresight -->
   <link name="mount_us_6">
@@ -601,7 +603,7 @@
   <joint name="mount_us_7_joint" type="fixed">
     <parent link="fixtures"/>
     <child link="mount_us_7"/>
-    <origin xyz="0.3 -1.8 0.5" rpy="0 0.087266 1.570796"/>
+    <origin xyz="0.3 -1.8 0.5" rpy="0 0 1.570796"/>
   </joint>
   <!-- range sensor 7 (right pair): optical centre, x = boresight -->
   <link name="mount_us_7">

@@ -99,6 +99,13 @@ Each safety cycle (:meth:`PredictiveSafeguard.update`):
    fixed (the paper's ``1/A = 0.24``, ``attenuator_source="paper"``) or calibrated on a scenario
    with :func:`calibrate_attenuator` (``"calibrated"``) or set by hand (``"manual"``).
 
+**No blind release** (:mod:`safety.presence`): a worker who was seen (a fix, a held prediction
+or a single sensor's echo arc) within ``monitored_distance_m`` of the robot and is then seen by
+no sensor at all -- once ``hold_s`` has run out -- was not seen leaving: the robot stops
+(reason ``fault:lost_track``) until a sensor sees someone again (outside that distance to
+release, or inside it to be handled as usual) or a manual reset. Without this rule, a worker
+who stepped into a blind region next to the arm released the robot within 0.06 s and was hit.
+
 The robot is **stopped** (``s = 0``, never slowed) on every fault: sensor faults, an
 inconsistent fix, a non-finite or malformed robot state or planned path.
 """
@@ -120,6 +127,7 @@ from safety.geometry import segment_distances
 from safety.localization import InconsistentFixError, RangeLocalizer, WorkerFix
 from safety.perception import ForegroundFilter, Perception
 from safety.prediction import MotionTracker, TrackerSettings, prediction_times
+from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState, robot_geometry
 
@@ -427,6 +435,7 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         self._stopped = False
         self.protective_stops = 0
         self.fault_stops = 0
+        self.presence = PresenceMonitor(config.monitored_distance_m)
         self.last_fix: WorkerFix | None = None
         self.last_assessment: Assessment | None = None
 
@@ -504,12 +513,21 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
                 self.tracker.clear()
                 self.localizer.forget()
             if not self.tracker.empty:
-                return self._predictive(t, fix is None, tool_now, segs_now, radii, path)
+                decision = self._predictive(t, fix is None, tool_now, segs_now, radii, path)
+                assessment = self.last_assessment
+                if assessment is not None:
+                    self.presence.update(t, assessment.present_distance)
+                return decision
             self.last_assessment = None
-            if cfg.single_sensor_proximity and not seen.is_oracle:
-                d = self._partial_distance(seen, capsules, tool_now, segs_now)
-                if d is not None and d <= cfg.monitored_distance_m:
-                    return self._decision(None, d, None, "near_partial")
+            d = (
+                None
+                if seen.is_oracle
+                else self._partial_distance(seen, capsules, tool_now, segs_now)
+            )
+            if self.presence.update(t, d) == "lost":
+                return self._lost()
+            if cfg.single_sensor_proximity and d is not None and d <= cfg.monitored_distance_m:
+                return self._decision(None, d, None, "near_partial")
             return self._decision(None, math.inf, None, "clear")
         except _FaultError as fault:
             return self._fault(fault.kind)
@@ -548,6 +566,17 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         near = self._decision(None, math.inf if d is None else d, None, "inconsistent_fix")
         s = min(near.override, self.config.inconsistent_fix_override)
         return Decision(s, "inconsistent_fix", near.info)
+
+    def _lost(self) -> Decision:
+        """A person seen within R_e then seen by no sensor: stop until seen again or reset."""
+        if not self._stopped:
+            self.protective_stops += 1
+        self._stopped = True
+        return Decision(0.0, fault_reason("lost_track"), {"distance_m": None})
+
+    def reset(self, t: float) -> None:
+        """A manual reset: release a hold for a person lost from view."""
+        self.presence.reset(t)
 
     def _fault(self, kind: str) -> Decision:
         if not self._stopped:

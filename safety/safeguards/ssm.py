@@ -43,6 +43,10 @@ How the safeguard applies it each cycle:
   ``v_h * headroom_s`` (one scanner period by default): tracking the boundary exactly, a robot
   that has just accelerated cannot follow an allowance that shrinks as the human approaches,
   and has to stop.
+* No blind release (:mod:`safety.presence`): a person seen within S_p(1) (the separation that
+  limits the robot at full speed) who then vanishes from every scanner without being seen
+  leaving keeps the robot stopped (reason ``fault:lost_track``) until someone is seen outside
+  that distance or a manual reset.
 * Fail safe. Any sensor fault (missing, stale, NaN, wrong shape, inconsistent; reason
   ``fault:<kind>``) or a malformed or non-finite robot state (``fault:invalid_robot_state``)
   gives s = 0 in the same cycle.
@@ -65,6 +69,7 @@ from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
 from safety.geometry import horizontal_distances_to_segments, points_near_capsules
 from safety.perception import ForegroundFilter, Perception, scanner_filter
+from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState, robot_geometry
 from safety.standards import (
@@ -252,6 +257,13 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         self._stopped = False
         self.protective_stops = 0
         self.fault_stops = 0
+        # A person seen within the separation that limits the robot at full speed who then
+        # vanishes from every scanner is lost, not gone (safety.presence).
+        self.presence = PresenceMonitor(self.required_separation(1.0, config.v_h_mps))
+
+    def reset(self, t: float) -> None:
+        """A manual reset: release a hold for a person lost from view."""
+        self.presence.reset(t)
 
     def make_filter(self) -> ForegroundFilter:
         """The scanners' foreground filter (see :func:`safety.perception.scanner_filter`)."""
@@ -333,11 +345,14 @@ class SsmSafeguard(Safeguard[SsmConfig]):
             ]
         if points.shape[0] == 0:
             self._speed.reset()
+            if self.presence.update(t, None) == "lost":
+                return self._stop(fault_reason("lost_track"), fault=False)
             self._stopped = False
             return Decision(1.0, "clear", {"distance_m": None, "margin_m": None})
         dist = horizontal_distances_to_segments(points, segments, radii)
         k = int(np.argmin(dist))
         separation = float(dist.flat[k])
+        self.presence.update(t, separation)
         nearest = points[k // dist.shape[1]]
         if self.config.human_speed == "measured":
             self.last_v_h = self._speed.update(seen.newest_reading_t, nearest)

@@ -26,6 +26,9 @@ State machine (one step per safety cycle):
   ``StoppingBehaviour.max_tool_speed``, or a fixed fraction); leaving the slow field restores s = 1
   at once (automatic speed switching). Protective field occupied, or any sensor fault (reason
   ``fault:<kind>``) -> go to ``stopped`` (a protective stop, counted; faults are counted apart).
+* No blind release (:mod:`safety.presence`): a person seen inside the restart field who then
+  vanishes from every scanner without being seen leaving keeps the robot stopped (reason
+  ``fault:lost_track``) until someone is seen outside that field or a manual reset.
 * ``stopped``: s = 0. The robot restarts only after every field up to ``restart_clear_of``
   has been clear, with valid readings, for ``restart_delay_s`` without interruption; any
   occupancy of those fields or any fault restarts the clock. Default ``"protective"``: as with
@@ -43,10 +46,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from safety.base import Safeguard, SafeguardConfig, SafeguardContext
-from safety.decision import Decision
+from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
 from safety.geometry import horizontal_distances_to_axis
 from safety.perception import ForegroundFilter, Perception, scanner_filter
+from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState
 from safety.standards import ISO13855_EDITIONS, ISO13855_K_MPS, iso13855_protective_distance
@@ -219,10 +223,16 @@ class ZonesSafeguard(Safeguard[ZonesConfig]):
         else:
             self.slow_override = config.slow_fraction
         self._restart_radius = self.radii_m[config.restart_clear_of]
+        self.presence = PresenceMonitor(self._restart_radius)
         self.state = "running"
         self._clear_since: float | None = None
         self.protective_stops = 0
         self.fault_stops = 0
+
+    def reset(self, t: float) -> None:
+        """A manual reset: release a hold for a person lost from view (the restart delay
+        still applies)."""
+        self.presence.reset(t)
 
     def make_filter(self) -> ForegroundFilter:
         """The scanners' foreground filter (see :func:`safety.perception.scanner_filter`)."""
@@ -274,6 +284,13 @@ class ZonesSafeguard(Safeguard[ZonesConfig]):
             return Decision(0.0, seen.faults[0].reason, {"zone": None})
         rho = horizontal_distances_to_axis(seen.points_in_world, self.axis_xy_m)
         nearest = float(rho.min()) if rho.size else math.inf
+        if self.presence.update(t, nearest if rho.size else None) == "lost":
+            # Seen inside the restart field, then seen nowhere: not seen leaving.
+            if self.state != "stopped":
+                self.protective_stops += 1
+            self.state = "stopped"
+            self._clear_since = None
+            return Decision(0.0, fault_reason("lost_track"), {"zone": None, "distance_m": None})
         zone: str | None = None
         for f in FIELDS:
             if nearest <= self.radii_m[f]:
