@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from safety.errors import CellError
+from cell.errors import CellError
 
 FEASIBILITY_TOL_M = 1e-9
 """A candidate point counts as inside a box or the beam if it violates each face plane by at most

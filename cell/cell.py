@@ -26,6 +26,7 @@ from types import MappingProxyType
 import numpy as np
 
 from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
+from cell.beam_geometry import OrientedBoxes
 from cell.errors import CellError
 from cell.ground_truth import GroundTruth
 from cell.kinematics import Kinematics
@@ -38,7 +39,14 @@ from cell.planned import PathGeometry, PathView
 from cell.program import GRIPPER_DWELL_S, VELOCITY_SCALE, program_waypoints
 from cell.reach import ReachSchedule
 from cell.robot import Robot
-from cell.sensor_sim import OracleSensorSim, RangeSensorSim, record_background, sense_many
+from cell.sensor_sim import (
+    AnalyticSensorSim,
+    OracleSensorSim,
+    RangeSensorSim,
+    record_background,
+    sense_many,
+    static_ranges,
+)
 from cell.timer import PathTimer, PathTimerConfig
 from cell.urdf import read_frames
 from cell.worker_body import WorkerBody
@@ -59,6 +67,9 @@ class CellConfig:
         oracle: ablation: sensors see only the workers, with no noise or dropout.
         layout: the sensor layout (:data:`cell.layout.LAYOUTS` has the named ones).
         velocity_scale: share of the catalogue joint speeds the program runs at, in (0, 1].
+        sensor_model: ``"analytic"`` (workers from their geometry, fixtures from a static ray
+            background: :class:`cell.sensor_sim.AnalyticSensorSim`) or ``"rays"`` (every
+            update casts the spec's PyBullet rays: the sparse model, kept for comparison).
     """
 
     time_step_s: float = 1e-3
@@ -66,12 +77,15 @@ class CellConfig:
     oracle: bool = False
     layout: Layout = field(default_factory=Layout)
     velocity_scale: float = VELOCITY_SCALE
+    sensor_model: str = "analytic"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.time_step_s) and 0.0 < self.time_step_s <= 0.1):
             raise CellError(f"time_step_s={self.time_step_s} s, expected in (0, 0.1]")
         if not (math.isfinite(self.velocity_scale) and 0.0 < self.velocity_scale <= 1.0):
             raise CellError(f"velocity_scale={self.velocity_scale}, expected in (0, 1]")
+        if self.sensor_model not in SENSOR_MODELS:
+            raise CellError(f"sensor_model={self.sensor_model!r}, expected one of {SENSOR_MODELS}")
 
 
 @dataclass(frozen=True)
@@ -215,10 +229,13 @@ class Cell:
         self.sensor_specs: list[SensorSpec] = self.config.layout.sensors(
             self.frames, noise_free=self.config.oracle
         )
-        self.sensors = self._make_sensor_sims(rng)
         q0 = self.path.sample(0.0)[0]
         self.robot.set_joint_state(q0, np.zeros_like(q0))
         self.world.client.performCollisionDetection()
+        self._boxes_key: tuple[int, int] | None = None
+        self._boxes: OrientedBoxes | None = None
+        self._pose_version = 0
+        self.sensors = self._make_sensor_sims(rng)
 
         self.timer = PathTimer(self.timer_config)
         self.latest: dict[str, SensorReading] = {}
@@ -228,12 +245,32 @@ class Cell:
         children = rng.spawn(len(self.sensor_specs))
         sims: list[RangeSensorSim] = []
         for spec, r in zip(self.sensor_specs, children, strict=True):
-            if self.config.oracle:
+            if self.config.sensor_model == "analytic":
+                static = (
+                    np.full(spec.n_ranges, math.inf)
+                    if self.config.oracle
+                    else _static_background(self.world, spec)
+                )
+                sims.append(AnalyticSensorSim(spec, self.world, r, static, self.worker_boxes))
+            elif self.config.oracle:
                 ids = [b.body_id for b in self.bodies]
                 sims.append(OracleSensorSim(spec, self.world, r, ids))
             else:
                 sims.append(RangeSensorSim(spec, self.world, r))
         return sims
+
+    def worker_boxes(self) -> OrientedBoxes | None:
+        """Every worker's collision boxes now (cached until a body moves); None for none."""
+        key = (self.world.steps, self._pose_version)
+        if key != self._boxes_key:
+            parts = [b.collision_boxes() for b in self.bodies]
+            self._boxes = OrientedBoxes(
+                np.concatenate([p[0] for p in parts]),
+                np.concatenate([p[1] for p in parts]),
+                np.concatenate([p[2] for p in parts]),
+            )
+            self._boxes_key = key
+        return self._boxes
 
     def _max_speeds(self) -> tuple[float, float]:
         """Largest tool speed and largest speed of any robot point [m/s] on the nominal path
@@ -256,9 +293,11 @@ class Cell:
         for k, b in enumerate(self.bodies):
             b.set_state(_parked(k), np.zeros(2))
         self.world.client.performCollisionDetection()
+        self._pose_version += 1
         ref = record_background(self.sensors, n_sweeps=n_sweeps)
         for b, (p, v) in zip(self.bodies, saved, strict=True):
             b.set_state(p, v)
+        self._pose_version += 1
         self.world.client.performCollisionDetection()
         return ref
 
@@ -417,3 +456,27 @@ def _parked(k: int) -> np.ndarray:
     """Parking spot of worker ``k`` [m]: far outside the cell and every sensor's range, 5 m
     apart so parked bodies never touch."""
     return np.array(PARKED_XY) + np.array([5.0 * k, 0.0])
+
+
+SENSOR_MODELS = ("analytic", "rays")
+
+_STATIC: dict[tuple[object, ...], np.ndarray] = {}
+
+
+def _static_background(world: World, spec: SensorSpec) -> np.ndarray:
+    """The sensor's static ranges (fixtures, robot at its start pose), cached per process: every
+    cell built from the same URDFs has the same static scene."""
+    key = (
+        spec.name,
+        spec.kind,
+        spec.position_in_world.tobytes(),
+        spec.ray_directions_in_world.tobytes(),
+        spec.max_range,
+        spec.beam_half_angles_rad,
+        None if spec.R_world_sensor is None else spec.R_world_sensor.tobytes(),
+    )
+    if key not in _STATIC:
+        ranges = static_ranges(world, spec)
+        ranges.setflags(write=False)
+        _STATIC[key] = ranges
+    return _STATIC[key]

@@ -186,10 +186,16 @@ def ultrasonic_sensor(
     """
     T = _check_pose(name, T_world_sensor)
     local: np.ndarray
+    half_az = math.radians(fov_deg) / 2.0
     if vertical_fov_deg is None:
         local = cone_directions(fov_deg, n_rays)
+        half = (half_az, half_az)
     else:
         local = fan_directions(fov_deg, vertical_fov_deg, n_rays)
+        # The beam is the rectangular pyramid |azimuth| <= fov/2, |y-z slope| <= tan(vfov/2)
+        # (cell.beam_geometry); the grid of rays is a sample of it (its corner rays lie a little
+        # outside, where the pyramid's faces narrow).
+        half = (half_az, math.radians(vertical_fov_deg) / 2.0)
     dirs = local @ T[:3, :3].T
     return SensorSpec(
         name=name,
@@ -202,6 +208,8 @@ def ultrasonic_sensor(
         noise_std=noise_std,
         dropout=dropout,
         nearest_echo=True,
+        R_world_sensor=T[:3, :3].copy(),
+        beam_half_angles_rad=half,
     )
 
 
@@ -260,6 +268,7 @@ def safety_laser_scanner(
         kind="scanner",
         position_in_world=T[:3, 3].copy(),
         ray_directions_in_world=local @ T[:3, :3].T,
+        R_world_sensor=T[:3, :3].copy(),
         min_range=min_range,
         max_range=max_range,
         rate_hz=rate_hz,

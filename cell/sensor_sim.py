@@ -18,11 +18,12 @@ cylinders (loaded as convex hulls) cost several times more than rays hitting box
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from cell.beam_geometry import Beam, OrientedBoxes, nearest_range_in_beam, ray_box_ranges
 from cell.bullet import RayHit
 from cell.errors import CellError
 from cell.world import World
@@ -156,6 +157,12 @@ class RangeSensorSim:
         r = np.where(r > spec.max_range, math.inf, r)
         if spec.nearest_echo:
             r = np.array([r.min()])
+        return self._noise_and_dropout(r)
+
+    def _noise_and_dropout(self, r: np.ndarray) -> np.ndarray:
+        """Gaussian noise on finite ranges (clipped to the range limits), then dropout NaNs;
+        draws ``len(r)`` normals and/or uniforms whatever the ranges."""
+        spec = self.spec
         n = r.shape[0]
         if spec.noise_std > 0.0:
             noise = self.rng.normal(0.0, spec.noise_std, n)
@@ -191,6 +198,10 @@ def sense_many(
     out: dict[str, SensorReading] = {}
     by_world: dict[int, list[RangeSensorSim]] = {}
     for s in due:
+        if isinstance(s, AnalyticSensorSim):
+            s._advance(t)
+            out[s.name] = s.measure(t)
+            continue
         by_world.setdefault(id(s.world), []).append(s)
     for group in by_world.values():
         c = group[0].world.client
@@ -266,3 +277,115 @@ class OracleSensorSim(RangeSensorSim):
     def _reading_from_hits(self, t: float, hits: Sequence[tuple]) -> SensorReading:
         kept = [h if h[RayHit.BODY] in self._worker_bodies else (-1, -1, 1.0, *h[3:]) for h in hits]
         return super()._reading_from_hits(t, kept)
+
+
+class AnalyticSensorSim(RangeSensorSim):
+    """A sensor that sees the workers from their geometry and the fixtures from a static ray
+    background (the default of the cell).
+
+    The workers are a handful of oriented boxes (:meth:`cell.worker_body.WorkerBody.
+    collision_boxes`). A nearest-echo sensor's reading is the smaller of its static background
+    (the nearest fixture echo anywhere in the beam, from a dense PyBullet ray grid, once) and
+    the exact nearest point of the workers inside its beam (:func:`cell.beam_geometry.
+    nearest_range_in_beam`: a worker inside the beam is never missed between rays); a scanner's
+    is, per beam, the smaller of the static ray range and the beam's exact hit on the workers
+    (:func:`cell.beam_geometry.ray_box_ranges`). Then ``min_range``, noise and dropout as for
+    :class:`RangeSensorSim` (the same random draws).
+
+    What this leaves out, by the cell's design: the moving robot is not in any sensor's view
+    (scanners at 0.2 m, level ultrasonic beams below the lowest gripper point; a test checks it
+    over the whole path), so it is not simulated; the static background holds the robot's
+    pedestal and base.
+
+    Args:
+        spec, world, rng, phase_s: as :class:`RangeSensorSim`.
+        static_ranges: the background without workers [m]: shape (1,) for a nearest-echo
+            sensor (the nearest fixture echo in the beam), (n_rays,) otherwise; ``inf`` = none.
+        boxes: gives the workers' boxes now (cached per step by the cell), or None for none.
+    """
+
+    def __init__(
+        self,
+        spec: SensorSpec,
+        world: World,
+        rng: np.random.Generator,
+        static_ranges: np.ndarray,
+        boxes: Callable[[], OrientedBoxes | None],
+        phase_s: float = 0.0,
+    ) -> None:
+        super().__init__(spec, world, rng, phase_s)
+        static = np.asarray(static_ranges, dtype=float)
+        if static.shape != (spec.n_ranges,):
+            raise CellError(
+                f"sensor {spec.name!r}: static ranges shape {static.shape}, "
+                f"expected ({spec.n_ranges},)"
+            )
+        static.setflags(write=False)
+        self.static_ranges = static
+        self._boxes = boxes
+        self.beam: Beam | None = None
+        if spec.nearest_echo:
+            if spec.R_world_sensor is None or spec.beam_half_angles_rad is None:
+                raise CellError(
+                    f"sensor {spec.name!r}: a nearest-echo sensor needs R_world_sensor and "
+                    "beam_half_angles_rad for the analytic model"
+                )
+            az, el = spec.beam_half_angles_rad
+            self.beam = Beam(spec.position_in_world, spec.R_world_sensor, az, el, spec.max_range)
+
+    def measure(self, t: float) -> SensorReading:
+        """Measure now, stamped ``t`` [s]."""
+        spec = self.spec
+        boxes = self._boxes()
+        if self.beam is not None:
+            w = math.inf if boxes is None else nearest_range_in_beam(self.beam, boxes)
+            r = np.array([min(float(self.static_ranges[0]), w)])
+        elif boxes is None:
+            r = self.static_ranges.copy()
+        else:
+            w_rays = ray_box_ranges(
+                spec.position_in_world, spec.ray_directions_in_world, boxes, spec.max_range
+            )
+            r = np.minimum(self.static_ranges, w_rays)
+        r = np.where(r < spec.min_range, spec.min_range, r)
+        r = np.where(r > spec.max_range, math.inf, r)
+        reading = SensorReading(sensor=spec.name, t=float(t), ranges=self._noise_and_dropout(r))
+        self.last_reading = reading
+        return reading
+
+
+def static_ranges(world: World, spec: SensorSpec, dense_step_deg: float = 0.25) -> np.ndarray:
+    """A sensor's ranges in the world as it is now (workers parked), exact per ray [m].
+
+    Per-ray sensors: the spec's rays. Nearest-echo sensors: the nearest echo over a dense grid
+    of rays covering the beam's pyramid (``dense_step_deg`` apart in azimuth and elevation),
+    shape (1,). ``inf`` where nothing is hit within ``max_range``.
+    """
+    if spec.nearest_echo:
+        if spec.R_world_sensor is None or spec.beam_half_angles_rad is None:
+            raise CellError(f"sensor {spec.name!r}: nearest-echo sensor without a beam")
+        az, el = spec.beam_half_angles_rad
+        step = math.radians(dense_step_deg)
+        a = np.linspace(-az, az, max(2, math.ceil(2 * az / step) + 1))
+        ty = np.tan(a)
+        tz = np.linspace(-math.tan(el), math.tan(el), max(2, math.ceil(2 * el / step) + 1))
+        y, z = np.meshgrid(ty, tz, indexing="ij")
+        local = np.stack([np.ones(y.size), y.ravel(), z.ravel()], axis=1)
+        local /= np.linalg.norm(local, axis=1, keepdims=True)
+        dirs = local @ spec.R_world_sensor.T
+    else:
+        dirs = spec.ray_directions_in_world
+    c = world.client
+    origin = spec.position_in_world
+    chunk = int(c.MAX_RAY_INTERSECTION_BATCH_SIZE)
+    ranges = np.empty(dirs.shape[0])
+    for i in range(0, dirs.shape[0], chunk):
+        d = dirs[i : i + chunk]
+        hits = c.rayTestBatch(
+            np.broadcast_to(origin, d.shape).tolist(), (origin + spec.max_range * d).tolist()
+        )
+        for k, h in enumerate(hits):
+            frac = h[RayHit.FRACTION]
+            hit = h[RayHit.BODY] >= 0 and frac < 1.0
+            ranges[i + k] = frac * spec.max_range if hit else math.inf
+    return np.array([ranges.min()]) if spec.nearest_echo else ranges

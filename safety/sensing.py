@@ -35,6 +35,10 @@ class SensorSpec:
         dropout: probability that a reported range is missing (NaN) in an update.
         nearest_echo: the reading is one range, the nearest echo over all rays (shape (1,));
             otherwise one range per ray (shape (n_rays,)).
+        R_world_sensor: the sensor's axes in the world (x = boresight), shape (3, 3), or None.
+        beam_half_angles_rad: a nearest-echo sensor's beam as a rectangular pyramid about the
+            boresight, half angles (azimuth, elevation) [rad] (``ray_directions_in_world`` are
+            then a sample of it), or None.
     """
 
     name: str
@@ -47,6 +51,8 @@ class SensorSpec:
     noise_std: float = 0.0
     dropout: float = 0.0
     nearest_echo: bool = False
+    R_world_sensor: np.ndarray | None = None
+    beam_half_angles_rad: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.kind, str) and self.kind):
@@ -82,6 +88,22 @@ class SensorSpec:
         object.__setattr__(self, "position_in_world", p)
         object.__setattr__(self, "ray_directions_in_world", unit)
         object.__setattr__(self, "nearest_echo", bool(self.nearest_echo))
+        if self.R_world_sensor is not None:
+            R = np.array(self.R_world_sensor, dtype=float)
+            if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-6):
+                raise SafetyError(
+                    f"sensor {self.name!r}: R_world_sensor is not a 3x3 rotation matrix"
+                )
+            R.setflags(write=False)
+            object.__setattr__(self, "R_world_sensor", R)
+        if self.beam_half_angles_rad is not None:
+            h = tuple(float(v) for v in self.beam_half_angles_rad)
+            if len(h) != 2 or not all(0.0 < v < math.pi / 2 for v in h):
+                raise SafetyError(
+                    f"sensor {self.name!r}: beam_half_angles_rad={self.beam_half_angles_rad!r}, "
+                    "expected two angles in (0, pi/2)"
+                )
+            object.__setattr__(self, "beam_half_angles_rad", h)
 
     @property
     def n_rays(self) -> int:

@@ -27,7 +27,7 @@ from cell.beam_geometry import (
 )
 from cell.sensors import scanner_angles, sensor_pose
 from cell.world import World
-from safety.errors import CellError
+from cell.errors import CellError
 
 DEG = math.pi / 180.0
 
