@@ -162,9 +162,16 @@ def parse_settings(items: tuple[str, ...]) -> dict[str, object]:
 
 
 def _register() -> None:
-    from experiments import bench, paper_case, plots
+    from experiments import bench, compare_cli, paper_case, plots
 
-    for command in (paper_case.command, bench.command, plots.command):
+    commands = (
+        paper_case.command,
+        bench.command,
+        plots.command,
+        compare_cli.compare_command,
+        compare_cli.report_command,
+    )
+    for command in commands:
         if command.name not in cli.commands:
             cli.add_command(command)
 

@@ -1,0 +1,298 @@
+"""The comparison grid: scenarios x safeguards (x sweep points) x seeds, and episode identity.
+
+An episode is (scenario, safeguard, settings, seed), plus the batch-wide duration and oracle
+flag. Its id is a stable, readable relative folder name, a pure function of that identity::
+
+    <scenario>/<safeguard>[__<key>=<value>...]/seed-<n>
+
+e.g. ``default/predictive__alpha=1000.0/seed-2``. Nothing depends on the order in which
+episodes run: the episode runs :func:`~experiments.episode.run_episode` with ``seed = n``
+exactly, so ``fenceless run --scenario S --safeguard G --seed n --duration D`` reproduces it, and
+every safeguard of a scenario faces the same worker motion and the same sensor noise for a given
+seed (common random numbers: both streams are spawned from ``SeedSequence(n)`` alone).
+
+A sweep (``--set predictive.alpha=10,100,1000``) multiplies the grid for that safeguard only:
+the cartesian product of its swept keys, in the order given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from experiments.episode import EpisodeConfig
+from experiments.errors import ScenarioError
+from experiments.scenarios import Scenario
+from experiments.settings import check_settings
+from safety.registry import SAFEGUARDS, safeguard_names
+
+GRID_FORMAT = 1
+"""Version of ``grid.json``'s layout."""
+
+DEFAULT_SWEEP = "default"
+"""The sweep label of an episode with the safeguard's default settings."""
+
+_SAFE = re.compile(r"[A-Za-z0-9._+=-]+")
+
+
+def to_jsonable(value: Any) -> Any:
+    """Plain JSON data from dataclasses, mappings, tuples and paths (tuples become lists)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, tuple | list):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)  # JSON has no inf/nan; "inf" keeps the identity comparable
+    return value
+
+
+def format_value(value: Any) -> str:
+    """A setting value as text in ids and labels: ``none``, ``true``, ``0.1``, ``a+b``."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, tuple | list):
+        return "+".join(format_value(v) for v in value) if value else "()"
+    return str(value)
+
+
+def path_part(text: str) -> str:
+    """``text`` as one folder-name component: kept when safe, else cleaned and hashed."""
+    if _SAFE.fullmatch(text) and text not in (".", ".."):
+        return text
+    cleaned = re.sub(r"[^A-Za-z0-9._+=-]+", "_", text).strip("._") or "x"
+    digest = hashlib.sha1(text.encode("utf-8")).hexdigest()[:8]
+    return f"{cleaned}~{digest}"
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode of a grid.
+
+    Attributes:
+        scenario: the scenario (resolved: its worker, rates and default duration).
+        safeguard: safeguard name (a key of ``safety.registry.SAFEGUARDS``).
+        seed: seed of every random draw (``SeedSequence(seed)``), >= 0.
+        duration_s: episode length [s].
+        settings: the safeguard settings that differ from its defaults, sorted by key.
+        oracle: the oracle ablation (noise-free ground-truth segmentation).
+        seed_index: position of ``seed`` in the grid's seed list (0 = the first seed, whose
+            traces the report's figures use).
+    """
+
+    scenario: Scenario
+    safeguard: str
+    seed: int
+    duration_s: float
+    settings: tuple[tuple[str, Any], ...] = ()
+    oracle: bool = False
+    seed_index: int = 0
+
+    def __post_init__(self) -> None:
+        if self.safeguard not in SAFEGUARDS:
+            raise ScenarioError(
+                f"unknown safeguard {self.safeguard!r}; valid choices: "
+                f"{', '.join(safeguard_names())}"
+            )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ScenarioError(f"seed = {self.seed!r}, expected an integer >= 0")
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
+            raise ScenarioError(f"duration_s = {self.duration_s!r}, expected a number > 0 [s]")
+        keys = [k for k, _ in self.settings]
+        if keys != sorted(set(keys)):
+            raise ScenarioError(f"settings keys {keys}, expected unique keys in sorted order")
+
+    @property
+    def settings_dict(self) -> dict[str, Any]:
+        """The settings as keyword arguments of the safeguard's config."""
+        return dict(self.settings)
+
+    @property
+    def sweep(self) -> str:
+        """Readable label of the settings: ``alpha=10.0,hold_s=0.3``, or ``default``."""
+        if not self.settings:
+            return DEFAULT_SWEEP
+        return ",".join(f"{k}={format_value(v)}" for k, v in self.settings)
+
+    @property
+    def variant(self) -> str:
+        """The safeguard with its sweep point: ``predictive[alpha=10.0]``, or ``predictive``."""
+        return self.safeguard if not self.settings else f"{self.safeguard}[{self.sweep}]"
+
+    @property
+    def episode_id(self) -> str:
+        """The folder relative to the batch's: ``<scenario>/<safeguard>[__k=v...]/seed-<n>``."""
+        parts = [self.safeguard] + [f"{k}={format_value(v)}" for k, v in self.settings]
+        return f"{path_part(self.scenario.name)}/{path_part('__'.join(parts))}/seed-{self.seed}"
+
+    def identity(self) -> dict[str, Any]:
+        """What makes the episode (JSON): ``episode.json``'s identity and ``grid.json``'s entry."""
+        return {
+            "id": self.episode_id,
+            "scenario": self.scenario.name,
+            "safeguard": self.safeguard,
+            "sweep": self.sweep,
+            "variant": self.variant,
+            "settings": to_jsonable(self.settings_dict),
+            "seed": self.seed,
+            "seed_index": self.seed_index,
+            "duration_s": self.duration_s,
+            "oracle": self.oracle,
+        }
+
+    def config(self, trace: bool) -> EpisodeConfig:
+        """The :class:`EpisodeConfig` that runs this episode (``trace``: write ``trace.csv``)."""
+        return EpisodeConfig(
+            scenario=self.scenario,
+            safeguard=self.safeguard,
+            duration_s=self.duration_s,
+            seed=self.seed,
+            oracle=self.oracle,
+            safeguard_settings=self.settings_dict,
+            trace=trace,
+        )
+
+
+Sweeps = Mapping[str, Sequence[tuple[str, Sequence[Any]]]]
+"""Per safeguard, the swept keys in the order given, each with its values in the order given."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The batch: every combination of scenario, safeguard (sweep point) and seed.
+
+    Attributes:
+        scenarios: the scenarios, names unique.
+        safeguards: safeguard names, unique.
+        seeds: the seeds, unique integers >= 0.
+        duration_s: episode length [s]; None = each scenario's own ``duration_s``.
+        sweeps: per safeguard, ``(key, values)`` pairs (values already typed).
+        oracle: run every episode with the oracle ablation.
+    """
+
+    scenarios: tuple[Scenario, ...]
+    safeguards: tuple[str, ...]
+    seeds: tuple[int, ...]
+    duration_s: float | None = None
+    sweeps: Mapping[str, tuple[tuple[str, tuple[Any, ...]], ...]] = field(default_factory=dict)
+    oracle: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "scenarios", tuple(self.scenarios))
+        object.__setattr__(self, "safeguards", tuple(self.safeguards))
+        object.__setattr__(self, "seeds", tuple(self.seeds))
+        sweeps = {g: tuple((k, tuple(vs)) for k, vs in kv) for g, kv in self.sweeps.items()}
+        object.__setattr__(self, "sweeps", sweeps)
+        if not self.scenarios or not self.safeguards or not self.seeds:
+            raise ScenarioError(
+                f"empty grid: {len(self.scenarios)} scenarios, {len(self.safeguards)} "
+                f"safeguards, {len(self.seeds)} seeds; expected at least one of each"
+            )
+        _unique("scenario", [s.name for s in self.scenarios])
+        _unique("safeguard", list(self.safeguards))
+        _unique("seed", list(self.seeds))
+        for g in self.safeguards:
+            if g not in SAFEGUARDS:
+                raise ScenarioError(
+                    f"unknown safeguard {g!r}; valid choices: {', '.join(safeguard_names())}"
+                )
+        for s in self.seeds:
+            if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+                raise ScenarioError(f"seed {s!r}: expected an integer >= 0")
+        d = self.duration_s
+        if d is not None and not (math.isfinite(d) and d > 0):
+            raise ScenarioError(f"duration_s = {d!r}, expected a number > 0 [s] or None")
+        for g, kv in sweeps.items():
+            if g not in self.safeguards:
+                raise ScenarioError(
+                    f"--set {g}.{kv[0][0] if kv else '?'}: safeguard {g!r} is not in the grid's "
+                    f"safeguards {list(self.safeguards)}"
+                )
+            _unique(f"--set key of {g}", [k for k, _ in kv])
+            for k, vs in kv:
+                if not vs:
+                    raise ScenarioError(f"--set {g}.{k}: no values; expected V1,V2,...")
+            for point in self.points(g):
+                check_settings(g, dict(point))
+
+    def points(self, safeguard: str) -> list[tuple[tuple[str, Any], ...]]:
+        """The sweep points of ``safeguard`` (sorted settings tuples), in the order given."""
+        kv = self.sweeps.get(safeguard, ())
+        if not kv:
+            return [()]
+        keys = [k for k, _ in kv]
+        combos = itertools.product(*[vs for _, vs in kv])
+        return [tuple(sorted(zip(keys, combo, strict=True))) for combo in combos]
+
+    def episodes(self) -> tuple[EpisodeSpec, ...]:
+        """Every episode, in grid order (scenario, safeguard, sweep point, seed as given)."""
+        out = []
+        for sc in self.scenarios:
+            duration = sc.duration_s if self.duration_s is None else self.duration_s
+            for g in self.safeguards:
+                for point in self.points(g):
+                    for i, seed in enumerate(self.seeds):
+                        out.append(EpisodeSpec(sc, g, seed, float(duration), point, self.oracle, i))
+        return tuple(out)
+
+    def to_json(self) -> dict[str, Any]:
+        """``grid.json``'s contents: the inputs, each scenario's definition, every episode."""
+        return {
+            "format": GRID_FORMAT,
+            "scenarios": {s.name: to_jsonable(s) for s in self.scenarios},
+            "safeguards": list(self.safeguards),
+            "seeds": list(self.seeds),
+            "duration_s": self.duration_s,
+            "sweeps": {g: [[k, to_jsonable(vs)] for k, vs in kv] for g, kv in self.sweeps.items()},
+            "oracle": self.oracle,
+            "episodes": [e.identity() for e in self.episodes()],
+        }
+
+
+def _unique(what: str, items: list[Any]) -> None:
+    seen: set[Any] = set()
+    for x in items:
+        if x in seen:
+            raise ScenarioError(f"{what} {x!r} given twice; expected each once")
+        seen.add(x)
+
+
+def grid_difference(old: Mapping[str, Any], new: Mapping[str, Any]) -> str | None:
+    """None when two ``grid.json`` contents describe the same episodes, else what differs."""
+    if old.get("format") != new.get("format"):
+        return f"grid format {old.get('format')!r} vs {new.get('format')!r}"
+    for key in ("scenarios", "duration_s", "oracle"):
+        if _norm(old.get(key)) != _norm(new.get(key)):
+            return f"{key} differ"
+    old_ids = [e["id"] for e in old.get("episodes", [])]
+    new_ids = [e["id"] for e in new.get("episodes", [])]
+    if old_ids != new_ids:
+        added = sorted(set(new_ids) - set(old_ids))
+        removed = sorted(set(old_ids) - set(new_ids))
+        if added:
+            return f"{len(added)} new episodes (e.g. {added[0]})"
+        if removed:
+            return f"{len(removed)} episodes fewer (e.g. {removed[0]})"
+        return "the episode order differs"
+    if _norm(old.get("episodes")) != _norm(new.get("episodes")):
+        return "episode definitions differ"
+    return None
+
+
+def _norm(x: Any) -> str:
+    return json.dumps(x, sort_keys=True)
