@@ -17,6 +17,7 @@ wall-clock fields ``wall_time_s`` and ``cost_per_step_us``).
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -123,7 +124,8 @@ def run_one(
         trace=out_dir is not None,
     )
     with quiet_stdout():
-        return run_episode(cfg, None if out_dir is None else Path(out_dir))
+        summary = run_episode(cfg, None if out_dir is None else Path(out_dir))
+    return dict(json.loads(json.dumps(summary)))  # exactly what summary.json holds
 
 
 @dataclass(frozen=True)

@@ -222,7 +222,7 @@ def run_dask(tasks: Sequence[Task], address: str, on_done: OnDone) -> None:
             client.submit(execute, t, key=f"fenceless-{token}-{t.spec.episode_id}", pure=False): t
             for t in tasks
         }
-        for fut in dask_completed(list(futures)):
+        for fut in dask_completed(list(futures), loop=client.loop):
             task = futures[fut]
             try:
                 outcome = fut.result()

@@ -285,9 +285,9 @@ def grid_difference(old: Mapping[str, Any], new: Mapping[str, Any]) -> str | Non
         added = sorted(set(new_ids) - set(old_ids))
         removed = sorted(set(old_ids) - set(new_ids))
         if added:
-            return f"{len(added)} new episodes (e.g. {added[0]})"
+            return f"{len(added)} new episodes, e.g. {added[0]}"
         if removed:
-            return f"{len(removed)} episodes fewer (e.g. {removed[0]})"
+            return f"{len(removed)} episodes fewer, e.g. {removed[0]}"
         return "the episode order differs"
     if _norm(old.get("episodes")) != _norm(new.get("episodes")):
         return "episode definitions differ"

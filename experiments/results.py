@@ -106,6 +106,8 @@ def _storable(df: pd.DataFrame) -> pd.DataFrame:
             out[col] = pd.to_numeric(out[col], errors="raise").astype(float)
         elif len(kinds) > 1:
             out[col] = [None if _missing(v) else json.dumps(_plain(v)) for v in out[col]]
+        else:  # one kind (str, bool): missing is None, as parquet gives it back
+            out[col] = pd.Series([None if _missing(v) else v for v in out[col]], dtype=object)
     return out
 
 
