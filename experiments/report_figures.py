@@ -193,8 +193,9 @@ def tradeoff(df: pd.DataFrame, out_dir: Path) -> str | None:
                 ys = [float(np.mean(e[2])) for e in line]
                 ax.plot(xs, ys, color=colour[g], lw=1.0, alpha=0.7)
                 key = col.removeprefix("setting.")
-                for e, xv, yv in ((line[0], xs[0], ys[0]), (line[-1], xs[-1], ys[-1])):
-                    ax.annotate(f"{key}={e[0]}", (xv, yv), fontsize=7, color=colour[g])
+                label = f"{key}: {line[0][0]} → {line[-1][0]}"
+                ax.annotate(label, (xs[-1], ys[-1]), xytext=(4, -10), textcoords="offset points",
+                            fontsize=7, color=colour[g])  # fmt: skip
     for g in safeguards:
         ax.scatter([], [], color=colour[g], marker="o", label=g)
     for sc in scenarios:

@@ -417,10 +417,15 @@ def test_a_worker_process_that_dies_fails_only_its_episode(tmp_path):
 
 
 def test_results_table_has_identity_settings_and_flattened_summary(tmp_path):
-    """One row per episode: identity, setting.<key>, dotted summary fields, JSON lists."""
+    """One row per episode: identity, setting.<key>, dotted summary fields, JSON lists; the
+    oracle ablation is recorded and reported."""
     sweeps = {"predictive": {"alpha": [10.0, 1000.0]}}
     df = run_grid(["default"], ["zones", "predictive"], [0], duration_s=0.5, sweeps=sweeps,
-                  out_dir=tmp_path, workers=2)  # fmt: skip
+                  out_dir=tmp_path, workers=2, oracle=True)  # fmt: skip
+    assert df.oracle.all()
+    assert (
+        "All 3 completed episodes used the oracle ablation" in (tmp_path / "report.md").read_text()
+    )
     assert list(df.columns[:11]) == [
         "episode_id", "scenario", "safeguard", "sweep", "variant", "seed", "seed_index",
         "duration_s", "status", "error", "error_type",
