@@ -273,24 +273,30 @@ def _unique(what: str, items: list[Any]) -> None:
 
 
 def grid_difference(old: Mapping[str, Any], new: Mapping[str, Any]) -> str | None:
-    """None when two ``grid.json`` contents describe the same episodes, else what differs."""
+    """None when two ``grid.json`` contents describe the same episodes, else what differs.
+
+    The order of scenarios, safeguards and sweep values does not matter (it only orders the
+    tables); the seeds' order does (``seed_index`` picks the traced first seed).
+    """
     if old.get("format") != new.get("format"):
         return f"grid format {old.get('format')!r} vs {new.get('format')!r}"
-    for key in ("scenarios", "duration_s", "oracle"):
-        if _norm(old.get(key)) != _norm(new.get(key)):
-            return f"{key} differ"
-    old_ids = [e["id"] for e in old.get("episodes", [])]
-    new_ids = [e["id"] for e in new.get("episodes", [])]
-    if old_ids != new_ids:
-        added = sorted(set(new_ids) - set(old_ids))
-        removed = sorted(set(old_ids) - set(new_ids))
-        if added:
-            return f"{len(added)} new episodes, e.g. {added[0]}"
-        if removed:
-            return f"{len(removed)} episodes fewer, e.g. {removed[0]}"
-        return "the episode order differs"
-    if _norm(old.get("episodes")) != _norm(new.get("episodes")):
-        return "episode definitions differ"
+    old_sc, new_sc = old.get("scenarios", {}), new.get("scenarios", {})
+    for name in sorted(set(old_sc) & set(new_sc)):
+        if _norm(old_sc[name]) != _norm(new_sc[name]):
+            return f"scenario {name!r} is defined differently"
+    old_eps = {e["id"]: e for e in old.get("episodes", [])}
+    new_eps = {e["id"]: e for e in new.get("episodes", [])}
+    added = sorted(set(new_eps) - set(old_eps))
+    if added:
+        return f"{len(added)} new episodes, e.g. {added[0]}"
+    removed = sorted(set(old_eps) - set(new_eps))
+    if removed:
+        return f"{len(removed)} episodes fewer, e.g. {removed[0]}"
+    for eid in sorted(new_eps):
+        o, n = old_eps[eid], new_eps[eid]
+        for key in sorted(set(o) | set(n)):
+            if _norm(o.get(key)) != _norm(n.get(key)):
+                return f"episode {eid}: {key} {o.get(key)!r} vs {n.get(key)!r}"
     return None
 
 

@@ -147,14 +147,25 @@ def test_scheduler_without_distributed_tells_to_install_the_extra(monkeypatch, t
 
 
 def test_resuming_into_a_folder_of_a_different_grid_is_refused(reference, tmp_path, capsys):
-    """Another grid (here: 3 seeds instead of 2) into the same --out is a one-line error."""
+    """Another grid (more seeds, another duration) into the same --out is a one-line error;
+    the same grid listed in another order resumes without running anything."""
     out = tmp_path / "copy"
     shutil.copytree(reference, out)
-    argv = ["compare", *GRID_ARGS, "--seeds", "3", "--out", str(out)]
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "holds a different grid (4 new episodes, e.g. default/predictive/seed-2)" in err
-    assert "\n" not in err
+    for extra, needle in [
+        (
+            ["--seeds", "3"],
+            "holds a different grid (4 new episodes, e.g. default/predictive/seed-2)",
+        ),
+        (["--duration", "2"], "(episode default/predictive/seed-0: duration_s 1.0 vs 2.0)"),
+        (["--oracle"], "(episode default/predictive/seed-0: oracle False vs True)"),
+    ]:
+        assert main(["compare", *GRID_ARGS, *extra, "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert needle in err and "\n" not in err
+    argv = ["compare", *GRID_ARGS, "--safeguards", "predictive,zones", "--out", str(out)]
+    assert main(argv) == 0
+    assert "0 run now, 8 resumed, 0 failed" in capsys.readouterr().out
+    assert list(load_results(out).safeguard[:2]) == ["predictive", "predictive"]
 
 
 # --------------------------------------------------------------------------- identity, sweeps
