@@ -259,6 +259,54 @@ class Cell:
                 sims.append(RangeSensorSim(spec, self.world, r))
         return sims
 
+    def place_worker(
+        self,
+        k: int,
+        position_xy: np.ndarray,
+        heading_rad: float | None = None,
+        arm_angles: np.ndarray | None = None,
+    ) -> None:
+        """Put worker ``k``'s body at ``position_xy`` [m] (standing still), facing
+        ``heading_rad`` [rad] if given, arms at ``arm_angles`` [rad] (6,) if given (else
+        hanging), outside the step sequence (for coverage maps and tests); the next
+        measurement sees it."""
+        body = self.bodies[k]
+        if heading_rad is not None:
+            body.heading = float(heading_rad)
+        body.set_state(np.asarray(position_xy, dtype=float), np.zeros(2))
+        body.set_arms(arm_angles)
+        self._pose_version += 1
+        self.world.client.performCollisionDetection()
+
+    def sense(self, t: float, names: Sequence[str] | None = None) -> dict[str, SensorReading]:
+        """Measure the named sensors (default: all) now, off schedule, stamped ``t`` [s]."""
+        wanted = None if names is None else set(names)
+        return {s.name: s.measure(t) for s in self.sensors if wanted is None or s.name in wanted}
+
+    def sensor_layout(self) -> list[dict[str, object]]:
+        """Every sensor's pose and beam as plain JSON-able values (for saved results)."""
+        out: list[dict[str, object]] = []
+        for spec in self.sensor_specs:
+            R = spec.R_world_sensor
+            bore = spec.ray_directions_in_world.mean(axis=0) if R is None else R[:, 0]
+            spread = np.arctan2(
+                spec.ray_directions_in_world[:, 1], spec.ray_directions_in_world[:, 0]
+            ) - math.atan2(bore[1], bore[0])
+            spread = (spread + math.pi) % (2 * math.pi) - math.pi
+            out.append(
+                {
+                    "name": spec.name,
+                    "kind": spec.kind,
+                    "position_m": [round(float(v), 6) for v in spec.position_in_world],
+                    "yaw_deg": round(math.degrees(math.atan2(bore[1], bore[0])), 4),
+                    "fov_deg": round(math.degrees(float(spread.max() - spread.min())), 4),
+                    "max_range_m": spec.max_range,
+                    "rate_hz": spec.rate_hz,
+                    "nearest_echo": spec.nearest_echo,
+                }
+            )
+        return out
+
     def worker_boxes(self) -> OrientedBoxes | None:
         """Every worker's collision boxes now (cached until a body moves); None for none."""
         key = (self.world.steps, self._pose_version)

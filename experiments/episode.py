@@ -239,6 +239,7 @@ def _summary(
         "reaches": sum(len(p.reaches.reaches) for p in cell.people),
         "layout": sc.layout.name,
         "sensors": [s.name for s in cell.sensor_specs],
+        "sensor_layout": cell.sensor_layout(),
         "program_speed": sc.program_speed,
         "resets_s": list(sc.resets),
         "path_cycle_s": round(cell.path.duration, 6),
