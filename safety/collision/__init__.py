@@ -3,14 +3,23 @@
 * :mod:`~safety.collision.shapes`: planar areas and closed-form overlap queries (numpy);
 * :mod:`~safety.collision.fcl_pair`: the same queries through python-fcl (cross-check);
 * :mod:`~safety.collision.assess`: the paper's first overlap, time to impact, S_c, distance;
-* :mod:`~safety.collision.horizon`: the live predictive safeguard's tool and link check.
+* :mod:`~safety.collision.horizon`: the live predictive safeguard's tool and link check, with
+  backends ``"sampled"`` (at the samples), ``"swept"`` (the default: areas swept between samples,
+  :mod:`~safety.collision.swept`, numpy) and ``"fcl"`` (the same through python-fcl,
+  :mod:`~safety.collision.fcl_swept`: the reference).
 
 python-fcl is used in this package only.
 """
 
 from safety.collision.assess import BACKENDS, CollisionAssessment, assess_collision
 from safety.collision.fcl_pair import EXTRUSION_HEIGHT, FclPair
-from safety.collision.horizon import OVERLAP_TOLERANCE_M, HorizonCheck, HorizonHit
+from safety.collision.horizon import (
+    DEFAULT_HORIZON_BACKEND,
+    HORIZON_BACKENDS,
+    OVERLAP_TOLERANCE_M,
+    HorizonCheck,
+    HorizonHit,
+)
 from safety.collision.shapes import (
     SHAPE_KINDS,
     Shape,
@@ -23,7 +32,9 @@ from safety.collision.shapes import (
 
 __all__ = [
     "BACKENDS",
+    "DEFAULT_HORIZON_BACKEND",
     "EXTRUSION_HEIGHT",
+    "HORIZON_BACKENDS",
     "OVERLAP_TOLERANCE_M",
     "SHAPE_KINDS",
     "CollisionAssessment",
