@@ -119,7 +119,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from safety.base import Safeguard, SafeguardConfig, SafeguardContext
-from safety.collision import SHAPE_KINDS, HorizonCheck, Shape
+from safety.collision import (
+    DEFAULT_HORIZON_BACKEND,
+    HORIZON_BACKENDS,
+    SHAPE_KINDS,
+    HorizonCheck,
+    Shape,
+)
 from safety.cost import CostConfig, cost, inverse_attenuation, speed_override, state_vector
 from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
@@ -202,6 +208,11 @@ class PredictiveConfig(SafeguardConfig):
             different parts of a body close to them) slow the robot to at most this override,
             and further through the echo arcs' distance to the robot (as ``near_partial``);
             reason ``"inconsistent_fix"``. 0 = stop (reason ``"fault:inconsistent_fix"``).
+        collision_backend: the horizon check (:class:`safety.collision.HorizonCheck`):
+            ``"swept"`` (default: each link's and the worker's swept area over every horizon
+            interval, so an overlap between two samples is not stepped over), ``"sampled"``
+            (the areas at the samples only) or ``"fcl"`` (the swept areas through
+            python-fcl: the reference, about 100x slower).
         self_filter_margin_m: when set, a sensor whose echo arc comes within link radius + this
             of a link capsule (3-D) may be seeing the robot and is treated as not seeing the
             worker [m]; None = off (sensors mounted so that they never see the robot).
@@ -239,6 +250,7 @@ class PredictiveConfig(SafeguardConfig):
     single_sensor_proximity: bool = True
     self_filter_margin_m: float | None = None
     inconsistent_fix_override: float = 0.5
+    collision_backend: str = DEFAULT_HORIZON_BACKEND
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -295,6 +307,10 @@ class PredictiveConfig(SafeguardConfig):
         for name in ("robot_shape", "worker_shape"):
             if getattr(self, name) not in SHAPE_KINDS:
                 raise SafetyError(f"{name}={getattr(self, name)!r}, expected one of {SHAPE_KINDS}")
+        if self.collision_backend not in HORIZON_BACKENDS:
+            raise SafetyError(
+                f"collision_backend={self.collision_backend!r}, expected one of {HORIZON_BACKENDS}"
+            )
         if self.distance_to not in DISTANCE_TO:
             raise SafetyError(f"distance_to={self.distance_to!r}, expected one of {DISTANCE_TO}")
         if self.attenuator_source not in ATTENUATOR_SOURCES:
@@ -430,6 +446,7 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         self.horizon = HorizonCheck(
             Shape(config.robot_shape, config.robot_size_m),
             Shape(config.worker_shape, config.worker_size_m),
+            backend=config.collision_backend,
         )
         self._cost = config.cost_config()
         self._stopped = False
