@@ -20,8 +20,12 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 VOLATILE = ("wall_time_s", "cost_per_step_us", "versions")
-SCENARIOS = ("default", "outside", "crossing_far", "random_walk", "empty")
-SAFEGUARDS = ("none", "zones", "ssm", "predictive")
+# Every built-in scenario (the library) under every registered safeguard.
+def _grid_names() -> tuple[tuple[str, ...], tuple[str, ...]]:
+    from experiments.scenarios import DEFAULT_SET
+    from safety.registry import safeguard_names
+
+    return tuple(DEFAULT_SET), tuple(safeguard_names())
 
 
 def _episode(args: tuple[str, str, float, int]) -> dict:
@@ -51,7 +55,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tolerant", action="store_true")
     args = ap.parse_args()
-    grid = [(s, g, args.duration, args.seed) for s in SCENARIOS for g in SAFEGUARDS]
+    scenarios, safeguards = _grid_names()
+    grid = [(s, g, args.duration, args.seed) for s in scenarios for g in safeguards]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(_episode, grid))
     bad = 0
