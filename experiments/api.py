@@ -7,7 +7,8 @@
 
 - :func:`run_one`: one episode, its summary (what ``fenceless run`` does).
 - :func:`run_grid`: a batch (what ``fenceless compare`` does): resumes in ``out_dir``, writes
-  ``results.parquet``/``results.csv`` and ``report.md``, returns the results table.
+  ``results.parquet``/``results.csv``, the first seed's animations (``episode.gif``) and
+  ``report.md``, returns the results table.
 - :func:`load_results`: the results table of a batch folder.
 
 Every episode runs with ``seed = n`` exactly, so a row of a grid and :func:`run_one` with the
@@ -18,9 +19,11 @@ wall-clock fields ``wall_time_s`` and ``cost_per_step_us``).
 from __future__ import annotations
 
 import json
+import os
 import sys
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -130,11 +133,52 @@ def run_one(
 
 @dataclass(frozen=True)
 class CompareResult:
-    """A finished comparison: what ran, the results table, where the report is."""
+    """A finished comparison: what ran, the results table, where the report is.
+
+    Attributes:
+        batch: what the batch did.
+        table: the results table.
+        report: ``report.md``'s path.
+        rendered: the episodes whose ``episode.gif`` was made by this call.
+        render_failed: episode id -> the one-line error of a GIF that could not be made.
+        render_time_s: wall-clock time spent on the GIFs [s].
+    """
 
     batch: BatchResult
     table: pd.DataFrame
     report: Path
+    rendered: tuple[str, ...] = ()
+    render_failed: dict[str, str] = field(default_factory=dict)
+    render_time_s: float = 0.0
+
+
+def render_first_seeds(
+    out_dir: str | Path,
+    records: Sequence[Mapping[str, Any]],
+    workers: int | None = None,
+    log: Callable[[str], Any] | None = None,
+) -> tuple[tuple[str, ...], dict[str, str]]:
+    """Make ``episode.gif`` for every completed first-seed episode of a batch that has a trace
+    and no up-to-date GIF (:func:`experiments.render.stale`), in up to ``workers`` local
+    processes (None: the number of cores); ``log`` is told how many before they are made.
+
+    Returns:
+        the episodes rendered and, per failed one, its one-line error.
+    """
+    from experiments.render import render_folders, stale
+
+    out = Path(out_dir)
+    ids = [
+        str(r["id"])
+        for r in records
+        if r.get("status") == "ok" and r.get("seed_index") == 0 and stale(out / str(r["id"]))
+    ]
+    if ids and log is not None:
+        log(f"animating {len(ids)} first-seed episode(s) ...")
+    n = (os.cpu_count() or 1) if workers is None else workers
+    failed = render_folders([out / i for i in ids], n)
+    errors = {i: failed[out / i] for i in ids if out / i in failed}
+    return tuple(i for i in ids if i not in errors), errors
 
 
 def compare(
@@ -145,10 +189,14 @@ def compare(
     scheduler: str | None = None,
     trace: str = "first",
     progress: bool = False,
+    render: bool = True,
 ) -> CompareResult:
     """Run ``grid`` into ``out_dir`` (resuming), then write the results table and the report.
 
     ``progress`` shows a tqdm bar on stderr (when it is a terminal) and prints each failure.
+    ``render`` makes the first seed's animations (``<episode>/episode.gif``, linked by the
+    report) from the traces, in local processes (``workers``; all cores with a scheduler); a GIF
+    that fails is reported in the result, not raised.
     """
     out = Path(out_dir)
     bar: Any = None
@@ -187,8 +235,23 @@ def compare(
             bar.close()
     table = results_table(out, batch.records)
     write_results(out, table)
+    rendered: tuple[str, ...] = ()
+    render_failed: dict[str, str] = {}
+    t0 = time.perf_counter()
+    if render:  # after the results are safe, before the report that links the GIFs
+
+        def log(text: str) -> None:
+            print(text, file=sys.stderr)
+
+        rendered, render_failed = render_first_seeds(
+            out, batch.records, workers if scheduler is None else None, log if progress else None
+        )
+        if progress:
+            for i, error in render_failed.items():
+                log(f"animation failed: {i}: {error}")
+    render_time = time.perf_counter() - t0
     report = write_report(out, table)
-    return CompareResult(batch, table, report)
+    return CompareResult(batch, table, report, rendered, render_failed, render_time)
 
 
 def run_grid(
@@ -203,6 +266,7 @@ def run_grid(
     scheduler: str | None = None,
     trace: str = "first",
     oracle: bool = False,
+    render: bool = True,
 ) -> pd.DataFrame:
     """Run scenarios x safeguards (x sweeps) x seeds and return the results table.
 
@@ -210,7 +274,8 @@ def run_grid(
     folders, ``grid.json``, ``results.parquet``, ``results.csv`` and ``report.md``. Arguments as
     :func:`build_grid`, plus ``workers`` (local processes, None = ``os.cpu_count()``),
     ``scheduler`` (a Dask scheduler address instead; needs ``fenceless[dask]``) and ``trace``
-    (``"first"``: traces of the first seed, ``"all"``, ``"none"``).
+    (``"first"``: traces of the first seed, ``"all"``, ``"none"``) and ``render`` (the first
+    seed's animations, ``<episode>/episode.gif``, from their traces).
 
     Returns:
         one row per episode (see :mod:`experiments.results`); ``status`` says ok/failed.
@@ -218,4 +283,6 @@ def run_grid(
     grid = build_grid(
         scenarios, safeguards, seeds, duration_s=duration_s, sweeps=sweeps, oracle=oracle
     )
-    return compare(grid, out_dir, workers=workers, scheduler=scheduler, trace=trace).table
+    return compare(
+        grid, out_dir, workers=workers, scheduler=scheduler, trace=trace, render=render
+    ).table

@@ -162,12 +162,13 @@ def parse_settings(items: tuple[str, ...]) -> dict[str, object]:
 
 
 def _register() -> None:
-    from experiments import bench, compare_cli, paper_case, plots
+    from experiments import bench, compare_cli, paper_case, plots, render
 
     commands = (
         paper_case.command,
         bench.command,
         plots.command,
+        render.command,
         compare_cli.compare_command,
         compare_cli.report_command,
     )

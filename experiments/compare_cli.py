@@ -105,6 +105,13 @@ def _names(option: str, text: str | None) -> list[str] | None:
 )
 @click.option("--trace", is_flag=True, help="Write every episode's trace (default: first seed).")
 @click.option("--oracle", is_flag=True, help="Ablation: sensors see only the worker, noise-free.")
+@click.option(
+    "--render/--no-render",
+    default=True,
+    show_default=True,
+    help="Animate each first-seed episode from its trace (<episode>/episode.gif, linked by the "
+    "report).",
+)
 def compare_command(
     scenarios: str | None,
     safeguards: str | None,
@@ -116,6 +123,7 @@ def compare_command(
     sets: tuple[str, ...],
     trace: bool,
     oracle: bool,
+    render: bool,
 ) -> int:
     """Run scenarios x safeguards x seeds; write results.parquet/.csv and report.md."""
     from experiments.api import build_grid, compare
@@ -144,6 +152,7 @@ def compare_command(
         scheduler=scheduler,
         trace="all" if trace else "first",
         progress=True,
+        render=render,
     )
     batch = result.batch
     n_failed = len(batch.failed)
@@ -153,6 +162,12 @@ def compare_command(
         f"{len(batch.records)} episodes: {batch.ran} run now, {batch.resumed} resumed, "
         f"{n_failed} failed ({batch.wall_time_s:.1f} s)"
     )
+    if render:
+        n_bad = len(result.render_failed)
+        click.echo(
+            f"animations: {len(result.rendered)} made ({result.render_time_s:.1f} s)"
+            + (f", {n_bad} failed (listed above)" if n_bad else "")
+        )
     click.echo(f"results: {out / RESULTS_PARQUET}, {out / RESULTS_CSV}")
     click.echo(f"report: {result.report}")
     return 1 if n_failed else 0

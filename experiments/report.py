@@ -4,10 +4,11 @@ Per scenario and safeguard (each sweep point its own row): productivity relative
 (``productivity_ratio``: mean and 95 % Student-t interval over seeds; "n=1" with one seed),
 contacts and moving contacts (sum, and number of episodes with any), minimum separation while
 moving (min over seeds), time stopped and slowed (mean), protective stops (mean), failures and
-an animation link (``<episode>/episode.gif`` of the first seed, when that file exists). Then an
-overall table with the safeguards as columns, which episodes used the oracle ablation, and the
-failed episodes. Figures (:mod:`experiments.report_figures`) are PNGs in ``DIR/figures``; the
-one drawn from traces says so in the report when the traces are missing.
+an animation link (``<episode>/episode.gif`` of the first seed, when that file exists: made by
+:mod:`experiments.render`). Then an overall table with the safeguards as columns, which episodes
+used the oracle ablation, and the failed episodes. Figures (:mod:`experiments.report_figures`)
+are PNGs in ``DIR/figures``; the one drawn from traces says so in the report when the traces are
+missing.
 
 Statistics use the ``ok`` episodes only; failed ones are counted and listed.
 """
@@ -25,11 +26,11 @@ from scipy import stats
 from tabulate import tabulate
 
 from experiments.atomic import atomic_write_text
+from experiments.render import ANIMATION_FILE
 from experiments.report_figures import draw_figures
 from experiments.results import load_results
 
 REPORT_FILE = "report.md"
-ANIMATION_FILE = "episode.gif"
 CONFIDENCE = 0.95
 
 
