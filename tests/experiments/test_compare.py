@@ -70,7 +70,7 @@ def _assert_same_results(a: Path, b: Path) -> None:
 def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The small grid run uninterrupted in this process (--workers 1)."""
     out = tmp_path_factory.mktemp("reference")
-    assert main(["compare", *GRID_ARGS, "--workers", "1", "--out", str(out)]) == 0
+    assert main(["compare", *GRID_ARGS, "--workers", "1", "--no-render", "--out", str(out)]) == 0
     return out
 
 
