@@ -162,7 +162,7 @@ def parse_settings(items: tuple[str, ...]) -> dict[str, object]:
 
 
 def _register() -> None:
-    from experiments import bench, compare_cli, paper_case, plots
+    from experiments import bench, compare_cli, coverage_cli, paper_case, plots
 
     commands = (
         paper_case.command,
@@ -170,6 +170,7 @@ def _register() -> None:
         plots.command,
         compare_cli.compare_command,
         compare_cli.report_command,
+        coverage_cli.command,
     )
     for command in commands:
         if command.name not in cli.commands:
