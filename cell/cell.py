@@ -18,6 +18,7 @@ robot state (from the commanded = encoder joints) and a view of the planned path
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +28,9 @@ import numpy as np
 
 from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
 from cell.beam_geometry import OrientedBoxes
+from cell.broadphase import RobotBounds, Slack
 from cell.errors import CellError
+from cell.faults import FaultInjector, FaultSpec
 from cell.ground_truth import GroundTruth
 from cell.kinematics import Kinematics
 from cell.layout import Layout
@@ -35,6 +38,7 @@ from cell.limits import MotionLimits
 from cell.model import RobotSpec
 from cell.motion import PARKED_XY, Parked, WorkerMotion
 from cell.path import TimedPath, time_path
+from cell.path_kinematics import PathKinematics
 from cell.planned import PathGeometry, PathView
 from cell.program import GRIPPER_DWELL_S, VELOCITY_SCALE, program_waypoints
 from cell.reach import ReachSchedule
@@ -50,6 +54,7 @@ from cell.sensor_sim import (
 from cell.timer import PathTimer, PathTimerConfig
 from cell.urdf import read_frames
 from cell.worker_body import WorkerBody
+from cell.worker_geometry import WorkerGeometry
 from cell.world import World
 from safety.base import SafeguardContext
 from safety.robot import RobotState
@@ -165,6 +170,8 @@ class Cell:
         reaches: that worker's reaches.
         workers: the people in the cell (each gets a body; at least one body is always
             built, parked far away when nobody is there).
+        faults: sensor faults to inject (:mod:`cell.faults`).
+        fault_rng: the injector's seeded generator.
     """
 
     def __init__(
@@ -174,7 +181,11 @@ class Cell:
         rng: np.random.Generator | None = None,
         reaches: ReachSchedule | None = None,
         workers: Sequence[Worker] | None = None,
+        faults: Sequence[FaultSpec] = (),
+        fault_rng: np.random.Generator | None = None,
     ) -> None:
+        self._fault_specs = tuple(faults)
+        self._fault_rng = fault_rng if fault_rng is not None else np.random.default_rng(0)
         self.config = config or CellConfig()
         rng = np.random.default_rng(0) if rng is None else rng
         if workers is not None and worker is not None:
@@ -202,6 +213,14 @@ class Cell:
         self.frames = read_frames(fixtures_urdf)
         self.kinematics = Kinematics(self.spec)
         self.bodies = [WorkerBody(self.world, asset_path(WORKER_URDF)) for _ in self.people]
+        self.worker_geometry = _worker_geometry()
+        n_people = len(self.people)
+        self._xy = np.array([_parked(k) for k in range(n_people)])
+        self._vel = np.zeros((n_people, 2))
+        self._heading = np.zeros(n_people)
+        self._arms: list[np.ndarray | None] = [None] * n_people
+        self._arms_at = -1
+        self._fixed_arms: list[np.ndarray | None] = [None] * n_people
         for k, b in enumerate(self.bodies):
             b.set_state(_parked(k), np.zeros(2))
         self.worker = self.bodies[0]
@@ -236,10 +255,24 @@ class Cell:
         self._boxes: OrientedBoxes | None = None
         self._pose_version = 0
         self.sensors = self._make_sensor_sims(rng)
+        self.active_sensors = list(self.sensors)
+        self.faults = FaultInjector(self._fault_specs, self.sensor_specs, self._fault_rng)
+        self._faults_on = False  # not while the empty-cell reference is recorded
+        if self.config.sensor_model == "rays" and any(
+            f.kind == "occluder" for f in self._fault_specs
+        ):
+            raise CellError("an occluder fault needs sensor_model='analytic'")
 
         self.timer = PathTimer(self.timer_config)
         self.latest: dict[str, SensorReading] = {}
         self._last: StepResult | None = None
+        self._steps = 0
+        self.path_kinematics = _path_kinematics(self.path, self.kinematics)
+        self.bounds = RobotBounds(self.geometry, self.kinematics)
+        self._slack = Slack()
+        self._reach_windows = [_reach_window(p.reaches) for p in self.people]
+        self._reaching = [False] * len(self.people)
+        self._lb = (math.inf, math.inf)
 
     def _make_sensor_sims(self, rng: np.random.Generator) -> list[RangeSensorSim]:
         children = rng.spawn(len(self.sensor_specs))
@@ -272,10 +305,14 @@ class Cell:
         measurement sees it."""
         body = self.bodies[k]
         if heading_rad is not None:
-            body.heading = float(heading_rad)
-        body.set_state(np.asarray(position_xy, dtype=float), np.zeros(2))
-        body.set_arms(arm_angles)
+            self._heading[k] = float(heading_rad)
+        self._xy[k] = np.asarray(position_xy, dtype=float)
+        self._vel[k] = 0.0
+        self._fixed_arms[k] = None if arm_angles is None else np.asarray(arm_angles, float)
+        body.set_pose(self._xy[k], self._vel[k], float(self._heading[k]))
+        body.set_arms(self._fixed_arms[k])
         self._pose_version += 1
+        self._slack.invalidate()
         self.world.client.performCollisionDetection()
 
     def sense(self, t: float, names: Sequence[str] | None = None) -> dict[str, SensorReading]:
@@ -308,10 +345,18 @@ class Cell:
         return out
 
     def worker_boxes(self) -> OrientedBoxes | None:
-        """Every worker's collision boxes now (cached until a body moves); None for none."""
-        key = (self.world.steps, self._pose_version)
+        """Every worker's collision boxes now (cached until a body moves), from the body poses
+        and arm angles (:class:`cell.worker_geometry.WorkerGeometry`: no simulator query)."""
+        key = (self._steps, self._pose_version)
         if key != self._boxes_key:
-            parts = [b.collision_boxes() for b in self.bodies]
+            g = self.worker_geometry
+            parts = [
+                g.boxes(self._xy[k], float(self._heading[k]), self._arm_angles(k))
+                for k in range(len(self.people))
+            ]
+            occ = self.faults.occluders(self.t) if self._faults_on else None
+            if occ is not None:
+                parts.append((occ.centers, occ.rotations, occ.half_extents))
             self._boxes = OrientedBoxes(
                 np.concatenate([p[0] for p in parts]),
                 np.concatenate([p[1] for p in parts]),
@@ -319,6 +364,31 @@ class Cell:
             )
             self._boxes_key = key
         return self._boxes
+
+    def _arm_angles(self, k: int) -> np.ndarray | None:
+        """Worker ``k``'s six arm angles now [rad] (None: hanging); reach poses are computed
+        once per step, when something needs them."""
+        if self._fixed_arms[k] is not None:
+            return self._fixed_arms[k]
+        if not self._reaching[k]:
+            return None
+        if self._arms_at != self._steps:
+            self._arms = [None] * len(self.people)
+            self._arm_rates: list[np.ndarray | None] = [None] * len(self.people)
+            self._arms_at = self._steps
+        if self._arms[k] is None:
+            pose = self.people[k].reaches.pose(
+                self._steps * self.world.time_step,
+                self._xy[k],
+                float(self._heading[k]),
+                self._vel[k],
+            )
+            if pose is None:
+                self._arms[k] = np.zeros(6)
+                self._arm_rates[k] = np.zeros(6)
+            else:
+                self._arms[k], self._arm_rates[k] = pose
+        return self._arms[k]
 
     def _max_speeds(self) -> tuple[float, float]:
         """Largest tool speed and largest speed of any robot point [m/s] on the nominal path
@@ -337,15 +407,17 @@ class Cell:
 
     def record_background(self, n_sweeps: int = 10) -> dict[str, np.ndarray]:
         """Empty-cell reference: the workers parked far away, the robot where it stands now."""
-        saved = [(b.position_xy.copy(), b.velocity_xy.copy()) for b in self.bodies]
+        saved = self._xy.copy(), self._vel.copy(), self._heading.copy()
         for k, b in enumerate(self.bodies):
-            b.set_state(_parked(k), np.zeros(2))
+            self._xy[k], self._vel[k] = _parked(k), 0.0
+            b.set_pose(self._xy[k], self._vel[k], float(self._heading[k]))
         self.world.client.performCollisionDetection()
         self._pose_version += 1
         ref = record_background(self.sensors, n_sweeps=n_sweeps)
-        for b, (p, v) in zip(self.bodies, saved, strict=True):
-            b.set_state(p, v)
+        self._xy, self._vel, self._heading = saved
+        self._sync_bodies()
         self._pose_version += 1
+        self._slack.invalidate()
         self.world.client.performCollisionDetection()
         return ref
 
@@ -368,34 +440,65 @@ class Cell:
     @property
     def t(self) -> float:
         """Time [s] (0 before the first step)."""
-        return self.world.t
+        return self._steps * self.world.time_step
+
+    def use_sensors(self, names: Sequence[str] | None) -> None:
+        """Simulate only the named sensors from now on (None: all); the others do not fire.
+
+        An episode simulates the sensors some consumer reads (the safeguard; the trace when it
+        asks for all): a sensor nobody reads costs time and changes nothing.
+
+        Raises:
+            CellError: an unknown name.
+        """
+        if names is None:
+            self.active_sensors = list(self.sensors)
+            return
+        known = {s.name for s in self.sensors}
+        unknown = sorted(set(names) - known)
+        if unknown:
+            raise CellError(f"unknown sensors {unknown}; valid: {sorted(known)}")
+        self.active_sensors = [s for s in self.sensors if s.name in set(names)]
 
     def step(self, override: float) -> StepResult:
         """Advance one physics step with speed override ``override`` (cleaned: NaN -> 0)."""
         self.timer.set_override(override)
-        t = (self.world.steps + 1) * self.world.time_step
-        n_people = len(self.people)
-        xy = np.empty((n_people, 2))
-        vel = np.empty((n_people, 2))
-        for k, (person, body) in enumerate(zip(self.people, self.bodies, strict=True)):
+        self._steps += 1
+        dt = self.world.time_step
+        t = self._steps * dt
+        reach_changed = False
+        worker_speed = 0.0
+        for k, person in enumerate(self.people):
             p_k, v_k = person.motion.state(t)
-            body.set_state(p_k, v_k)
-            if person.reaches.reaches:
-                arms = person.reaches.pose(t, p_k, body.heading, v_k)
-                body.set_arms(*arms) if arms is not None else body.set_arms(None)
-            xy[k], vel[k] = p_k, v_k
+            self._xy[k] = p_k
+            self._vel[k] = v_k
+            self._heading[k] = self.bodies[k].next_heading(float(self._heading[k]), v_k)
+            worker_speed = max(worker_speed, math.hypot(float(v_k[0]), float(v_k[1])))
+            window = self._reach_windows[k]
+            reaching = window is not None and window[0] <= t <= window[1]
+            if reaching != self._reaching[k]:
+                self._reaching[k] = reaching
+                reach_changed = True
         tau, tau_dot, tau_ddot = self.timer.step()
         q, dq, _ = self.path.sample(tau)
         qd = dq * tau_dot
-        self.robot.set_joint_state(q, qd)
-        self.world.step()  # contact detection at the commanded pose
-        if self.world.dynamics:
-            # An ideal position-controlled arm: undo what gravity or a contact impulse did
-            # during the step, so separation and sensors see the commanded pose.
-            self.robot.set_joint_state(q, qd)
-        tool_speed = self.tool_speed(q, qd)
-        in_contact, separation, separation_moving = self.truth.measure(t, q, qd, tool_speed)
-        fired = sense_many(self.sensors, t)
+        tool_speed = self.path_kinematics.tool_speed(tau, tau_dot)
+        lb, lb_moving = self._lower_bounds(tau, tau_dot, worker_speed, reach_changed, dt)
+        if self.config.gui:
+            self._sync(q, qd)
+            sync = None
+        else:
+
+            def sync() -> None:
+                self._sync(q, qd)
+
+        in_contact, separation, separation_moving = self.truth.measure(
+            t, q, qd, tool_speed, lower_bound=lb, lower_bound_moving=lb_moving, sync=sync
+        )
+        self._faults_on = True
+        fired = sense_many(self.active_sensors, t)
+        if not self.faults.empty:
+            fired = self.faults.apply(t, fired)
         self.latest.update(fired)
         self._last = StepResult(
             t=t,
@@ -405,16 +508,53 @@ class Cell:
             q=q,
             qd=qd,
             tool_speed=tool_speed,
-            worker_position_xy=xy[0],
-            worker_velocity_xy=vel[0],
+            worker_position_xy=self._xy[0].copy(),
+            worker_velocity_xy=self._vel[0].copy(),
             in_contact=in_contact,
             separation_m=separation,
             separation_moving_m=separation_moving,
             readings=fired,
-            workers_xy=xy,
-            workers_velocity_xy=vel,
+            workers_xy=self._xy.copy(),
+            workers_velocity_xy=self._vel.copy(),
         )
         return self._last
+
+    def _lower_bounds(
+        self, tau: float, tau_dot: float, worker_speed: float, reach_changed: bool, dt: float
+    ) -> tuple[float, float]:
+        """The broad phase (:mod:`cell.broadphase`): re-evaluated only when the motion since
+        the last evaluation could have brought the parts within the near threshold."""
+        closing = (self.stopping.max_point_speed * tau_dot + worker_speed) * dt
+        if reach_changed:
+            self._slack.invalidate()
+        if self._slack.spend(closing):
+            lb, lbm = self._lb
+            return lb - self._slack.spent, lbm - self._slack.spent
+        g = self.worker_geometry
+        lb = lbm = math.inf
+        for k in range(len(self.people)):
+            radius = g.reaching_radius_m if self._reaching[k] else g.hanging_radius_m
+            a, m = self.bounds.distance(tau, self._xy[k], radius, g.height_m)
+            lb, lbm = min(lb, a), min(lbm, m)
+        self._lb = (lb, lbm)
+        self._slack.reset(lb, self.truth.near_distance)
+        return lb, lbm
+
+    def _sync(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """Bring the simulator's bodies to the current poses and detect collisions there."""
+        self.robot.set_joint_state(q, qd)
+        self._sync_bodies()
+        self.world.step()
+
+    def _sync_bodies(self) -> None:
+        for k, body in enumerate(self.bodies):
+            body.set_pose(self._xy[k], self._vel[k], float(self._heading[k]))
+            if self._reaching[k] or self._fixed_arms[k] is not None:
+                angles = self._arm_angles(k)
+                rates = None if self._fixed_arms[k] is not None else self._arm_rates[k]
+                body.set_arms(angles, rates)
+            else:
+                body.set_arms(None)
 
     def observe(self) -> Observation:
         """What a safeguard may see after the last step.
@@ -438,7 +578,13 @@ class Cell:
 
     def hand_positions(self) -> np.ndarray:
         """Every worker's fingertips (left, right) in the world now [m], shape (k, 2, 3)."""
-        return np.array([b.hand_positions() for b in self.bodies])
+        g = self.worker_geometry
+        return np.array(
+            [
+                g.hands(self._xy[k], float(self._heading[k]), self._arm_angles(k))
+                for k in range(len(self.people))
+            ]
+        )
 
     def tool_speed(self, q: np.ndarray, qd: np.ndarray) -> float:
         """Tool speed [m/s] at joints ``q`` moving at ``qd`` (Pinocchio)."""
@@ -471,17 +617,20 @@ class Cell:
         """Eq 16 for the same path with nobody in the cell: override 1 throughout [m].
 
         Uses a fresh path timer and the same tool-speed computation as :meth:`step`, so an
-        episode whose override stays 1 gives exactly this value.
+        episode whose override stays 1 gives exactly this value; computed once per process for
+        each path, time step and duration.
         """
-        timer = PathTimer(self.timer_config)
         dt = self.world.time_step
         n = round(duration_s / dt)
-        total = 0.0
-        for _ in range(n):
-            tau, tau_dot, _ = timer.step()
-            q, dq, _ = self.path.sample(tau)
-            total += self.tool_speed(q, dq * tau_dot) * dt
-        return 0.5 * total
+        key = (id(self.path_kinematics), self.timer_config, n)
+        if key not in _NOMINAL:
+            timer = PathTimer(self.timer_config)
+            total = 0.0
+            for _ in range(n):
+                tau, tau_dot, _ = timer.step()
+                total += self.path_kinematics.tool_speed(tau, tau_dot) * dt
+            _NOMINAL[key] = 0.5 * total
+        return _NOMINAL[key]
 
     # ------------------------------------------------------------------ lifetime
 
@@ -528,3 +677,31 @@ def _static_background(world: World, spec: SensorSpec) -> np.ndarray:
         ranges.setflags(write=False)
         _STATIC[key] = ranges
     return _STATIC[key]
+
+
+_NOMINAL: dict[tuple[object, ...], float] = {}
+_PATH_KINEMATICS: dict[tuple[object, ...], PathKinematics] = {}
+
+
+def _path_kinematics(path: TimedPath, kinematics: Kinematics) -> PathKinematics:
+    """The path's tool table, built once per process for each robot and path."""
+    key = (str(kinematics.spec.urdf_path), path.duration, path.times.size, path.q_table.tobytes())
+    if key not in _PATH_KINEMATICS:
+        _PATH_KINEMATICS[key] = PathKinematics(path, kinematics)
+    return _PATH_KINEMATICS[key]
+
+
+@functools.cache
+def _worker_geometry() -> WorkerGeometry:
+    return WorkerGeometry()
+
+
+def _reach_window(schedule: ReachSchedule) -> tuple[float, float] | None:
+    """A time span [s] that holds every reach of the schedule, hand out and back (None: no
+    reach): from the first start to the last end plus the time the hand takes to come back
+    from its farthest reach at its speed, plus a margin."""
+    if not schedule.reaches:
+        return None
+    start = min(r.start_s for r in schedule.reaches)
+    back = max(r.end_s + 2.0 / r.hand_speed_mps for r in schedule.reaches)
+    return start, back + 0.1

@@ -10,7 +10,7 @@ kinematics (PyBullet's post-step link velocities can be disturbed by contact imp
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -125,48 +125,101 @@ class GroundTruth:
         self._current: list[ContactEvent | None] = [None] * len(bodies)
         self.min_separation = math.inf
         self.min_separation_moving = math.inf
+        self._calls = 0
+        self._synced = True
+        self._sync: Callable[[], None] | None = None
+        self._far_useful = True
 
     def measure(
-        self, t: float, q: np.ndarray, qd: np.ndarray, tool_speed: float
+        self,
+        t: float,
+        q: np.ndarray,
+        qd: np.ndarray,
+        tool_speed: float,
+        *,
+        lower_bound: float = 0.0,
+        lower_bound_moving: float = 0.0,
+        sync: Callable[[], None] | None = None,
     ) -> tuple[bool, float, float]:
-        """Contacts and separations after the last collision detection.
+        """Contacts and separations now.
 
         Args:
             t: time [s].
             q: commanded joint positions, shape (n,).
             qd: commanded joint velocities, shape (n,).
             tool_speed: commanded tool speed [m/s].
+            lower_bound: a proven lower bound on the robot-worker distance now [m] (the
+                broad phase, :mod:`cell.broadphase`); at or above ``near_distance`` no
+                contact or near query can find anything, so none is made.
+            lower_bound_moving: the same for the robot's moving links [m].
+            sync: brings the simulator's bodies to the current poses; called once before the
+                first query of the step (None: they are there already).
 
         Returns:
-            ``(in_contact, separation [m], moving separation [m])``.
+            ``(in_contact, separation [m], moving separation [m])``. Beyond ``near_distance``
+            the separations are recomputed on the schedule of :meth:`_separation` only when
+            the result could lower a running minimum (else the last value, or the lower bound
+            if larger, is returned).
         """
+        self._calls += 1
+        self._synced = sync is None
+        self._sync = sync
+        near_possible = lower_bound < self.near_distance
+        self._far_useful = (
+            lower_bound < self.min_separation or lower_bound_moving < self.min_separation_moving
+        )
         contact = False
         for k in range(len(self.worker_bodies)):
-            contact |= self._contacts(k, t, q, qd, tool_speed)
-        self._calls += 1
+            if near_possible:
+                contact |= self._contacts(k, t, q, qd, tool_speed)
+            else:
+                self._current[k] = None
         sep = sep_moving = self.max_distance
         for k in range(len(self.worker_bodies)):
-            d, dm = self._separation(k, q, qd)
+            d, dm = self._separation(k, q, qd, near_possible, lower_bound, lower_bound_moving)
             sep, sep_moving = min(sep, d), min(sep_moving, dm)
         self.min_separation = min(self.min_separation, sep)
         self.min_separation_moving = min(self.min_separation_moving, sep_moving)
         return contact, sep, sep_moving
 
-    def _separation(self, k: int, q: np.ndarray, qd: np.ndarray) -> tuple[float, float]:
+    def _ensure_synced(self) -> None:
+        if not self._synced:
+            if self._sync is not None:
+                self._sync()
+            self._synced = True
+
+    def _separation(
+        self,
+        k: int,
+        q: np.ndarray,
+        qd: np.ndarray,
+        near_possible: bool,
+        lower_bound: float,
+        lower_bound_moving: float,
+    ) -> tuple[float, float]:
         """Exact when within ``near_distance`` (every call); beyond it recomputed every
-        ``far_every`` calls and held in between (a query with a large threshold costs about
-        10x one with a small threshold). So the minima are exact when below
-        ``near_distance`` and sampled at ``1 / far_every`` of the step rate above it."""
+        ``far_every`` calls (or right after a near call) and held in between (a query with a
+        large threshold costs about 10x one with a small threshold), and skipped when the
+        lower bound shows it could not lower a running minimum. So the minima are exact when
+        below ``near_distance`` and sampled at ``1 / far_every`` of the step rate above it."""
         body = self.worker_bodies[k]
-        pts = contact_points(
-            self.client.getClosestPoints(self.robot.body, body, distance=self.near_distance)
-        )
+        pts: list[ContactPoint] = []
+        if near_possible:
+            self._ensure_synced()
+            pts = contact_points(
+                self.client.getClosestPoints(self.robot.body, body, distance=self.near_distance)
+            )
         last = self._last[k]
         if not pts and not (
             self._calls % self.far_every == 1 or self.far_every == 1 or last[0] < self.near_distance
         ):
             return last
         if not pts:
+            if not near_possible and not self._far_useful:
+                held = (max(last[0], lower_bound), max(last[1], lower_bound_moving))
+                self._last[k] = held
+                return held
+            self._ensure_synced()
             pts = contact_points(
                 self.client.getClosestPoints(self.robot.body, body, distance=self.max_distance)
             )
@@ -187,6 +240,7 @@ class GroundTruth:
         return out
 
     def _contacts(self, k: int, t: float, q: np.ndarray, qd: np.ndarray, tool_speed: float) -> bool:
+        self._ensure_synced()
         pts = contact_points(
             self.client.getContactPoints(bodyA=self.robot.body, bodyB=self.worker_bodies[k])
         )

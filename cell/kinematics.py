@@ -109,6 +109,29 @@ class Kinematics:
         """Capsule radius of each segment [m], shape (m,) (a copy)."""
         return self._radii.copy()
 
+    def static_capsule(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """A vertical capsule around the J1 axis holding every collision primitive of the
+        robot's links that do not move (pedestal, base, floor plate): axis endpoints [m], each
+        shape (3,), and radius [m]."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, np.zeros(model.nq))
+        pin.updateFramePlacements(model, data)
+        pts = []
+        for fid, frame in enumerate(model.frames):
+            if frame.type != pin.FrameType.BODY or frame.parentJoint != 0:
+                continue
+            T = data.oMf[fid].homogeneous
+            for shape in self.spec.collision_shapes.get(frame.name, ()):
+                pts.append(shape.points_in_link() @ T[:3, :3].T + T[:3, 3])
+        if not pts:
+            raise CellError(f"robot {self.spec.name!r}: no static collision geometry")
+        p = np.concatenate(pts)
+        axis = self._j1_xy
+        r = float(np.hypot(p[:, 0] - axis[0], p[:, 1] - axis[1]).max())
+        a = np.array([axis[0], axis[1], float(p[:, 2].min())])
+        b = np.array([axis[0], axis[1], float(p[:, 2].max())])
+        return a, b, r
+
     def transform_tool_to_world(self, q: np.ndarray) -> np.ndarray:
         """Tool frame pose in the world for joint positions ``q`` (shape (n,)), shape (4, 4)."""
         qp = self._q(q)
@@ -179,6 +202,20 @@ class Kinematics:
         """
         pin.forwardKinematics(self.model, self.data, self._q(q), self._q(qd))
         return self._speeds_from_data()
+
+    def tool_motion(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tool position [m], linear velocity [m/s] and classical linear acceleration [m/s²],
+        each shape (3,), world frame, at joints ``q`` moving at ``qd`` and accelerating at
+        ``qdd`` (one Pinocchio pass)."""
+        pin.forwardKinematics(self.model, self.data, self._q(q), self._q(qd), self._q(qdd))
+        pos = pin.updateFramePlacement(self.model, self.data, self._tool_fid).translation.copy()
+        vel = pin.getFrameVelocity(self.model, self.data, self._tool_fid, _LWA).linear.copy()
+        acc = pin.getFrameClassicalAcceleration(
+            self.model, self.data, self._tool_fid, _LWA
+        ).linear.copy()
+        return pos, vel, acc
 
     def evaluate(self, q: np.ndarray, qd: np.ndarray) -> KinematicState:
         """Tool position and velocity, link segments and link speeds from one kinematics pass."""

@@ -87,14 +87,28 @@ class WorkerBody:
         self._arms_hanging = True
         self.set_state(np.zeros(2), np.zeros(2))
 
-    def set_state(self, position_xy: np.ndarray, velocity_xy: np.ndarray) -> None:
-        """Put the feet at ``position_xy`` [m], shape (2,), moving at ``velocity_xy`` [m/s]."""
-        p = as_xy(position_xy, "position_xy")
-        v = as_xy(velocity_xy, "velocity_xy")
-        if self.heading_mode == "velocity" and float(np.hypot(v[0], v[1])) > max(
+    def next_heading(self, heading: float, velocity_xy: np.ndarray) -> float:
+        """The heading [rad] after a step at ``velocity_xy`` [m/s] from ``heading``: along the
+        velocity when faster than ``min_heading_speed`` (``"velocity"`` mode), else kept."""
+        vx, vy = float(velocity_xy[0]), float(velocity_xy[1])
+        if self.heading_mode == "velocity" and math.hypot(vx, vy) > max(
             self.min_heading_speed, _EPS
         ):
-            self.heading = math.atan2(float(v[1]), float(v[0]))
+            return math.atan2(vy, vx)
+        return heading
+
+    def set_state(self, position_xy: np.ndarray, velocity_xy: np.ndarray) -> None:
+        """Put the feet at ``position_xy`` [m], shape (2,), moving at ``velocity_xy`` [m/s]
+        (the heading follows the velocity, see :meth:`next_heading`)."""
+        v = as_xy(velocity_xy, "velocity_xy")
+        self.set_pose(position_xy, v, self.next_heading(self.heading, v))
+
+    def set_pose(self, position_xy: np.ndarray, velocity_xy: np.ndarray, heading: float) -> None:
+        """Put the feet at ``position_xy`` [m], moving at ``velocity_xy`` [m/s], facing
+        ``heading`` [rad]."""
+        p = as_xy(position_xy, "position_xy")
+        v = as_xy(velocity_xy, "velocity_xy")
+        self.heading = float(heading)
         c = self.world.client
         quat_world_base = c.getQuaternionFromEuler((0.0, 0.0, self.heading))
         pos_com, quat_com = c.multiplyTransforms(

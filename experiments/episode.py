@@ -8,6 +8,7 @@ row is written at the trace rate. Results are written atomically (``summary.json
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import platform
@@ -21,6 +22,7 @@ import numpy as np
 
 from cell import Cell, CellConfig, CellError
 from cell.cell import Worker
+from cell.faults import FaultSpec
 from cell.motion import BuildContext, CsvTrack, WorkerMotion, build_motion
 from cell.reach import Reach, ReachSchedule
 from experiments.atomic import atomic_write_text
@@ -67,6 +69,9 @@ class EpisodeConfig:
         trace: write the trace file.
         max_track_speed_mps: the speed bound of a CSV track [m/s] (None: the default,
             ``cell.motion.track.TRACK_MAX_SPEED_MPS``).
+        all_sensors: simulate every sensor of the layout (for a full trace); by default only
+            the sensors the safeguard reads are simulated (the others change nothing).
+        faults: sensor faults injected on top of the scenario's (:mod:`cell.faults`).
     """
 
     scenario: Scenario
@@ -80,6 +85,8 @@ class EpisodeConfig:
     safeguard_settings: dict[str, Any] = field(default_factory=dict)
     trace: bool = True
     max_track_speed_mps: float | None = None
+    all_sensors: bool = False
+    faults: tuple[FaultSpec, ...] = ()
 
     def __post_init__(self) -> None:
         if self.safeguard not in SAFEGUARDS:
@@ -151,7 +158,9 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
     wall0 = time.perf_counter()
     sc = cfg.scenario
     check_rates(sc)
-    worker_seq, sensor_seq = np.random.SeedSequence(cfg.seed).spawn(2)
+    # A third stream for injected faults leaves the first two (and so the workers and the
+    # sensor noise) as they are without faults.
+    worker_seq, sensor_seq, fault_seq = np.random.SeedSequence(cfg.seed).spawn(3)
     workers = episode_workers(cfg, worker_seq)
     config = CellConfig(
         time_step_s=1.0 / sc.physics_hz,
@@ -160,17 +169,25 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
         layout=sc.layout,
         velocity_scale=sc.program_speed,
     )
-    with Cell(config, workers=workers, rng=np.random.default_rng(sensor_seq)) as cell:
+    faults = (*sc.faults, *cfg.faults)
+    with Cell(
+        config,
+        workers=workers,
+        rng=np.random.default_rng(sensor_seq),
+        faults=faults,
+        fault_rng=np.random.default_rng(fault_seq),
+    ) as cell:
         background = cell.record_background()
         dt = cell.world.time_step
         n_steps = round(cfg.duration_s / dt)
         safety_every = max(1, round(sc.physics_hz / sc.safety_hz))
         context = cell.safeguard_context(background, cycle_time_s=safety_every * dt)
         safeguard = make_safeguard(cfg.safeguard, context, **cfg.safeguard_settings)
+        cell.use_sensors(None if cfg.all_sensors else safeguard.sensor_names())
         trace_every = max(1, round(sc.physics_hz / sc.trace_hz))
         recorder = Recorder(dt, monitor_only=cfg.monitor_only)
         trace = TraceWriter(
-            cell.spec.joint_names, [s.name for s in cell.sensor_specs], len(workers)
+            cell.spec.joint_names, [s.name for s in cell.active_sensors], len(workers)
         )
         resets = list(sc.resets)
 
@@ -239,9 +256,18 @@ def _summary(
         "reaches": sum(len(p.reaches.reaches) for p in cell.people),
         "layout": sc.layout.name,
         "sensors": [s.name for s in cell.sensor_specs],
+        "sensors_simulated": [s.name for s in cell.active_sensors],
         "sensor_layout": cell.sensor_layout(),
         "program_speed": sc.program_speed,
         "resets_s": list(sc.resets),
+        "faults": [
+            {
+                k: v
+                for k, v in dataclasses.asdict(f).items()
+                if v is not None and not (isinstance(v, float) and math.isinf(v))
+            }
+            for f in (*sc.faults, *cfg.faults)
+        ],
         "path_cycle_s": round(cell.path.duration, 6),
         "safeguard_settings": settings,
         "stopping": stopping.summary(),

@@ -11,6 +11,9 @@ A scenario is a TOML table (a file given by path, or one of the built-in library
   ``ultrasonic_only``, ``paper_pair``) or a table ``{base = "default", sensors = [...],
   extra = [{name, kind, position, yaw_deg, pitch_deg, settings}]}``;
 * ``program_speed``: share of the catalogue joint speeds the robot's program runs at (0.5);
+* ``faults``: sensor faults to inject, ``[{kind, sensors, start_s, end_s, value, hidden,
+  position, size}]`` (:mod:`cell.faults`: ``noise``, ``dropout``, ``stuck``, ``blind``,
+  ``latency``, ``dies``, ``occluder``; ``sensors`` a list of names, ``kind:<kind>`` or ``*``);
 * ``resets``: times [s] of a manual reset (a person outside the hazard zone presses the reset
   button; it releases a safeguard that holds the robot for a person it lost from view);
 * ``[worker]`` or ``[[workers]]``: each with a ``model`` (``cell.motion.MOTION_MODELS``), that
@@ -31,6 +34,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from cell.errors import CellError
+from cell.faults import FAULT_KINDS, FaultSpec
 from cell.layout import LAYOUTS, Layout, SensorMount
 from cell.motion import MOTION_MODELS
 from cell.program import VELOCITY_SCALE
@@ -58,6 +63,7 @@ _TOP_KEYS = (
     "layout",
     "program_speed",
     "resets",
+    "faults",
     "worker",
     "workers",
 )
@@ -121,6 +127,7 @@ class Scenario:
     layout: Layout = field(default_factory=Layout)
     program_speed: float = VELOCITY_SCALE
     resets: tuple[float, ...] = ()
+    faults: tuple[FaultSpec, ...] = ()
     source: str = "built-in"
 
     def __post_init__(self) -> None:
@@ -193,6 +200,49 @@ def _worker(w: Where, key: str, raw: Any, base_dir: Path | None) -> WorkerSpec:
         params=model_params(w, key, model, raw, base_dir),
         reaches=tuple(_reach(w, f"{key}.reaches[{i}]", r) for i, r in enumerate(reaches)),
     )
+
+
+_FAULT_KEYS = ("kind", "sensors", "start_s", "end_s", "value", "hidden", "position", "size")
+
+
+def faults_from(w: Where, key: str, raw: Any) -> tuple[FaultSpec, ...]:
+    """A list of fault tables as :class:`cell.faults.FaultSpec` (one-line errors)."""
+    if not isinstance(raw, list):
+        raise w.error(key, raw, "a list of fault tables {kind, sensors, start_s, ...}")
+    out = []
+    for i, f in enumerate(raw):
+        k = f"{key}[{i}]"
+        if not isinstance(f, Mapping):
+            raise w.error(k, f, "a table {kind, sensors, start_s, end_s, value}")
+        unknown = sorted(set(f) - set(_FAULT_KEYS))
+        if unknown:
+            raise w.unknown(k, unknown, list(_FAULT_KEYS))
+        sensors = f.get("sensors", ["*"])
+        if isinstance(sensors, str):
+            sensors = [sensors]
+        if not (isinstance(sensors, list) and all(isinstance(x, str) for x in sensors)):
+            raise w.error(f"{k}.sensors", sensors, "a sensor name, kind:<kind>, * or a list")
+        args: dict[str, Any] = {
+            "kind": text(w, f"{k}.kind", f.get("kind"), FAULT_KINDS),
+            "sensors": tuple(sensors),
+            "start_s": number(w, f"{k}.start_s", f.get("start_s", 0.0), nonneg=True),
+        }
+        if "end_s" in f:
+            args["end_s"] = number(w, f"{k}.end_s", f["end_s"], positive=True)
+        if "value" in f:
+            args["value"] = number(w, f"{k}.value", f["value"], positive=True)
+        if "hidden" in f:
+            if not isinstance(f["hidden"], bool):
+                raise w.error(f"{k}.hidden", f["hidden"], "true or false")
+            args["hidden"] = f["hidden"]
+        for name in ("position", "size"):
+            if name in f:
+                args[name] = point(w, f"{k}.{name}", f[name], dims=3)
+        try:
+            out.append(FaultSpec(**args))
+        except CellError as exc:
+            raise w.error(k, dict(f), str(exc)) from None
+    return tuple(out)
 
 
 def _layout(w: Where, raw: Any) -> Layout:
@@ -268,6 +318,7 @@ def scenario_from_mapping(
     return Scenario(
         name=w.name,
         workers=workers,
+        faults=faults_from(w, "faults", raw.get("faults", [])),
         layout=_layout(w, raw.get("layout", "default")),
         resets=tuple(
             sorted(number(w, f"resets[{i}]", r, nonneg=True) for i, r in enumerate(resets))

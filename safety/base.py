@@ -143,6 +143,10 @@ class Safeguard(ABC, Generic[ConfigT]):
     ) -> Decision:
         """The override from an already computed :class:`Perception` (e.g. an oracle's)."""
 
+    def sensor_names(self) -> tuple[str, ...]:
+        """The sensors this safeguard reads (a simulator need not simulate the others)."""
+        return () if self.filter is None else self.filter.sensor_names
+
     def reset(self, t: float) -> None:
         """A manual reset at time ``t`` [s]: a person outside the hazard zone presses the reset
         button, confirming that nobody is inside. A safeguard that holds the robot for a person

@@ -18,8 +18,10 @@ the ray has no reference: any echo on it is foreground (fail safe).
 
 Every reading is checked before use. A sensor whose reading is missing, stale
 (``t - reading.t > stale_after_s``), of the wrong shape, inconsistent (wrong sensor name, a time
-in the future or not finite, a range outside ``[min_range, max_range]`` or ``-inf``) or with too
-many consecutive NaN rays (dropout) is reported as a :class:`SensorFault`; safeguards react to any
+in the future or not finite, a range outside ``[min_range, max_range]`` or ``-inf``), with too
+many consecutive NaN rays (dropout), or beyond its reference contour (a range farther than a
+finite empty-cell reference by more than ``contour_margin_m``, or no echo where the reference
+has one: stuck, blinded or masked) is reported as a :class:`SensorFault`; safeguards react to any
 fault by stopping the robot (fail safe). Isolated NaN rays are tolerated only when a setting says
 so (``max_nan_run``): a body wider than the run of missing rays still shows up in the rays next to
 it, which is how a scanner's detection capability is specified.
@@ -47,7 +49,15 @@ from safety.errors import SafetyError
 from safety.sensing import SensorReading, SensorSpec
 from safety.validation import check_count
 
-FAULT_KINDS = ("missing", "stale", "nan", "wrong_shape", "inconsistent")
+FAULT_KINDS = ("missing", "stale", "nan", "wrong_shape", "inconsistent", "contour")
+
+
+DEFAULT_CONTOUR_MARGIN_M = 0.25
+"""Reference-contour margin [m]: a reading farther than its finite empty-cell reference by more
+than this is a fault (``contour``). In a static cell nothing can make a beam reach farther than
+the fixture it hit when the reference was taken, so such a reading means the sensor is stuck,
+blinded or masked (safety laser scanners monitor a reference contour in the same way). 25 cm is
+25 noise standard deviations of the cell's sensors."""
 
 
 @dataclass(frozen=True)
@@ -175,6 +185,7 @@ class ForegroundFilter:
         margin_m: float,
         stale_after_s: float,
         max_nan_run: int = 0,
+        contour_margin_m: float | None = DEFAULT_CONTOUR_MARGIN_M,
     ) -> None:
         by_name = {s.name: s for s in sensors}
         if not names:
@@ -192,6 +203,11 @@ class ForegroundFilter:
         if not (math.isfinite(stale_after_s) and stale_after_s > 0.0):
             raise SafetyError(f"stale_after_s={stale_after_s}, expected a finite value > 0")
         self.max_nan_run = check_count("max_nan_run", max_nan_run)
+        if contour_margin_m is not None and not (
+            math.isfinite(contour_margin_m) and contour_margin_m > 0.0
+        ):
+            raise SafetyError(f"contour_margin_m={contour_margin_m}, expected None or > 0 m")
+        self.contour_margin_m = contour_margin_m
         self.sensor_names = tuple(names)
         self.margin_m = float(margin_m)
         self.stale_after_s = float(stale_after_s)
@@ -204,6 +220,7 @@ class ForegroundFilter:
                     "updates; expected stale_after_s >= the period"
                 )
         self._thresholds: list[np.ndarray] = []
+        self._contour: list[np.ndarray] = []
         for spec in self._specs:
             if spec.name not in background:
                 raise SafetyError(
@@ -222,6 +239,14 @@ class ForegroundFilter:
                     f"(min {float(np.nanmin(ref))} m), expected >= 0, inf or NaN"
                 )
             self._thresholds.append(np.where(np.isnan(ref), np.inf, ref - self.margin_m))
+            # Reference contour: a range past a finite reference by more than the margin (or no
+            # echo where the reference has one) is impossible in the cell: a fault.
+            limit = (
+                np.full(ref.shape, np.inf)
+                if contour_margin_m is None
+                else np.where(np.isfinite(ref), ref + contour_margin_m, np.inf)
+            )
+            self._contour.append(limit)
         # Range tolerance for the consistency check: noise can push a range past its limits.
         self._range_tol = [5.0 * s.noise_std + 1e-6 for s in self._specs]
 
@@ -284,6 +309,16 @@ class ForegroundFilter:
                 "inconsistent",
                 f"ray {k} range {ranges[k]} m, expected in [{spec.min_range}, {spec.max_range}] "
                 "m, inf or NaN",
+            ), None
+        beyond = ranges > self._contour[i]  # NaN compares False: dropouts are handled above
+        if beyond.any():
+            k = int(np.flatnonzero(beyond)[0])
+            return SensorFault(
+                name,
+                "contour",
+                f"ray {k} range {ranges[k]} m beyond its empty-cell reference "
+                f"{self._contour[i][k] - (self.contour_margin_m or 0.0):.3f} m by more than "
+                f"{self.contour_margin_m} m (blinded, stuck or masked)",
             ), None
         return None, ranges
 

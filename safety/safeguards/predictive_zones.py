@@ -89,6 +89,11 @@ class PredictiveZonesSafeguard(Safeguard[PredictiveZonesConfig]):
         info.update({f"zones.{k}": v for k, v in z.info.items()})
         return Decision(s, reason, info)  # type: ignore[arg-type]
 
+    def sensor_names(self) -> tuple[str, ...]:
+        """Both layers' sensors."""
+        names = self.predictive.sensor_names() + self.zones.sensor_names()
+        return tuple(dict.fromkeys(names))
+
     def reset(self, t: float) -> None:
         """A manual reset reaches both layers."""
         self.predictive.reset(t)

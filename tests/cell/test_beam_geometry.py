@@ -14,6 +14,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from cell.sensors import scanner_angles, sensor_pose
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
@@ -25,9 +26,8 @@ from cell.beam_geometry import (
     nearest_ranges_in_beams,
     ray_box_ranges,
 )
-from cell.sensors import scanner_angles, sensor_pose
-from cell.world import World
 from cell.errors import CellError
+from cell.world import World
 
 DEG = math.pi / 180.0
 

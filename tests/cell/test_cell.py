@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from cell.sensors import fan_directions
 
 from cell.cell import STATIONS, Cell
-from cell.sensors import fan_directions
 from safety.errors import CellError
 
 

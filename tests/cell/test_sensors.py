@@ -8,7 +8,6 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-
 from cell.sensors import (
     RangeSensorSim,
     cone_directions,
@@ -20,6 +19,7 @@ from cell.sensors import (
     sensor_pose,
     ultrasonic_sensor,
 )
+
 from cell.world import World
 from safety.base import SensorSpec
 from safety.errors import CellError

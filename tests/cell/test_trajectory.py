@@ -8,8 +8,6 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import ruckig
-from scipy.spatial import cKDTree
-
 from cell.trajectory import (
     MotionLimits,
     PathTimer,
@@ -19,6 +17,8 @@ from cell.trajectory import (
     clean_override,
     time_path,
 )
+from scipy.spatial import cKDTree
+
 from safety.base import StoppingBehaviour
 from safety.errors import CellError
 

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from cell.worker import (
     ApproachRetreat,
     CsvTrack,
@@ -18,6 +17,7 @@ from cell.worker import (
     StraightCrossing,
     WorkerBody,
 )
+
 from cell.world import URDF_DIR, World
 from safety.errors import CellError
 

@@ -8,17 +8,17 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import pytest
-
-from safety.base import Decision, RobotState, SafeguardContext, SensorReading, SensorSpec
-from safety.errors import SafetyError
-from safety.perception import column_points, oracle_perception
-from safety.prediction import estimate_motion
 from safety.predictive import (
     PAPER_ATTENUATOR_A,
     PredictiveConfig,
     PredictiveSafeguard,
     calibrate_attenuator,
 )
+
+from safety.base import Decision, RobotState, SafeguardContext, SensorReading, SensorSpec
+from safety.errors import SafetyError
+from safety.perception import column_points, oracle_perception
+from safety.prediction import estimate_motion
 from tests.safety.test_perception import cast, scanner_pair, stopping
 
 BODY = 0.15  # worker column radius seen by the range sensors [m]

@@ -6,6 +6,8 @@ import json
 from collections.abc import Mapping
 
 import pytest
+from safety.ssm import SsmSafeguard
+from safety.zones import ZonesSafeguard
 
 from safety.base import (
     Decision,
@@ -17,8 +19,6 @@ from safety.base import (
 )
 from safety.errors import ScenarioError
 from safety.registry import SAFEGUARDS, NoneSafeguard, make_safeguard, register_safeguard
-from safety.ssm import SsmSafeguard
-from safety.zones import ZonesSafeguard
 from tests.safety.test_perception import (
     StillPath,
     background_of,

@@ -7,10 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
-from safety.base import Decision, RobotState, SafeguardContext, SensorReading, SensorSpec
-from safety.errors import SafetyError
-from safety.perception import column_points, oracle_perception
 from safety.ssm import (
     HumanSpeedEstimator,
     SsmConfig,
@@ -19,6 +15,10 @@ from safety.ssm import (
     protective_separation_distance,
     separation_at_override,
 )
+
+from safety.base import Decision, RobotState, SafeguardContext, SensorReading, SensorSpec
+from safety.errors import SafetyError
+from safety.perception import column_points, oracle_perception
 from tests.safety.test_perception import (
     StillPath,
     background_of,

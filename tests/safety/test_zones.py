@@ -7,16 +7,16 @@ import math
 
 import numpy as np
 import pytest
-
-from safety.base import SafeguardContext, SensorReading
-from safety.errors import SafetyError
-from safety.perception import column_points, oracle_perception
 from safety.zones import (
     ZonesConfig,
     ZonesSafeguard,
     iso13855_intrusion_distance,
     iso13855_protective_distance,
 )
+
+from safety.base import SafeguardContext, SensorReading
+from safety.errors import SafetyError
+from safety.perception import column_points, oracle_perception
 from tests.safety.test_perception import (
     SCAN_HEIGHT,
     StillPath,
