@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -36,7 +36,7 @@ from cell.kinematics import Kinematics
 from cell.layout import Layout
 from cell.limits import MotionLimits
 from cell.model import RobotSpec
-from cell.motion import PARKED_XY, Parked, WorkerMotion
+from cell.motion import PARKED_XY, Parked, WorkerMotion, motion_states
 from cell.path import TimedPath, time_path
 from cell.path_kinematics import PathKinematics
 from cell.planned import PathGeometry, PathView
@@ -44,9 +44,11 @@ from cell.program import GRIPPER_DWELL_S, VELOCITY_SCALE, program_waypoints
 from cell.reach import ReachSchedule
 from cell.robot import Robot
 from cell.sensor_sim import (
+    SCHEDULE_TOL_S,
     AnalyticSensorSim,
     OracleSensorSim,
     RangeSensorSim,
+    next_due,
     record_background,
     sense_many,
     static_ranges,
@@ -143,6 +145,21 @@ class StepResult:
 
 
 @dataclass(frozen=True)
+class Chunk:
+    """What :meth:`Cell.advance` did over its steps.
+
+    Attributes:
+        last: the last step.
+        tool_speeds: commanded tool speed at each step [m/s], shape (n,).
+        path_speeds: τ̇ at each step [-], shape (n,).
+    """
+
+    last: StepResult
+    tool_speeds: np.ndarray
+    path_speeds: np.ndarray
+
+
+@dataclass(frozen=True)
 class Observation:
     """What a safeguard may see now.
 
@@ -225,7 +242,12 @@ class Cell:
             b.set_state(_parked(k), np.zeros(2))
         self.worker = self.bodies[0]
         """The first worker's body."""
-        self.truth = GroundTruth(self.robot, [b.body_id for b in self.bodies], self.kinematics)
+        self.truth = GroundTruth(
+            self.robot,
+            [b.body_id for b in self.bodies],
+            self.kinematics,
+            static_links=self.kinematics.static_link_names(),
+        )
 
         self.limits = MotionLimits.from_robot_spec(
             self.spec, velocity_scale=self.config.velocity_scale
@@ -256,6 +278,7 @@ class Cell:
         self._pose_version = 0
         self.sensors = self._make_sensor_sims(rng)
         self.active_sensors = list(self.sensors)
+        self._activated()
         self.faults = FaultInjector(self._fault_specs, self.sensor_specs, self._fault_rng)
         self._faults_on = False  # not while the empty-cell reference is recorded
         if self.config.sensor_model == "rays" and any(
@@ -268,11 +291,12 @@ class Cell:
         self._last: StepResult | None = None
         self._steps = 0
         self.path_kinematics = _path_kinematics(self.path, self.kinematics)
-        self.bounds = RobotBounds(self.geometry, self.kinematics)
+        self.bounds = RobotBounds(self.geometry, self.kinematics, self.worker_geometry)
         self._slack = Slack()
         self._reach_windows = [_reach_window(p.reaches) for p in self.people]
         self._reaching = [False] * len(self.people)
         self._lb = (math.inf, math.inf)
+        self._static_separation: float | None = None
 
     def _make_sensor_sims(self, rng: np.random.Generator) -> list[RangeSensorSim]:
         children = rng.spawn(len(self.sensor_specs))
@@ -453,61 +477,119 @@ class Cell:
         """
         if names is None:
             self.active_sensors = list(self.sensors)
-            return
-        known = {s.name for s in self.sensors}
-        unknown = sorted(set(names) - known)
-        if unknown:
-            raise CellError(f"unknown sensors {unknown}; valid: {sorted(known)}")
-        self.active_sensors = [s for s in self.sensors if s.name in set(names)]
+        else:
+            known = {s.name for s in self.sensors}
+            unknown = sorted(set(names) - known)
+            if unknown:
+                raise CellError(f"unknown sensors {unknown}; valid: {sorted(known)}")
+            self.active_sensors = [s for s in self.sensors if s.name in set(names)]
+        self._activated()
+
+    def _activated(self) -> None:
+        self._next_due = next_due(self.active_sensors)
+        self._rays_active = any(not isinstance(s, AnalyticSensorSim) for s in self.active_sensors)
 
     def step(self, override: float) -> StepResult:
         """Advance one physics step with speed override ``override`` (cleaned: NaN -> 0)."""
+        return self.advance(override, 1).last
+
+    def advance(self, override: float, n: int, *, exact_last: bool = False) -> Chunk:
+        """Advance ``n`` physics steps at the constant override ``override`` (cleaned).
+
+        The same as :meth:`step` ``n`` times (a safeguard's override is constant between its
+        updates), with the path timer, the joints, the tool speed and the workers' motion
+        computed for all ``n`` steps at once; ground truth and the sensors still run at every
+        step where they are due.
+
+        Args:
+            override: the speed override in force.
+            n: steps, >= 1.
+            exact_last: the last step's separations are exact within the near distance (a
+                trace row records them), not only when they could lower a running minimum.
+
+        Returns:
+            the last step's :class:`StepResult` and the per-step tool and path speeds.
+        """
+        if n < 1:
+            raise CellError(f"advance: n={n}, expected at least one step")
         self.timer.set_override(override)
-        self._steps += 1
         dt = self.world.time_step
-        t = self._steps * dt
-        reach_changed = False
-        worker_speed = 0.0
-        for k, person in enumerate(self.people):
-            p_k, v_k = person.motion.state(t)
-            self._xy[k] = p_k
-            self._vel[k] = v_k
-            self._heading[k] = self.bodies[k].next_heading(float(self._heading[k]), v_k)
-            worker_speed = max(worker_speed, math.hypot(float(v_k[0]), float(v_k[1])))
-            window = self._reach_windows[k]
-            reaching = window is not None and window[0] <= t <= window[1]
-            if reaching != self._reaching[k]:
-                self._reaching[k] = reaching
-                reach_changed = True
-        tau, tau_dot, tau_ddot = self.timer.step()
-        q, dq, _ = self.path.sample(tau)
-        qd = dq * tau_dot
-        tool_speed = self.path_kinematics.tool_speed(tau, tau_dot)
-        lb, lb_moving = self._lower_bounds(tau, tau_dot, worker_speed, reach_changed, dt)
-        if self.config.gui:
-            self._sync(q, qd)
-            sync = None
-        else:
-
-            def sync() -> None:
-                self._sync(q, qd)
-
-        in_contact, separation, separation_moving = self.truth.measure(
-            t, q, qd, tool_speed, lower_bound=lb, lower_bound_moving=lb_moving, sync=sync
-        )
-        self._faults_on = True
-        fired = sense_many(self.active_sensors, t)
-        if not self.faults.empty:
-            fired = self.faults.apply(t, fired)
-        self.latest.update(fired)
+        k0 = self._steps
+        ts = (k0 + np.arange(1, n + 1)) * dt
+        states = self.timer.step_many(n)
+        taus, tau_dots = states[:, 0], states[:, 1]
+        q_all, dq_all, _ = self.path.sample_many(taus)
+        qd_all = dq_all * tau_dots[:, None]
+        tools = self.path_kinematics.tool_speeds(taus, tau_dots)
+        motion = [motion_states(p.motion, ts) for p in self.people]
+        n_people = len(self.people)
+        faults = not self.faults.empty
+        self._next_due = next_due(self.active_sensors)
+        fired: dict[str, SensorReading] = {}
+        in_contact = False
+        separation = separation_moving = math.inf
+        for i in range(n):
+            self._steps = k0 + i + 1
+            t = float(ts[i])
+            reach_changed = False
+            closing = 0.0  # how far a worker's parts may have moved in this step [m]
+            for k in range(n_people):
+                p_k = motion[k][0][i]
+                v_k = motion[k][1][i]
+                self._xy[k] = p_k
+                self._vel[k] = v_k
+                vx, vy = float(v_k[0]), float(v_k[1])
+                before = float(self._heading[k])
+                after = self.bodies[k].next_heading(before, v_k)
+                self._heading[k] = after
+                turn = abs(math.remainder(after - before, math.tau))
+                free = self._reaching[k] or self._fixed_arms[k] is not None
+                closing = max(
+                    closing, math.hypot(vx, vy) * dt + turn * self.bounds.turn_radius(free)
+                )
+                window = self._reach_windows[k]
+                reaching = window is not None and window[0] <= t <= window[1]
+                if reaching != self._reaching[k]:
+                    self._reaching[k] = reaching
+                    reach_changed = True
+            tau, tau_dot = float(taus[i]), float(tau_dots[i])
+            q, qd = q_all[i], qd_all[i]
+            lb, lb_moving = self._lower_bounds(tau, tau_dot, closing, reach_changed, dt)
+            sync = self._syncer(q, qd)
+            key = self._scene(q, qd) if lb < self.truth.near_distance else None
+            in_contact, separation, separation_moving = self.truth.measure(
+                t,
+                q,
+                qd,
+                float(tools[i]),
+                lower_bound=lb,
+                lower_bound_moving=lb_moving,
+                sync=sync,
+                exact=exact_last and i == n - 1,
+                scene_key=key,
+                static_separation=self._static_separation,
+            )
+            self._faults_on = True
+            fired = {}
+            if t + SCHEDULE_TOL_S >= self._next_due:
+                if self._rays_active:  # rays see the simulator: bring it to the poses now
+                    self._sync(q, qd)
+                    self.world.client.performCollisionDetection()
+                fired = sense_many(self.active_sensors, t)
+                self._next_due = next_due(self.active_sensors)
+            if faults:
+                fired = self.faults.apply(t, fired)
+            if fired:
+                self.latest.update(fired)
+        i = n - 1
         self._last = StepResult(
-            t=t,
-            tau=tau,
-            path_speed=tau_dot,
-            path_acceleration=tau_ddot,
-            q=q,
-            qd=qd,
-            tool_speed=tool_speed,
+            t=float(ts[i]),
+            tau=float(taus[i]),
+            path_speed=float(tau_dots[i]),
+            path_acceleration=float(states[i, 2]),
+            q=q_all[i],
+            qd=qd_all[i],
+            tool_speed=float(tools[i]),
             worker_position_xy=self._xy[0].copy(),
             worker_velocity_xy=self._vel[0].copy(),
             in_contact=in_contact,
@@ -517,34 +599,67 @@ class Cell:
             workers_xy=self._xy.copy(),
             workers_velocity_xy=self._vel.copy(),
         )
-        return self._last
+        return Chunk(last=self._last, tool_speeds=tools, path_speeds=tau_dots)
+
+    def _scene(self, q: np.ndarray, qd: np.ndarray) -> tuple[object, ...] | None:
+        """A key of every body's pose and velocity now (None while an arm reaches: its pose
+        changes every step)."""
+        if any(self._reaching):
+            return None
+        return (
+            q.tobytes(),
+            qd.tobytes(),
+            self._xy.tobytes(),
+            self._vel.tobytes(),
+            self._heading.tobytes(),
+            self._pose_version,
+        )
+
+    def _syncer(self, q: np.ndarray, qd: np.ndarray) -> Callable[[], None] | None:
+        """What brings the simulator to this step's poses when a query needs it (with the
+        GUI: done now, so the view follows)."""
+        if self.config.gui:
+            self._sync(q, qd)
+            return None
+
+        def sync() -> None:
+            self._sync(q, qd)
+
+        return sync
 
     def _lower_bounds(
-        self, tau: float, tau_dot: float, worker_speed: float, reach_changed: bool, dt: float
+        self, tau: float, tau_dot: float, worker_closing: float, reach_changed: bool, dt: float
     ) -> tuple[float, float]:
         """The broad phase (:mod:`cell.broadphase`): re-evaluated only when the motion since
-        the last evaluation could have brought the parts within the near threshold."""
-        closing = (self.stopping.max_point_speed * tau_dot + worker_speed) * dt
+        the last evaluation (the robot's points at most ``V τ̇ dt``, a worker's parts at most
+        ``worker_closing`` [m] in this step) could have brought the parts within the near
+        threshold."""
+        closing = self.stopping.max_point_speed * tau_dot * dt + worker_closing
         if reach_changed:
             self._slack.invalidate()
         if self._slack.spend(closing):
             lb, lbm = self._lb
+            self._static_separation = None
             return lb - self._slack.spent, lbm - self._slack.spent
-        g = self.worker_geometry
         lb = lbm = math.inf
+        static: float | None = math.inf
         for k in range(len(self.people)):
-            radius = g.reaching_radius_m if self._reaching[k] else g.hanging_radius_m
-            a, m = self.bounds.distance(tau, self._xy[k], radius, g.height_m)
+            free = self._reaching[k] or self._fixed_arms[k] is not None
+            a, m, s = self.bounds.distance(
+                tau, self._xy[k], float(self._heading[k]), free, cap=BROADPHASE_CAP_M
+            )
             lb, lbm = min(lb, a), min(lbm, m)
+            static = None if s is None or static is None else min(static, s)
         self._lb = (lb, lbm)
+        self._static_separation = static
         self._slack.reset(lb, self.truth.near_distance)
         return lb, lbm
 
     def _sync(self, q: np.ndarray, qd: np.ndarray) -> None:
-        """Bring the simulator's bodies to the current poses and detect collisions there."""
+        """Bring the simulator's bodies to the current poses (closest points need nothing
+        more; the ground truth runs the collision detection before it asks for contacts)."""
         self.robot.set_joint_state(q, qd)
         self._sync_bodies()
-        self.world.step()
 
     def _sync_bodies(self) -> None:
         for k, body in enumerate(self.bodies):
@@ -656,6 +771,10 @@ def _parked(k: int) -> np.ndarray:
 
 
 SENSOR_MODELS = ("analytic", "rays")
+
+BROADPHASE_CAP_M = 0.5
+"""Beyond this coarse distance [m] the broad phase skips the workers' boxes (the bound is only
+compared with the near distance there)."""
 
 _STATIC: dict[tuple[object, ...], np.ndarray] = {}
 

@@ -91,8 +91,15 @@ class GroundTruth:
         worker_bodies: PyBullet body ids of the workers (one int is accepted).
         kinematics: gives robot point speeds from the commanded joints.
         max_distance: separations beyond this are reported as this value [m].
-        near_distance: separations below this are computed exactly every step [m].
+        near_distance: separations below this are computed exactly whenever they could lower
+            a running minimum (or the caller asks for an exact value) [m].
         far_every: beyond ``near_distance`` the exact query runs every this many steps.
+        contact_distance: contact points are looked for only when the broad-phase bound is
+            below this [m]. PyBullet reports contact points up to a few millimetres apart
+            (the largest measured over 4000 random placements of the worker at the robot:
+            0.0052 m), so 0.05 m leaves a tenfold margin.
+        static_links: the robot links that never move (their distance may be given to
+            :meth:`measure` as ``static_separation``).
     """
 
     def __init__(
@@ -103,6 +110,8 @@ class GroundTruth:
         max_distance: float = 10.0,
         near_distance: float = 0.3,
         far_every: int = 10,
+        contact_distance: float = 0.05,
+        static_links: Sequence[str] = (),
     ) -> None:
         self.robot = robot
         self.kinematics = kinematics
@@ -112,9 +121,11 @@ class GroundTruth:
         self.max_distance = float(max_distance)
         self.near_distance = float(near_distance)
         self.far_every = int(far_every)
+        self.contact_distance = float(contact_distance)
         self._calls = 0
         self._last = [(self.max_distance, self.max_distance)] * len(bodies)
         self._link_name = {i: n for n, i in robot.link_index.items()}
+        self._static_link_ids = frozenset(robot.link_index[n] for n in static_links)
         self._worker_link_name: list[dict[int, str]] = []
         for body in bodies:
             names = {-1: self.client.getBodyInfo(body)[BodyInfo.BASE_NAME].decode()}
@@ -127,8 +138,14 @@ class GroundTruth:
         self.min_separation_moving = math.inf
         self._calls = 0
         self._synced = True
+        self._detected = True
         self._sync: Callable[[], None] | None = None
         self._far_useful = True
+        self._scene_key: object = None
+        self._fresh = False
+        self._scene_result = (False, self.max_distance, self.max_distance)
+        self.queries = {"contacts": 0, "near": 0, "far": 0}
+        """How many simulator queries of each kind were made (for the benchmarks)."""
 
     def measure(
         self,
@@ -140,6 +157,9 @@ class GroundTruth:
         lower_bound: float = 0.0,
         lower_bound_moving: float = 0.0,
         sync: Callable[[], None] | None = None,
+        exact: bool = False,
+        scene_key: object = None,
+        static_separation: float | None = None,
     ) -> tuple[bool, float, float]:
         """Contacts and separations now.
 
@@ -154,78 +174,136 @@ class GroundTruth:
             lower_bound_moving: the same for the robot's moving links [m].
             sync: brings the simulator's bodies to the current poses; called once before the
                 first query of the step (None: they are there already).
+            exact: compute the separations exactly when within ``near_distance`` even if they
+                cannot lower a running minimum (a trace row wants the value).
+            scene_key: identifies the poses and velocities of every body (None: unknown). A
+                step with the same key as the last one that queried the simulator gets that
+                step's result again without a query (a stopped robot, a worker standing
+                still): the same poses give the same contacts and distances.
+            static_separation: the exact distance from the workers to the robot's links that
+                never move [m] (``static_links``), computed from the geometry
+                (:mod:`cell.proximity`), or None. When given, the simulator is asked only
+                about the moving links and ``lower_bound`` should hold for the whole robot.
 
         Returns:
-            ``(in_contact, separation [m], moving separation [m])``. Beyond ``near_distance``
-            the separations are recomputed on the schedule of :meth:`_separation` only when
-            the result could lower a running minimum (else the last value, or the lower bound
-            if larger, is returned).
+            ``(in_contact, separation [m], moving separation [m])``: exact within
+            ``near_distance`` when they could lower a running minimum or ``exact`` asks;
+            beyond it sampled on the grid of every ``far_every``-th step (:meth:`_separation`);
+            else held values that never lower a minimum.
         """
         self._calls += 1
+        if scene_key is not None and scene_key == self._scene_key:
+            for ev in self._current:
+                if ev is not None:
+                    ev.t_end = t
+            return self._scene_result
+        self._scene_key = None
         self._synced = sync is None
+        self._detected = False
         self._sync = sync
-        near_possible = lower_bound < self.near_distance
-        self._far_useful = (
-            lower_bound < self.min_separation or lower_bound_moving < self.min_separation_moving
+        # What the simulator must resolve: the whole robot, or only its moving links when the
+        # static links' distance is known exactly.
+        lb_query = lower_bound if static_separation is None else lower_bound_moving
+        near_possible = lb_query < self.near_distance
+        grid = self._calls % self.far_every == 0
+        self._far_useful = grid and (
+            lb_query < self.min_separation or lower_bound_moving < self.min_separation_moving
         )
+        # A near query finds points within near_distance only: it can lower the moving minimum
+        # only if the moving links may be that close.
+        near_useful = lb_query < self.min_separation or lower_bound_moving < min(
+            self.min_separation_moving, self.near_distance
+        )
+        query_near = near_possible and (exact or near_useful)
         contact = False
         for k in range(len(self.worker_bodies)):
-            if near_possible:
+            if lower_bound < self.contact_distance:
                 contact |= self._contacts(k, t, q, qd, tool_speed)
             else:
                 self._current[k] = None
         sep = sep_moving = self.max_distance
+        fresh = True
+        moving_only = static_separation is not None
         for k in range(len(self.worker_bodies)):
-            d, dm = self._separation(k, q, qd, near_possible, lower_bound, lower_bound_moving)
+            self._fresh = False
+            d, dm = self._separation(
+                k, q, qd, query_near, lb_query, lower_bound_moving, moving_only
+            )
+            fresh = fresh and self._fresh
             sep, sep_moving = min(sep, d), min(sep_moving, dm)
+        if static_separation is not None and (grid or static_separation < self.near_distance):
+            sep = min(sep, max(0.0, float(static_separation)))
         self.min_separation = min(self.min_separation, sep)
         self.min_separation_moving = min(self.min_separation_moving, sep_moving)
+        if query_near and fresh and scene_key is not None:
+            self._scene_key = scene_key
+            self._scene_result = (contact, sep, sep_moving)
         return contact, sep, sep_moving
 
-    def _ensure_synced(self) -> None:
+    def _ensure_synced(self, detect: bool = False) -> None:
+        """Bring the bodies to the current poses once per step; ``detect``: also run the
+        collision detection the contact points come from (closest points need none)."""
         if not self._synced:
             if self._sync is not None:
                 self._sync()
             self._synced = True
+        if detect and not self._detected:
+            self.client.performCollisionDetection()
+            self._detected = True
 
     def _separation(
         self,
         k: int,
         q: np.ndarray,
         qd: np.ndarray,
-        near_possible: bool,
+        query_near: bool,
         lower_bound: float,
         lower_bound_moving: float,
+        moving_only: bool = False,
     ) -> tuple[float, float]:
-        """Exact when within ``near_distance`` (every call); beyond it recomputed every
-        ``far_every`` calls (or right after a near call) and held in between (a query with a
-        large threshold costs about 10x one with a small threshold), and skipped when the
-        lower bound shows it could not lower a running minimum. So the minima are exact when
-        below ``near_distance`` and sampled at ``1 / far_every`` of the step rate above it."""
+        """Worker ``k``'s separations now [m]: exact when within ``near_distance`` and asked
+        for (``query_near``); beyond it queried only on the fixed grid of every
+        ``far_every``-th step, when it could lower a running minimum (a query with a large
+        threshold costs about 10x one with a small threshold); otherwise the last values, or
+        the bounds if larger (held values never lower a minimum). So the minima are exact
+        below ``near_distance`` and sampled on the grid above it, whatever the broad phase
+        spared. ``moving_only``: the points on ``static_links`` are left out (their distance
+        is known otherwise)."""
         body = self.worker_bodies[k]
-        pts: list[ContactPoint] = []
-        if near_possible:
+        if query_near:
             self._ensure_synced()
+            self.queries["near"] += 1
             pts = contact_points(
                 self.client.getClosestPoints(self.robot.body, body, distance=self.near_distance)
             )
-        last = self._last[k]
-        if not pts and not (
-            self._calls % self.far_every == 1 or self.far_every == 1 or last[0] < self.near_distance
-        ):
-            return last
-        if not pts:
-            if not near_possible and not self._far_useful:
-                held = (max(last[0], lower_bound), max(last[1], lower_bound_moving))
-                self._last[k] = held
-                return held
+            out = self._distances(pts, q, qd, moving_only)
+            if out[0] < self.near_distance:
+                self._last[k] = out
+                self._fresh = True
+                return out
+        if self._far_useful:
             self._ensure_synced()
+            self.queries["far"] += 1
             pts = contact_points(
                 self.client.getClosestPoints(self.robot.body, body, distance=self.max_distance)
             )
+            out = self._distances(pts, q, qd, moving_only)
+            self._last[k] = out
+            self._fresh = True
+            return out
+        last = self._last[k]
+        return max(last[0], lower_bound), max(last[1], lower_bound_moving)
+
+    def _distances(
+        self, pts: list[ContactPoint], q: np.ndarray, qd: np.ndarray, moving_only: bool
+    ) -> tuple[float, float]:
+        """(separation, moving separation) [m] from closest points (max_distance if none)."""
         d = dm = self.max_distance
         nearest: dict[int, ContactPoint] = {}
+        static = self._static_link_ids if moving_only else ()
         for p in pts:
+            if p.link_a in static:
+                continue
             d = min(d, p.distance)
             if p.link_a not in nearest or p.distance < nearest[p.link_a].distance:
                 nearest[p.link_a] = p
@@ -235,12 +313,11 @@ class GroundTruth:
             name = self._link_name.get(link, str(link))
             if self.kinematics.point_speed(q, qd, name, p.position_on_a) > MOVING_CONTACT_SPEED:
                 dm = p.distance
-        out = (max(0.0, float(d)), max(0.0, float(dm)))
-        self._last[k] = out
-        return out
+        return max(0.0, float(d)), max(0.0, float(dm))
 
     def _contacts(self, k: int, t: float, q: np.ndarray, qd: np.ndarray, tool_speed: float) -> bool:
-        self._ensure_synced()
+        self._ensure_synced(detect=True)
+        self.queries["contacts"] += 1
         pts = contact_points(
             self.client.getContactPoints(bodyA=self.robot.body, bodyB=self.worker_bodies[k])
         )

@@ -72,6 +72,10 @@ class Kinematics:
             raise CellError(f"{where}: Pinocchio could not build the model ({exc})") from None
         model = self.model
         self.data = model.createData()
+        self._fids: dict[str, int] = {}
+        self._speed_data = model.createData()
+        self._speed_key: tuple[bytes, bytes] | None = None
+        self._speed_frames: dict[str, tuple[float, ...]] = {}
         n = spec.n_joints
         if model.nq != n or model.nv != n:
             raise CellError(
@@ -108,6 +112,36 @@ class Kinematics:
     def link_radii(self) -> np.ndarray:
         """Capsule radius of each segment [m], shape (m,) (a copy)."""
         return self._radii.copy()
+
+    def static_link_names(self) -> tuple[str, ...]:
+        """The links carried by no joint (they never move: base, pedestal, ...)."""
+        model = self.model
+        return tuple(
+            f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == 0
+        )
+
+    def static_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The collision boxes of the links that do not move, in the world: centres [m]
+        (k, 3), rotations ``R_world_box`` (k, 3, 3), half extents [m] (k, 3); None if one of
+        those links has a primitive that is not a box."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, np.zeros(model.nq))
+        pin.updateFramePlacements(model, data)
+        centers, rots, halves = [], [], []
+        for fid, frame in enumerate(model.frames):
+            if frame.type != pin.FrameType.BODY or frame.parentJoint != 0:
+                continue
+            T = data.oMf[fid].homogeneous
+            for shape in self.spec.collision_shapes.get(frame.name, ()):
+                if shape.kind != "box":
+                    return None
+                Tw = T @ shape.transform_shape_to_link
+                centers.append(Tw[:3, 3])
+                rots.append(Tw[:3, :3])
+                halves.append(0.5 * np.asarray(shape.size, dtype=float))
+        if not centers:
+            return None
+        return np.array(centers), np.array(rots), np.array(halves)
 
     def static_capsule(self) -> tuple[np.ndarray, np.ndarray, float]:
         """A vertical capsule around the J1 axis holding every collision primitive of the
@@ -161,14 +195,37 @@ class Kinematics:
 
         From the commanded joints (not from PyBullet's post-step velocities, which a contact
         impulse can disturb): ``|v_o + ω × (p − o)|`` with ``v_o``, ``ω`` the link frame's
-        velocity in LOCAL_WORLD_ALIGNED. A fixed link (base, pedestal) gives 0.
+        velocity in LOCAL_WORLD_ALIGNED. A fixed link (base, pedestal) gives 0. The forward
+        kinematics and each link frame's motion are computed once per ``(q, qd)`` (in a data
+        object of their own), so many points of one state cost one Pinocchio pass.
         """
-        fid = self._frame_id(link)
-        pin.forwardKinematics(self.model, self.data, self._q(q), self._q(qd))
-        o = pin.updateFramePlacement(self.model, self.data, fid).translation
-        v = pin.getFrameVelocity(self.model, self.data, fid, _LWA)
-        r = np.asarray(point_in_world, dtype=float) - o
-        return float(np.linalg.norm(v.linear + np.cross(v.angular, r)))
+        qa = np.asarray(q, dtype=float)
+        qda = np.asarray(qd, dtype=float)
+        key = (qa.tobytes(), qda.tobytes())
+        if key != self._speed_key:
+            pin.forwardKinematics(self.model, self._speed_data, self._q(qa), self._q(qda))
+            self._speed_key = key
+            self._speed_frames.clear()
+        m = self._speed_frames.get(link)
+        if m is None:
+            fid = self._frame_id(link)
+            o = pin.updateFramePlacement(self.model, self._speed_data, fid).translation
+            v = pin.getFrameVelocity(self.model, self._speed_data, fid, _LWA)
+            lin, ang = v.linear, v.angular
+            m = (
+                float(o[0]), float(o[1]), float(o[2]),
+                float(lin[0]), float(lin[1]), float(lin[2]),
+                float(ang[0]), float(ang[1]), float(ang[2]),
+            )  # fmt: skip
+            self._speed_frames[link] = m
+        ox, oy, oz, vx, vy, vz, wx, wy, wz = m
+        rx = float(point_in_world[0]) - ox
+        ry = float(point_in_world[1]) - oy
+        rz = float(point_in_world[2]) - oz
+        sx = vx + wy * rz - wz * ry
+        sy = vy + wz * rx - wx * rz
+        sz = vz + wx * ry - wy * rx
+        return math.sqrt(sx * sx + sy * sy + sz * sz)
 
     def frame_positions(self, q: np.ndarray, frame_names: Sequence[str]) -> np.ndarray:
         """World positions of the named link frames [m], shape (k, 3).
@@ -302,12 +359,16 @@ class Kinematics:
         return out
 
     def _frame_id(self, name: str) -> int:
+        cached = self._fids.get(name)
+        if cached is not None:
+            return cached
         fid = self.model.getFrameId(name)
         if fid >= self.model.nframes:
             raise CellError(
                 f"robot {self.spec.name!r} has no frame {name!r}; "
                 f"valid frames: {list(self.spec.link_names)}"
             )
+        self._fids[name] = int(fid)
         return int(fid)
 
     def _segments_from_data(self) -> np.ndarray:

@@ -44,6 +44,8 @@ class PathKinematics:
                 path.q_table[i], path.dq_table[i], path.ddq_table[i]
             )
         self._t = t.tolist()
+        self._t_array = np.array(t, dtype=float)
+        self._t_array.setflags(write=False)
         self._n = t.size - 1
         # Per node: position, u, u' as plain floats (scalar Python math is faster than numpy
         # for one 3-vector).
@@ -84,6 +86,25 @@ class PathKinematics:
         """Tool speed [m/s] at path time ``tau`` [s] moving at path speed ``path_speed``."""
         ux, uy, uz = self.unit_velocity(tau)
         return abs(path_speed) * math.sqrt(ux * ux + uy * uy + uz * uz)
+
+    def tool_speeds(self, taus: np.ndarray, path_speeds: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`tool_speed`: tool speeds [m/s] at path times ``taus`` [s] moving
+        at ``path_speeds``, each shape (m,) -> shape (m,)."""
+        t = np.asarray(self._t_array)
+        x = np.mod(np.asarray(taus, dtype=float), self.duration)
+        i = np.minimum(np.searchsorted(t, x, side="right") - 1, self._n - 1)
+        h = t[i + 1] - t[i]
+        s = ((x - t[i]) / h)[:, None]
+        s2 = s * s
+        s3 = s2 * s
+        u, du = self.unit_velocities, self.unit_accelerations
+        v = (
+            (2 * s3 - 3 * s2 + 1) * u[i]
+            + ((s3 - 2 * s2 + s) * h[:, None]) * du[i]
+            + (-2 * s3 + 3 * s2) * u[i + 1]
+            + ((s3 - s2) * h[:, None]) * du[i + 1]
+        )
+        return np.abs(np.asarray(path_speeds, dtype=float)) * np.sqrt(np.sum(v * v, axis=1))
 
     def tool_position(self, tau: float) -> np.ndarray:
         """Tool position [m] at path time ``tau`` [s], shape (3,)."""

@@ -56,8 +56,12 @@ class Robot:
 
     def set_joint_state(self, q: np.ndarray, qd: np.ndarray) -> None:
         """Command joint positions ``q`` [rad | m] and velocities ``qd`` [rad/s | m/s], (n,)."""
-        for k, j in enumerate(self.joint_indices):
-            self.client.resetJointState(self.body, j, float(q[k]), float(qd[k]))
+        self.client.resetJointStatesMultiDof(
+            self.body,
+            self.joint_indices,
+            [[float(v)] for v in q],
+            targetVelocities=[[float(v)] for v in qd],
+        )
 
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Measured joint positions and velocities, each shape (n,)."""

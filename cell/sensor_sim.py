@@ -29,7 +29,7 @@ from cell.errors import CellError
 from cell.world import World
 from safety.sensing import SensorReading, SensorSpec
 
-_SCHEDULE_TOL = 1e-9
+SCHEDULE_TOL_S = 1e-9
 """Tolerance on due times [s] (so ``k / rate`` rounding never skips an update)."""
 
 
@@ -110,10 +110,10 @@ class RangeSensorSim:
 
     def is_due(self, t: float) -> bool:
         """Whether an update is due at or before ``t`` [s]."""
-        return t + _SCHEDULE_TOL >= self.next_due
+        return t + SCHEDULE_TOL_S >= self.next_due
 
     def _advance(self, t: float) -> None:
-        k = math.floor((t + _SCHEDULE_TOL - self.phase_s) / self.period_s) + 1
+        k = math.floor((t + SCHEDULE_TOL_S - self.phase_s) / self.period_s) + 1
         self._next_k = max(self._next_k + 1, k)
 
     def maybe_update(self, t: float) -> SensorReading | None:
@@ -171,6 +171,12 @@ class RangeSensorSim:
         if spec.dropout > 0.0:
             r = np.where(self.rng.random(n) < spec.dropout, math.nan, r)
         return r
+
+
+def next_due(sensors: Iterable[RangeSensorSim]) -> float:
+    """The earliest next scheduled update of ``sensors`` [s] (inf: none); a sensor is due at
+    ``t`` when ``t + SCHEDULE_TOL_S >= next_due``."""
+    return min((s.next_due for s in sensors), default=math.inf)
 
 
 def sense_many(

@@ -62,6 +62,11 @@ class PathTimerConfig:
         return cls(dt=float(dt), max_path_acceleration=a, max_path_jerk=j)
 
 
+_STEADY_TOL = 1e-12
+"""τ̇ within this of the override and τ̈ = 0: the timer is at its target (Ruckig ends a
+velocity change within a few 1e-16 of the target)."""
+
+
 def clean_override(s: object) -> float:
     """Fail-safe speed override: a non-finite or non-numeric value gives 0, the rest is clipped
     to [0, 1]."""
@@ -164,6 +169,30 @@ class PathTimer:
         self._tau, self._tau_dot, self._tau_ddot = tau, tau_dot, tau_ddot
         self.t += self.config.dt
         return tau, tau_dot, tau_ddot
+
+    def step_many(self, n: int) -> np.ndarray:
+        """Advance ``n`` control periods at the override in force; the states after each,
+        shape (n, 3): columns τ [s], τ̇ [-], τ̈ [1/s] (exactly :meth:`step` ``n`` times, but a
+        timer already at its target speed advances in closed form: ``τ += τ̇ dt``)."""
+        out = np.empty((n, 3))
+        dt = self.config.dt
+        i = 0
+        while i < n:
+            tau, tau_dot, tau_ddot = self._tau, self._tau_dot, self._tau_ddot
+            if tau_ddot == 0.0 and abs(tau_dot - self._override) <= _STEADY_TOL:
+                k = np.arange(1, n - i + 1, dtype=float)
+                out[i:, 0] = tau + k * (dt * tau_dot)
+                out[i:, 1] = tau_dot
+                out[i:, 2] = 0.0
+                self._tau = float(out[-1, 0])
+                self._inp.current_position = [self._tau]
+                self._inp.current_velocity = [tau_dot]
+                self._inp.current_acceleration = [0.0]
+                self.t += (n - i) * dt
+                break
+            out[i] = self.step()
+            i += 1
+        return out
 
     def stopping_behaviour(
         self, max_tool_speed: float, max_point_speed: float = 0.0

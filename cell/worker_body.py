@@ -109,14 +109,16 @@ class WorkerBody:
         p = as_xy(position_xy, "position_xy")
         v = as_xy(velocity_xy, "velocity_xy")
         self.heading = float(heading)
+        # The base's inertial frame in the world: (p, yaw) composed with the inertial offset,
+        # in closed form (what getQuaternionFromEuler + multiplyTransforms give).
+        half = 0.5 * self.heading
+        sh, ch = math.sin(half), math.cos(half)
+        cy, sy = math.cos(self.heading), math.sin(self.heading)
+        bx, by, bz = self._pos_base_inertial
+        qx, qy, qz, qw = self._quat_base_inertial
+        pos_com = (float(p[0]) + cy * bx - sy * by, float(p[1]) + sy * bx + cy * by, bz)
+        quat_com = (ch * qx - sh * qy, ch * qy + sh * qx, ch * qz + sh * qw, ch * qw - sh * qz)
         c = self.world.client
-        quat_world_base = c.getQuaternionFromEuler((0.0, 0.0, self.heading))
-        pos_com, quat_com = c.multiplyTransforms(
-            (float(p[0]), float(p[1]), 0.0),
-            quat_world_base,
-            self._pos_base_inertial,
-            self._quat_base_inertial,
-        )
         c.resetBasePositionAndOrientation(self.body_id, pos_com, quat_com)
         c.resetBaseVelocity(self.body_id, (float(v[0]), float(v[1]), 0.0), (0.0, 0.0, 0.0))
         self._position_xy = p.copy()
@@ -131,9 +133,12 @@ class WorkerBody:
             angles = np.zeros(len(self._arm_joints))
             rates = None
         r = np.zeros(len(self._arm_joints)) if rates is None else rates
-        c = self.world.client
-        for k, j in enumerate(self._arm_joints):
-            c.resetJointState(self.body_id, j, float(angles[k]), float(r[k]))
+        self.world.client.resetJointStatesMultiDof(
+            self.body_id,
+            self._arm_joints,
+            [[float(a)] for a in angles],
+            targetVelocities=[[float(w)] for w in r],
+        )
         self._arms_hanging = not np.any(angles)
 
     def _init_boxes(self) -> None:

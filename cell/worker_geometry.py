@@ -85,6 +85,32 @@ class WorkerGeometry:
         )
         self.reaching_radius_m = max(self.hanging_radius_m, reach + float(self.half_extents.max()))
         """Largest horizontal distance of a body point from the body axis, any arm pose [m]."""
+        n_fixed = len(fixed_T)
+        n_left = len(arm_boxes["left"])
+        self.arm_of_box = np.array(
+            [-1] * n_fixed + [0] * n_left + [1] * len(arm_boxes["right"]), dtype=np.int64
+        )
+        """Per box: -1 rigid with the body, 0 the left arm's, 1 the right arm's."""
+        self.arm_of_box.setflags(write=False)
+        self.shoulders_in_body = np.array(
+            [self.arms[side].position_shoulder_in_body for side in SIDES]
+        )
+        """Shoulder centres (left, right) in the body frame [m], shape (2, 3)."""
+        self.shoulders_in_body.setflags(write=False)
+        arm_half = self.half_extents[self.arm_of_box >= 0]
+        self.arm_sphere_radius_m = max(a.reach_m for a in self.arms.values()) + float(
+            np.linalg.norm(arm_half, axis=1).max()
+        )
+        """A sphere of this radius around a shoulder holds every box of that arm in any pose
+        [m] (shoulder to fingertip with the arm straight, plus the largest box half-diagonal;
+        a test checks it over random poses)."""
+        self.free_arms_radius_m = max(
+            self.hanging_radius_m,
+            float(np.hypot(self.shoulders_in_body[:, 0], self.shoulders_in_body[:, 1]).max())
+            + self.arm_sphere_radius_m,
+        )
+        """Largest horizontal distance from the body axis of the rigid boxes and the arm spheres
+        [m] (how far a turn of the body moves them)."""
 
     def body_boxes(self, arm_angles: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Box centres [m] (k, 3) and rotations (k, 3, 3) in the BODY frame."""

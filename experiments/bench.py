@@ -1,77 +1,334 @@
-"""``fenceless bench``: what one control cycle costs, piece by piece (prints figures, asserts none).
+"""``fenceless bench``: what the simulator and each safeguard cost, measured in one run.
 
-Each piece is timed over many repetitions in the default cell with a worker standing in the arm's
-sweep; the table gives the median and the 90th percentile in microseconds. The machine is noisy:
-compare figures from one run, not across runs.
+Prints figures and asserts none (speed goals are read, never tested). Everything is measured in
+this process, one after the other, on the default scenario (``--scenario``):
+
+* **evaluation latency** of every registered safeguard (median, p99, max over
+  ``--evaluations`` calls of ``update``) on inputs recorded from a real episode: the default
+  scenario with the robot at full speed (safeguard ``none``) and every sensor simulated, so each
+  safeguard sees the same readings, robot states and path views; the recording is replayed as
+  often as needed, each pass with a fresh safeguard (built outside the timing). ``predictive``
+  is also timed at 50, 200 and 800 horizon intervals (``prediction_step_s = horizon_s / n``);
+* the **bare step**: the mean time of ``Cell.step`` with no sensor simulated and no safeguard
+  (robot, workers, ground truth), in an episode under ``none``;
+* the **full step**: the mean time of one physics step of the closed loop under ``predictive``
+  (cell step, its sensors, the safeguard at its rate, the recorder, the trace), and its ratio to
+  the bare step;
+* the **real-time factor** of the default episode under every safeguard: simulated time over
+  the episode's wall time (set-up included), and over its process CPU time;
+* **batch throughput** with 1 and 2 local worker processes (``experiments.executors``), the
+  same episodes each time, and the speedup;
+* a **breakdown** of the closed-loop step under ``predictive`` by component, in µs per physics
+  step: exclusive times of timed wrappers (:mod:`experiments.stopwatch`) in one instrumented
+  episode; ``loop rest`` is what no wrapper covers (recorder, trace rows, the loop itself).
+
+The machine is shared and noisy: compare figures from one run, not across runs.
 """
 
 from __future__ import annotations
 
-import statistics
+import gc
+import math
 import time
-from collections.abc import Callable
-from functools import partial
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
 
-import click
 import numpy as np
-from tabulate import tabulate
 
+import cell.cell as cell_module
 from cell import Cell
-from cell.planned import PathView
-from cell.timer import PathTimer
+from experiments.episode import EpisodeConfig, run_episode
+from experiments.errors import ScenarioError
+from experiments.scenarios import load_scenario
+from experiments.stopwatch import Stopwatch, wrap_all
+from safety.base import Safeguard, SafeguardContext
 from safety.registry import make_safeguard, safeguard_names
 
+HORIZON_INTERVALS = (50, 200, 800)
+"""Horizon sample counts at which ``predictive`` is timed (intervals over ``horizon_s``)."""
 
-def _time(fn: Callable[[], object], n: int) -> tuple[float, float]:
-    samples = []
-    for _ in range(n):
+JSON_KEYS = (
+    "eval_p99_us",
+    "eval_median_us",
+    "eval_p99_us_by_horizon",
+    "bare_step_us",
+    "full_step_us",
+    "step_ratio",
+    "real_time_factor",
+    "episodes_per_s",
+    "speedup_2",
+    "breakdown_us",
+)
+"""The keys of ``fenceless bench --json`` (the public interface; the JSON holds more)."""
+
+FULL_STEP_SAFEGUARD = "predictive"
+"""The safeguard of the full closed-loop step and of the breakdown."""
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What the bench runs.
+
+    Attributes:
+        scenario: the scenario (a library name or a TOML file).
+        duration_s: length of every episode but the batch's [s].
+        evaluations: evaluations per safeguard latency figure (>= 1).
+        batch_episodes: episodes of the throughput batch (>= 2).
+        batch_duration_s: length of each batch episode [s].
+        seed: seed of the episodes (the batch uses seed, seed + 1, ...).
+    """
+
+    scenario: str = "default"
+    duration_s: float = 30.0
+    evaluations: int = 10_000
+    batch_episodes: int = 4
+    batch_duration_s: float = 10.0
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("duration_s", "batch_duration_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ScenarioError(f"bench {name} = {v!r}, expected a number > 0")
+        if self.evaluations < 1:
+            raise ScenarioError(f"bench evaluations = {self.evaluations}, expected >= 1")
+        if self.batch_episodes < 2:
+            raise ScenarioError(f"bench batch_episodes = {self.batch_episodes}, expected >= 2")
+
+
+QUICK = BenchConfig(duration_s=3.0, evaluations=300, batch_episodes=2, batch_duration_s=1.0)
+"""``--quick``: a small but real version of every measurement (CI checks that it works)."""
+
+Inputs = list[tuple[float, Mapping[str, Any], Any, Any]]
+
+
+def _episode(cfg: BenchConfig, safeguard: str, **kw: Any) -> EpisodeConfig:
+    return EpisodeConfig(
+        scenario=load_scenario(cfg.scenario),
+        safeguard=safeguard,
+        duration_s=cfg.duration_s,
+        seed=cfg.seed,
+        **kw,
+    )
+
+
+def record_inputs(cfg: BenchConfig) -> tuple[SafeguardContext, Inputs]:
+    """The safeguard context and every ``update``'s arguments of an episode under ``none``
+    (robot at full speed) with all sensors simulated."""
+    inputs: Inputs = []
+    got: dict[str, Any] = {}
+
+    def instrument(cell: Cell, safeguard: Safeguard[Any]) -> None:
+        got["context"] = safeguard.context
+        original = safeguard.update
+
+        def recording(t: float, readings: Mapping[str, Any], robot: Any, path: Any) -> Any:
+            inputs.append((t, readings, robot, path))
+            return original(t, readings, robot, path)
+
+        safeguard.update = recording  # type: ignore[method-assign]
+
+    run_episode(_episode(cfg, "none", trace=False, all_sensors=True), instrument=instrument)
+    return got["context"], inputs
+
+
+def bare_step_us(cfg: BenchConfig) -> float:
+    """Mean time of ``Cell.step`` [µs] with no sensor simulated (episode under ``none``)."""
+    sw = Stopwatch()
+
+    def instrument(cell: Cell, safeguard: Safeguard[Any]) -> None:
+        cell.use_sensors(())
+        sw.wrap("step", cell, "step")
+
+    with sw.active():
+        run_episode(_episode(cfg, "none", trace=False), instrument=instrument)
+    return sw.per_call_us("step")
+
+
+def eval_latency(
+    context: SafeguardContext,
+    inputs: Inputs,
+    name: str,
+    evaluations: int,
+    settings: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Latency of ``update`` [µs] over ``evaluations`` calls replaying ``inputs``."""
+    samples = np.empty(evaluations)
+    k = 0
+    sg = make_safeguard(name, context, **dict(settings or {}))
+    derived = sg.settings().get("derived", {})
+    clock = time.perf_counter_ns
+    while k < evaluations:
+        sg = make_safeguard(name, context, **dict(settings or {}))
+        gc.collect()
+        for t, readings, robot, path in inputs:
+            if k == evaluations:
+                break
+            t0 = clock()
+            sg.update(t, readings, robot, path)
+            samples[k] = clock() - t0
+            k += 1
+    us = samples / 1e3
+    return {
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "max_us": float(us.max()),
+        "evaluations": evaluations,
+        "prediction_samples": derived.get("prediction_samples")
+        if isinstance(derived, dict)
+        else None,
+    }
+
+
+def real_time_factors(cfg: BenchConfig) -> dict[str, dict[str, float]]:
+    """Per safeguard: the default episode's real-time factor (wall, CPU) and loop cost/step."""
+    out: dict[str, dict[str, float]] = {}
+    for name in safeguard_names():
+        cpu0 = time.process_time()
+        summary = run_episode(_episode(cfg, name))
+        cpu = time.process_time() - cpu0
+        out[name] = {
+            "real_time_factor": summary["duration_s"] / summary["wall_time_s"],
+            "real_time_factor_cpu": summary["duration_s"] / cpu,
+            "wall_time_s": summary["wall_time_s"],
+            "step_us": summary["cost_per_step_us"],
+        }
+    return out
+
+
+def _breakdown_targets(cell: Cell, sg: Safeguard[Any]) -> list[tuple[str, object, str]]:
+    targets: list[tuple[str, object, str]] = [
+        ("cell step (rest)", cell, "step"),
+        ("path timer", cell.timer, "step"),
+        ("path sample", cell.path, "sample"),
+        ("tool speed (table)", cell.path_kinematics, "tool_speed"),
+        ("broad phase", cell, "_lower_bounds"),
+        ("ground truth queries", cell.truth, "measure"),
+        ("simulator sync (resets, collision detection)", cell, "_sync"),
+        ("sensors", cell_module, "sense_many"),
+        ("sensor faults", cell.faults, "apply"),
+        ("observe (rest)", cell, "observe"),
+        ("robot state (Pinocchio)", cell, "robot_state"),
+        ("trace kinematics", cell.kinematics, "tool_position"),
+        ("trace kinematics", cell, "hand_positions"),
+        ("safeguard: perception (filter)", sg, "update"),
+        ("safeguard: decide (rest)", sg, "decide"),
+        ("safeguard: localization", sg, "_locate"),
+        ("safeguard: localization", sg, "_partial_distance"),
+        ("safeguard: tracking and prediction", getattr(sg, "tracker", None), "add"),
+        ("safeguard: tracking and prediction", getattr(sg, "tracker", None), "predict"),
+        ("safeguard: planned path", sg, "_planned"),
+        ("safeguard: horizon check", getattr(sg, "horizon", None), "first_overlap"),
+        ("safeguard: presence", getattr(sg, "presence", None), "update"),
+    ]
+    for person in cell.people:
+        targets.append(("worker motion", person.motion, "state"))
+    for body in cell.bodies:
+        targets.append(("worker heading", body, "next_heading"))
+    return targets
+
+
+def breakdown(cfg: BenchConfig, safeguard: str = FULL_STEP_SAFEGUARD) -> dict[str, float]:
+    """µs per physics step by component of the closed loop under ``safeguard`` (one
+    instrumented episode; ``loop rest`` = the loop's time no wrapper covers)."""
+    sw = Stopwatch()
+
+    def instrument(cell: Cell, sg: Safeguard[Any]) -> None:
+        wrap_all(sw, _breakdown_targets(cell, sg))
+
+    with sw.active():
+        summary = run_episode(_episode(cfg, safeguard), instrument=instrument)
+    n = summary["steps"]
+    out = {label: 1e6 * s / n for label, s in sw.seconds.items() if sw.calls[label]}
+    total = float(summary["cost_per_step_us"])
+    out["loop rest (recorder, trace rows, loop)"] = max(0.0, total - sum(out.values()))
+    out["total"] = total
+    return out
+
+
+def batch_throughput(cfg: BenchConfig) -> dict[str, Any]:
+    """Episodes per second of one batch with 1 and with 2 local worker processes."""
+    from experiments.executors import Task, run_pool
+    from experiments.grid import EpisodeSpec
+
+    sc = load_scenario(cfg.scenario)
+    tasks = [
+        Task(EpisodeSpec(sc, FULL_STEP_SAFEGUARD, cfg.seed + k, cfg.batch_duration_s), False)
+        for k in range(cfg.batch_episodes)
+    ]
+    out: dict[str, Any] = {"episodes": len(tasks), "episode_duration_s": cfg.batch_duration_s}
+    failed: list[str] = []
+
+    def on_done(task: Task, outcome: Any) -> None:
+        if outcome.status != "ok":
+            failed.append(f"{task.spec.episode_id}: {outcome.error}")
+
+    per_s: dict[str, float] = {}
+    for workers in (1, 2):
         t0 = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t0)
-    samples.sort()
-    return 1e6 * statistics.median(samples), 1e6 * samples[int(0.9 * (len(samples) - 1))]
+        run_pool(tasks, workers, on_done)
+        per_s[str(workers)] = len(tasks) / (time.perf_counter() - t0)
+    if failed:
+        raise ScenarioError(f"bench batch episode failed: {failed[0]}")
+    out["episodes_per_s"] = per_s
+    out["speedup_2"] = per_s["2"] / per_s["1"]
+    return out
 
 
-def bench_rows(n: int = 2000) -> list[tuple[str, float, float]]:
-    """(piece, median µs, p90 µs) for every piece of the control cycle."""
-    with Cell(rng=np.random.default_rng(0)) as cell:
-        background = cell.record_background(n_sweeps=3)
-        cell.worker.set_state(np.array([0.15, 0.62]), np.zeros(2))
-        timer = PathTimer(cell.timer_config)
-        tau = 0.8
-        q, dq, _ = cell.path.sample(tau)
-        cell.robot.set_joint_state(q, dq)
-        cell.world.step()
-        rows: list[tuple[str, float, float]] = []
-
-        def add(name: str, fn: Callable[[], object], reps: int = n) -> None:
-            rows.append((name, *_time(fn, reps)))
-
-        add("physics step (stepSimulation)", cell.world.step)
-        add("path timer step + path sample", lambda: (timer.step(), cell.path.sample(tau)))
-        add("robot set_joint_state", lambda: cell.robot.set_joint_state(q, dq))
-        add("tool speed (Pinocchio)", lambda: cell.tool_speed(q, dq))
-        add("ground truth: contacts + separation", lambda: cell.truth.measure(0.0, q, dq, 0.0))
-        add("robot state for safety (Pinocchio)", lambda: cell.robot_state(0.0, q, dq, 1.0))
-        by_kind = {s.spec.kind: s for s in cell.sensors}
-        for kind, sim in sorted(by_kind.items()):
-            add(f"sensor update: {kind} ({sim.spec.n_rays} rays)", partial(sim.measure, 0.0), 300)
-        readings = {s.name: s.measure(1.0) for s in cell.sensors}
-        state = cell.robot_state(1.0, q, dq, 1.0)
-        view = PathView(cell.geometry, tau, 1.0)
-        context = cell.safeguard_context(background)
-        for name in safeguard_names():
-            sg = make_safeguard(name, context)
-            add(f"safeguard update: {name}", partial(sg.update, 1.0, readings, state, view), 500)
-        return rows
+Progress = Callable[[str], None]
 
 
-@click.command("bench")
-@click.option("--repeat", type=click.IntRange(min=10), default=2000, show_default=True)
-def command(repeat: int) -> None:
-    """Print the cost of each piece of one control cycle (median and p90, µs)."""
-    from cell.world import quiet_stdout
-
-    with quiet_stdout():
-        rows = bench_rows(repeat)
-    click.echo(tabulate(rows, headers=["piece", "median µs", "p90 µs"], floatfmt=".1f"))
+def run_bench(cfg: BenchConfig, progress: Progress | None = None) -> dict[str, Any]:
+    """Every measurement of the module docstring, as the ``--json`` mapping."""
+    say = progress or (lambda _msg: None)
+    say("recording safeguard inputs")
+    context, inputs = record_inputs(cfg)
+    latency: dict[str, dict[str, Any]] = {}
+    for name in safeguard_names():
+        say(f"timing {name}")
+        latency[name] = eval_latency(context, inputs, name, cfg.evaluations)
+    by_horizon: dict[str, dict[str, Any]] = {}
+    for n in HORIZON_INTERVALS:
+        say(f"timing predictive at {n} horizon intervals")
+        by_horizon[str(n)] = eval_latency(
+            context,
+            inputs,
+            "predictive",
+            cfg.evaluations,
+            {"prediction_step_s": 2.0 / n, "horizon_s": 2.0},
+        )
+    say("bare step")
+    bare = bare_step_us(cfg)
+    say("real-time factors")
+    rtf = real_time_factors(cfg)
+    full = rtf[FULL_STEP_SAFEGUARD]["step_us"] if FULL_STEP_SAFEGUARD in rtf else math.nan
+    say("breakdown")
+    parts = breakdown(cfg)
+    say("batch throughput")
+    batch = batch_throughput(cfg)
+    return {
+        "eval_p99_us": {k: v["p99_us"] for k, v in latency.items()},
+        "eval_median_us": {k: v["median_us"] for k, v in latency.items()},
+        "eval_p99_us_by_horizon": {k: v["p99_us"] for k, v in by_horizon.items()},
+        "bare_step_us": bare,
+        "full_step_us": full,
+        "step_ratio": full / bare,
+        "real_time_factor": {k: v["real_time_factor"] for k, v in rtf.items()},
+        "episodes_per_s": batch["episodes_per_s"],
+        "speedup_2": batch["speedup_2"],
+        "breakdown_us": parts,
+        "eval_max_us": {k: v["max_us"] for k, v in latency.items()},
+        "eval_by_horizon": by_horizon,
+        "real_time_factor_cpu": {k: v["real_time_factor_cpu"] for k, v in rtf.items()},
+        "episode_step_us": {k: v["step_us"] for k, v in rtf.items()},
+        "inputs": {
+            "scenario": cfg.scenario,
+            "recorded_cycles": len(inputs),
+            "evaluations": cfg.evaluations,
+            "duration_s": cfg.duration_s,
+            "seed": cfg.seed,
+        },
+        "batch": batch,
+        "full_step_safeguard": FULL_STEP_SAFEGUARD,
+    }

@@ -162,11 +162,11 @@ def parse_settings(items: tuple[str, ...]) -> dict[str, object]:
 
 
 def _register() -> None:
-    from experiments import bench, compare_cli, coverage_cli, paper_case, plots, render
+    from experiments import bench_cli, compare_cli, coverage_cli, paper_case, plots, render
 
     commands = (
         paper_case.command,
-        bench.command,
+        bench_cli.command,
         plots.command,
         render.command,
         compare_cli.compare_command,

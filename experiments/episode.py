@@ -13,6 +13,7 @@ import json
 import math
 import platform
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -30,6 +31,7 @@ from experiments.errors import ScenarioError
 from experiments.recorder import Recorder
 from experiments.scenarios import MAX_DURATION_S, Scenario, WorkerSpec, check_rates
 from experiments.trace import TraceWriter
+from safety.base import Safeguard
 from safety.registry import SAFEGUARDS, make_safeguard
 
 SUMMARY_KEYS = (
@@ -149,8 +151,20 @@ def episode_workers(cfg: EpisodeConfig, seq: np.random.SeedSequence) -> list[Wor
     return out
 
 
-def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, Any]:
+Instrument = Callable[[Cell, Safeguard[Any]], None]
+"""Called once the cell and the safeguard are built, before the first step (benchmarks wrap
+their methods with timers or recorders; the episode is otherwise unchanged)."""
+
+
+def run_episode(
+    cfg: EpisodeConfig, out_dir: Path | None = None, instrument: Instrument | None = None
+) -> dict[str, Any]:
     """Run one episode; write ``summary.json`` and ``trace.csv`` into ``out_dir`` if given.
+
+    Args:
+        cfg: the episode.
+        out_dir: where to write the files (None: nowhere).
+        instrument: see :data:`Instrument` (``fenceless bench``).
 
     Returns:
         the summary (the contents of ``summary.json``).
@@ -190,24 +204,38 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict[str, An
             cell.spec.joint_names, [s.name for s in cell.active_sensors], len(workers)
         )
         resets = list(sc.resets)
+        if instrument is not None:
+            instrument(cell, safeguard)
 
         override = 1.0
         step_time = 0.0
         wall_start = time.perf_counter()
-        for k in range(1, n_steps + 1):
+        k = 0
+        while k < n_steps:
             ts = time.perf_counter()
-            step = cell.step(override)
+            # The override is constant between safety cycles: advance to the next cycle, trace
+            # row or the end in one chunk (one step at a time with the GUI, paced at real time).
+            nxt = min(n_steps, (k // safety_every + 1) * safety_every)
+            if cfg.trace:
+                nxt = min(nxt, (k // trace_every + 1) * trace_every)
+            if cfg.gui:
+                nxt = k + 1
+            traced = cfg.trace and nxt % trace_every == 0
+            chunk = cell.advance(override, nxt - k, exact_last=traced)
+            k = nxt
+            step = chunk.last
             while resets and resets[0] <= step.t + 1e-12:
                 safeguard.reset(resets.pop(0))
+            before = override
             if k % safety_every == 0:
                 seen = cell.observe()
                 decision = safeguard.update(seen.t, seen.readings, seen.robot, seen.path)
                 override = recorder.decision(decision)
-            recorder.step(step, override)
+            recorder.record_chunk(chunk.tool_speeds, chunk.path_speeds, before, override)
             step_time += time.perf_counter() - ts
             if cfg.gui:  # a person watches: pace the episode at real time
                 time.sleep(max(0.0, (wall_start + step.t) - time.perf_counter()))
-            if cfg.trace and k % trace_every == 0:
+            if traced:
                 tool = cell.kinematics.tool_position(step.q)
                 trace.row(step, tool, override, cell.latest, cell.hand_positions())
 

@@ -11,6 +11,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from cell import StepResult
 from cell.timer import clean_override
 from safety.decision import Decision
@@ -91,6 +93,27 @@ class Recorder:
         if 0.0 < override < 1.0:
             self.time_slowed += self.dt
         self.override_sum += override
+
+    def record_chunk(
+        self,
+        tool_speeds: np.ndarray,
+        path_speeds: np.ndarray,
+        override: float,
+        last_override: float | None = None,
+    ) -> None:
+        """Record a run of physics steps (:meth:`step` for each): ``override`` in force after
+        each but the last, ``last_override`` (default the same) after the last."""
+        n = int(np.asarray(tool_speeds).shape[0])
+        if n == 0:
+            return
+        last = override if last_override is None else last_override
+        dt = self.dt
+        self.steps += n
+        self.productivity += float(np.sum(tool_speeds)) * dt
+        self.time_stopped += int(np.count_nonzero(path_speeds < STOPPED_PATH_SPEED)) * dt
+        slowed = (n - 1) * (0.0 < override < 1.0) + (0.0 < last < 1.0)
+        self.time_slowed += slowed * dt
+        self.override_sum += (n - 1) * override + last
 
     def metrics(self, nominal_productivity: float) -> dict[str, Any]:
         """The recorder's part of the summary (``nominal_productivity`` [m] for the ratio)."""

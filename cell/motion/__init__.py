@@ -20,6 +20,7 @@ from cell.motion.base import (
     Param,
     WorkerMotion,
     build_motion,
+    motion_states,
     register_motion,
 )
 from cell.motion.random_walk import RandomWalk
@@ -52,5 +53,6 @@ __all__ = [
     "StraightCrossing",
     "WorkerMotion",
     "build_motion",
+    "motion_states",
     "register_motion",
 ]

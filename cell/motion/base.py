@@ -46,6 +46,20 @@ class WorkerMotion(Protocol):
         ...
 
 
+def motion_states(motion: WorkerMotion, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions [m] and velocities [m/s], each (m, 2), of ``motion`` at times ``ts`` [s]:
+    its vectorised ``states`` when it has one, else ``state`` at each time (a model need
+    only define ``state``)."""
+    many = getattr(motion, "states", None)
+    if many is not None:
+        pos, vel = many(ts)
+        return np.asarray(pos, dtype=float), np.asarray(vel, dtype=float)
+    out = [motion.state(float(t)) for t in ts]
+    return np.array([o[0] for o in out]).reshape(-1, 2), np.array([o[1] for o in out]).reshape(
+        -1, 2
+    )
+
+
 @dataclass(frozen=True)
 class Param:
     """One parameter of a motion model as a scenario gives it.
@@ -199,6 +213,28 @@ class PiecewiseLinear:
         v = self.velocities[i]
         return self.positions[i] + v * (t - times[i]), v.copy()
 
+    def states(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`state`: positions [m] and velocities [m/s], each (m, 2), at the
+        finite times ``ts`` [s], shape (m,)."""
+        t = np.asarray(ts, dtype=float)
+        if not np.all(np.isfinite(t)):
+            raise CellError("times hold a non-finite value: expected finite times in seconds")
+        times = self.times
+        i = np.searchsorted(times, t, side="right") - 1
+        last = len(times) - 1
+        inside = (i >= 0) & (i < last)
+        j = np.clip(i, 0, max(last - 1, 0))
+        if last == 0:
+            pos = np.broadcast_to(self.positions[0], (t.size, 2)).copy()
+            return pos, np.zeros((t.size, 2))
+        v = np.where(inside[:, None], self.velocities[j], 0.0)
+        pos = np.where(
+            inside[:, None],
+            self.positions[j] + self.velocities[j] * (t - times[j])[:, None],
+            np.where((i < 0)[:, None], self.positions[0], self.positions[-1]),
+        )
+        return pos, v
+
     @property
     def end_time(self) -> float:
         return float(self.times[-1])
@@ -206,6 +242,8 @@ class PiecewiseLinear:
 
 class _Track(Protocol):
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def states(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
     @property
     def end_time(self) -> float: ...
@@ -219,6 +257,10 @@ class TrackedMotion:
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Position [m], shape (2,), and velocity [m/s], shape (2,), at time ``t`` [s]."""
         return self._track.state(t)
+
+    def states(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions [m] and velocities [m/s], each (m, 2), at times ``ts`` [s], shape (m,)."""
+        return self._track.states(ts)
 
     @property
     def end_time(self) -> float:

@@ -42,6 +42,11 @@ class Parked:
         """Parked position [m] and zero velocity, each (2,)."""
         return np.array(PARKED_XY), np.zeros(2)
 
+    def states(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Parked positions [m] and zero velocities, each (m, 2)."""
+        m = np.asarray(ts).shape[0]
+        return np.tile(np.array(PARKED_XY), (m, 1)), np.zeros((m, 2))
+
     @classmethod
     def from_params(cls, params: Mapping[str, Any], context: BuildContext) -> Parked:
         """No parameters."""
