@@ -28,6 +28,11 @@ inside the pyramid with ``az = el = θ``.
 
 Ranges are in metres, ``inf`` = nothing within ``max_range``; frames are named which way
 (``R_world_sensor`` maps sensor coordinates to world coordinates).
+
+**Kernels.** The functions below are written, documented and tested in numpy (the reference);
+after validating their inputs they run the same arithmetic compiled by numba
+(:mod:`cell.kernels`), 2.5-40x faster (README), unless :mod:`safety.jit` selects the reference
+(``FENCELESS_NO_JIT=1``). The results agree to rounding (see :mod:`cell.kernels`).
 """
 
 from __future__ import annotations
@@ -35,10 +40,12 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from types import ModuleType
 
 import numpy as np
 
 from cell.errors import CellError
+from safety import jit
 
 FEASIBILITY_TOL_M = 1e-9
 """A candidate point counts as inside a box or the beam if it violates each face plane by at most
@@ -260,6 +267,26 @@ class Beam:
         )
 
 
+_KERNELS: ModuleType | None = None
+
+
+def _kernels() -> ModuleType:
+    """:mod:`cell.kernels`, imported (so compiled or loaded from the cache) at the first use."""
+    global _KERNELS
+    if _KERNELS is None:
+        from cell import kernels
+
+        _KERNELS = kernels
+    return _KERNELS
+
+
+def warm_up() -> None:
+    """Compile the kernels (or load them from numba's cache) now, if they are on (else nothing);
+    the analytic sensors call it when they are built, so no control cycle pays it."""
+    if jit.ENABLED:
+        _kernels()
+
+
 def _in_beam(beam: Beam, boxes: OrientedBoxes) -> np.ndarray:
     """Which boxes' bounding spheres may meet the beam (conservative), bool shape (k,)."""
     return (beam._cull_t @ boxes._sphere_h).min(axis=0) >= 0.0
@@ -390,6 +417,20 @@ def nearest_range_in_beam(beam: Beam, boxes: OrientedBoxes) -> float:
         beam: the beam (apex, axes, half angles, max range).
         boxes: the boxes (world frame).
     """
+    if jit.ENABLED:
+        return float(
+            _kernels().nearest_range(
+                beam._planes_and_edges,
+                beam._cull_t,
+                beam.origin_in_world,
+                beam.max_range_m,
+                boxes.centers,
+                boxes.rotations,
+                boxes.half_extents,
+                boxes._sphere_h,
+                FEASIBILITY_TOL_M,
+            )
+        )
     keep = _in_beam(beam, boxes)
     if not keep.any():
         return math.inf
@@ -411,6 +452,20 @@ def nearest_ranges_in_beams(beams: Sequence[Beam], boxes: OrientedBoxes) -> np.n
     out = np.full(m, math.inf)
     if m == 0 or len(boxes) == 0:
         return out
+    if jit.ENABLED:
+        return np.asarray(
+            _kernels().nearest_ranges(
+                np.stack([b._planes_and_edges for b in beams]),
+                np.stack([b._cull_t for b in beams]),
+                np.stack([b.origin_in_world for b in beams]),
+                np.array([b.max_range_m for b in beams]),
+                boxes.centers,
+                boxes.rotations,
+                boxes.half_extents,
+                boxes._sphere_h,
+                FEASIBILITY_TOL_M,
+            )
+        )
     cull = np.stack([b._cull_t for b in beams]) @ boxes._sphere_h  # (m, 5, k)
     beam_of, box = np.nonzero(cull.min(axis=1) >= 0.0)
     if beam_of.size == 0:
@@ -459,13 +514,30 @@ def ray_box_ranges(
         raise CellError(f"origin_in_world={origin_in_world!r}: expected finite (3,) [m]")
     if D.ndim != 2 or D.shape[1] != 3:
         raise CellError(f"directions_in_world has shape {D.shape}, expected (n, 3)")
-    n2 = (D * D) @ _ONES3
-    if D.shape[0] and not (n2.min() >= 1.0 - 1e-6 and n2.max() <= 1.0 + 1e-6):
+    if jit.ENABLED:
+        unit = bool(_kernels().unit_rows(D, 1e-6))
+    else:
+        n2 = (D * D) @ _ONES3
+        unit = not D.shape[0] or bool(n2.min() >= 1.0 - 1e-6 and n2.max() <= 1.0 + 1e-6)
+    if not unit:
         raise CellError("directions_in_world: expected finite unit vectors (|d| = 1 within 1e-6)")
     if not 0.0 < _real(max_range_m) < math.inf:
         raise CellError(f"max_range_m={max_range_m!r}: expected a finite range > 0 [m]")
     if start_inside not in START_INSIDE_CHOICES:
         raise CellError(f"start_inside={start_inside!r}: expected one of {START_INSIDE_CHOICES}")
+    if jit.ENABLED:
+        return np.asarray(
+            _kernels().ray_ranges(
+                o,
+                D,
+                boxes.centers,
+                boxes.rotations,
+                boxes.half_extents,
+                boxes.radii,
+                float(max_range_m),
+                start_inside == "zero",
+            )
+        )
     n_rays = D.shape[0]
     out = np.full(n_rays, math.inf)
     d = boxes.centers - o

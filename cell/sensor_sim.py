@@ -23,7 +23,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cell.beam_geometry import Beam, OrientedBoxes, nearest_range_in_beam, ray_box_ranges
+from cell.beam_geometry import (
+    Beam,
+    OrientedBoxes,
+    nearest_range_in_beam,
+    ray_box_ranges,
+    warm_up,
+)
 from cell.bullet import RayHit
 from cell.errors import CellError
 from cell.world import World
@@ -321,6 +327,7 @@ class AnalyticSensorSim(RangeSensorSim):
                 f"expected ({spec.n_ranges},)"
             )
         static.setflags(write=False)
+        warm_up()  # the geometry kernels compiled or loaded now, not in the first step
         self.static_ranges = static
         self._boxes = boxes
         self.beam: Beam | None = None

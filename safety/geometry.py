@@ -8,17 +8,28 @@ and capsule axes projected on the floor. Positions are world frame [m].
 from __future__ import annotations
 
 from collections.abc import Sequence
+from types import ModuleType
 
 import numpy as np
 
+from safety import jit
 from safety.errors import SafetyError
 
 _DEGENERATE = 1e-18
 """Squared segment length [m²] below which a segment is treated as a point."""
 
 
+_KERNELS: ModuleType | None = None
+
+
 def segment_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distance from each point to each segment, and the nearest point on each segment.
+
+    Planar (k = 2) float64 arrays of these shapes run the compiled kernel
+    (:mod:`safety.kernels`, bit-identical) unless :mod:`safety.jit` selects the numpy reference.
+    k = 3 always runs the reference: its ``einsum`` sums three products in an order of its own
+    (``(x0 + x2) + x1`` with numpy 2.4 on x86-64), which a kernel could match only by copying an
+    implementation detail.
 
     Args:
         points: shape (n, k) (k = 2 or 3).
@@ -28,6 +39,30 @@ def segment_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndar
     Returns:
         distances [m], shape (n, m), and the nearest segment points [m], shape (n, m, k).
     """
+    if (
+        jit.ENABLED
+        and isinstance(points, np.ndarray)
+        and isinstance(segments, np.ndarray)
+        and points.dtype == np.float64
+        and segments.dtype == np.float64
+        and points.ndim == 2
+        and points.shape[1] == 2
+        and segments.shape[-2:] == (2, 2)
+        and (segments.ndim == 3 or (segments.ndim == 4 and segments.shape[0] == points.shape[0]))
+    ):
+        global _KERNELS
+        if _KERNELS is None:
+            from safety import kernels
+
+            _KERNELS = kernels
+        seg = segments if segments.ndim == 4 else segments[None]
+        d, nearest = _KERNELS.segment_distances(points, seg, _DEGENERATE)
+        return d, nearest
+    return _segment_distances(points, segments)
+
+
+def _segment_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`segment_distances` in numpy (the reference)."""
     a = segments[..., 0, :]
     ab = segments[..., 1, :] - a
     ap = points[:, None, :] - a

@@ -32,6 +32,10 @@ Backends (``HorizonCheck(..., backend=...)``):
 * ``"fcl"``: the same swept sets as python-fcl objects (:mod:`~safety.collision.fcl_swept`), the
   reference (milliseconds per call); the part and ``S_c`` as for ``"swept"``.
 
+Kernels: ``"sampled"`` and ``"swept"`` run compiled (numba, :mod:`~safety.collision.kernels`),
+with bit-identical results, unless :mod:`safety.jit` selects the numpy reference below
+(``FENCELESS_NO_JIT=1``); ``"fcl"`` always runs in Python.
+
 Known limit of the sampled link rule: it measures from the worker's tracked point, ignoring
 ``worker_shape.offset`` (zero in the predictive safeguard); the swept backends use the worker
 area's centre, so the "swept index <= sampled index" guarantee assumes a zero worker offset.
@@ -41,19 +45,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
+from safety import jit
 from safety.collision.fcl_swept import fcl_first_interval
 from safety.collision.shapes import Shape, overlap_mask, overlap_ratios
 from safety.collision.swept import (
+    _DEGENERATE,
     OVERLAP_TOLERANCE_M,
+    PREFILTER_SLACK_M,
     closest_approach,
     first_swept_interval,
     part_cores,
     scan,
 )
 from safety.errors import SafetyError
+from safety.geometry import _DEGENERATE as _POINT_SEGMENT_DEGENERATE
 from safety.geometry import segment_distances
 
 HORIZON_BACKENDS = ("sampled", "swept", "fcl")
@@ -61,9 +70,26 @@ HORIZON_BACKENDS = ("sampled", "swept", "fcl")
 
 DEFAULT_HORIZON_BACKEND = "swept"
 """The live default: misses no overlap between samples, at 1.1-2x the sampled check's cost
-(``tools/bench_horizon.py`` on the cell's path, CPU time per call: 55 / 97 / 155 µs median for a
-worker far / passing just outside the sweep / crossing it, sampled 50 / 50 / 98 µs, fcl
-11-21 ms)."""
+(``tools/bench_horizon.py`` on the cell's path, CPU time per call of the numpy reference: 55 / 97
+/ 155 µs median for a worker far / passing just outside the sweep / crossing it, sampled 50 / 50
+/ 98 µs, fcl 11-21 ms; the kernels: see ``tools/bench_kernels.py``)."""
+
+_NO_LINKS = np.zeros((0, 0, 2, 2))
+_NO_RADII = np.zeros(0)
+for _a in (_NO_LINKS, _NO_RADII):
+    _a.setflags(write=False)
+_NO_TRIG = np.zeros(0)  # (the kernels' trig values are typed writable; this one is empty)
+_KERNELS: ModuleType | None = None
+
+
+def _kernels() -> ModuleType:
+    """:mod:`safety.collision.kernels`, imported (compiled or loaded) at the first use."""
+    global _KERNELS
+    if _KERNELS is None:
+        from safety.collision import kernels
+
+        _KERNELS = kernels
+    return _KERNELS
 
 
 @dataclass(frozen=True)
@@ -111,6 +137,11 @@ class HorizonCheck:
         self._worker_area = Shape(worker_shape.kind, worker_shape.size)
         self._tool_offset = np.asarray(robot_shape.offset)
         self._worker_offset = np.asarray(worker_shape.offset)
+        self._params: np.ndarray | None = None
+        self._jobs = np.zeros((0, 0))
+        self._asin = self._acos = np.zeros(0)
+        if backend != "fcl":
+            jit.warm_up()  # compile or load the kernels now, not in the first control cycle
 
     def first_overlap(
         self,
@@ -128,6 +159,74 @@ class HorizonCheck:
             radii: link capsule radii [m], shape (m,).
             worker_xy: predicted worker centres [m], shape (n, 2).
         """
+        if jit.ENABLED and self.backend != "fcl":
+            hit = self._compiled(tool_xy, links_xy, radii, worker_xy)
+            if not isinstance(hit, _Fallback):
+                return hit
+        return self._reference(tool_xy, links_xy, radii, worker_xy)
+
+    def _compiled(
+        self,
+        tool_xy: np.ndarray,
+        links_xy: np.ndarray | None,
+        radii: np.ndarray,
+        worker_xy: np.ndarray,
+    ) -> HorizonHit | _Fallback | None:
+        """The kernel's answer, or :data:`_REFERENCE` where the reference must answer: inputs
+        of unusual shapes and bad values (so that it raises its own errors)."""
+        tool = np.asarray(tool_xy, dtype=float)
+        worker = np.asarray(worker_xy, dtype=float)
+        rad = np.asarray(radii, dtype=float)
+        n = tool.shape[0] if tool.ndim == 2 else 0
+        if n < 1 or tool.shape[1] != 2 or worker.shape != (n, 2) or rad.ndim != 1:
+            return _REFERENCE
+        if links_xy is None or not rad.size:
+            links, rad = _NO_LINKS, _NO_RADII
+        else:
+            links = np.asarray(links_xy, dtype=float)
+            if links.shape != (n, rad.size, 2, 2):
+                return _REFERENCE
+        k = _kernels()
+        if self._params is None:
+            a, b = self.robot_shape, self.worker_shape
+            self._params = k.params(
+                a.kind,
+                a.size,
+                a.offset,
+                b.kind,
+                b.size,
+                b.offset,
+                self.tool_reach_m,
+                self.worker_reach_m,
+                OVERLAP_TOLERANCE_M,
+                PREFILTER_SLACK_M,
+                _DEGENERATE if self.backend == "swept" else _POINT_SEGMENT_DEGENERATE,
+            )
+        P = 1 + rad.size
+        if self._jobs.shape[0] < P:  # scratch for the ratio jobs and their trig arguments
+            self._jobs = np.zeros((P, k.JOB_COLUMNS))
+            self._asin = np.zeros(k.ASIN_PER_JOB * P)
+            self._acos = np.zeros(k.ACOS_PER_JOB * P)
+        run = k.horizon_swept if self.backend == "swept" else k.horizon_sampled
+        status, index, n_jobs, n_asin, n_acos = run(
+            tool, links, rad, worker, self._params, self._jobs, self._asin, self._acos
+        )
+        if status != k.HIT:
+            return None if status == k.NONE else _REFERENCE
+        # numpy's own arcsin/arccos (its SIMD routines), as the reference's overlap ratios
+        asin = np.arcsin(self._asin[:n_asin]) if n_asin else _NO_TRIG
+        acos = np.arccos(self._acos[:n_acos]) if n_acos else _NO_TRIG
+        part, ratio = k.select(self._jobs, n_jobs, asin, acos, self._params)
+        return HorizonHit(int(index), "tool" if part == 0 else f"link{part - 1}", ratio)
+
+    def _reference(
+        self,
+        tool_xy: np.ndarray,
+        links_xy: np.ndarray | None,
+        radii: np.ndarray,
+        worker_xy: np.ndarray,
+    ) -> HorizonHit | None:
+        """:meth:`first_overlap` in numpy (the reference of the kernels)."""
         if self.backend != "sampled":
             return self._swept(tool_xy, links_xy, radii, worker_xy)
         hit = overlap_mask(
@@ -276,6 +375,13 @@ class HorizonCheck:
             if r > best:
                 best, part = r, "tool" if p == 0 else f"link{int(p) - 1}"
         return HorizonHit(k, part, min(1.0, max(0.0, best)))
+
+
+class _Fallback:
+    """``HorizonCheck._compiled``'s answer where the numpy reference must answer."""
+
+
+_REFERENCE = _Fallback()
 
 
 def _reach(shape: Shape) -> float:

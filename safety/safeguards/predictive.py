@@ -607,8 +607,7 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         """D from worker centres (k, 2) to the tool point or the nearest part, shape (k,)."""
         d = np.hypot(points[:, 0] - tool_xy[0], points[:, 1] - tool_xy[1])
         if self.config.distance_to == "robot" and segs_xy.shape[0]:
-            seg = np.broadcast_to(segs_xy, (points.shape[0], *segs_xy.shape))
-            dl, _ = segment_distances(points, seg)
+            dl, _ = segment_distances(points, segs_xy)  # the same segments for every point
             d = np.minimum(d, dl.min(axis=1))
         return d
 

@@ -1,0 +1,90 @@
+"""The switch between the compiled kernels (numba) and their numpy references.
+
+The hot geometry has two implementations with the same results:
+
+* the **reference**: readable, vectorised numpy (:mod:`cell.beam_geometry`,
+  :mod:`safety.collision.horizon` and :mod:`~safety.collision.swept`,
+  :func:`safety.geometry.segment_distances`), the documented and tested algorithm;
+* the **kernels**: the same arithmetic as scalar loops compiled by numba
+  (:mod:`safety.collision.kernels`, :mod:`safety.kernels`; the cell's :mod:`cell.kernels`), the
+  fast path.
+  numpy calls cost 0.3-1 µs each and these functions make hundreds per call; the kernels make
+  none.
+
+The public functions validate their inputs in Python and then call the kernel when
+:func:`enabled`, else the reference. The kernels are used unless the environment variable
+``FENCELESS_NO_JIT`` is set to a non-empty value other than ``0`` when this module is first
+imported, or numba cannot be imported (then the reference runs, with one warning). At run time
+:func:`set_enabled` and :func:`reference` switch (for tests and comparisons).
+
+Start-up: a kernel module is imported, and its kernels compiled or loaded from numba's on-disk
+cache (``cache=True``: ``__pycache__`` next to the module, or ``NUMBA_CACHE_DIR`` /
+numba's user cache when the package is read-only), at the first call that needs it;
+:func:`warm_up` does it ahead of time (the predictive safeguard's horizon check and the analytic
+sensors call it when they are built, so no control cycle pays it). See the README for the
+measured times.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+ENV_VAR = "FENCELESS_NO_JIT"
+"""Set to a non-empty value other than ``0`` to run the numpy references instead of the kernels."""
+
+
+def _initial() -> bool:
+    if os.environ.get(ENV_VAR, "") not in ("", "0"):
+        return False
+    if importlib.util.find_spec("numba") is None:
+        warnings.warn(
+            "numba is not installed: fenceless runs its numpy reference geometry (slower)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return False
+    return True
+
+
+_NUMBA = importlib.util.find_spec("numba") is not None
+ENABLED = _initial()
+"""Whether the public functions call the kernels (read it through :func:`enabled`)."""
+
+
+def enabled() -> bool:
+    """Whether the compiled kernels run (else the numpy references)."""
+    return ENABLED
+
+
+def set_enabled(flag: bool) -> None:
+    """Run the kernels (``True``, needs numba) or the numpy references (``False``)."""
+    global ENABLED
+    if flag and not _NUMBA:
+        raise RuntimeError("the compiled kernels need numba (pip install numba)")
+    ENABLED = bool(flag)
+
+
+@contextmanager
+def reference() -> Iterator[None]:
+    """Within the block, the numpy references run (the previous setting is restored after)."""
+    before = ENABLED
+    set_enabled(False)
+    try:
+        yield
+    finally:
+        set_enabled(before)
+
+
+def warm_up() -> None:
+    """Import (compile, or load from the cache) the safety library's kernels now, if they are on.
+
+    (:func:`cell.kernels.warm_up` does the same for the cell's; ``safety`` never imports ``cell``.)
+    """
+    if not ENABLED:
+        return
+    import safety.collision.kernels
+    import safety.kernels  # noqa: F401
