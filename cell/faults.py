@@ -6,7 +6,8 @@ end_s)`` and transforms what they report:
 * ``noise`` -- extra Gaussian noise, ``value`` = its standard deviation [m];
 * ``dropout`` -- each reported range is missing (NaN) with probability ``value``;
 * ``stuck`` -- the sensor keeps reporting ``value`` [m] on every ray, or, without a value, the
-  last reading it gave before the fault (a frozen sensor that still looks alive);
+  last reading it gave before the fault (its first reading when it gave none before): a frozen
+  sensor that still looks alive (fresh time stamps);
 * ``blind`` -- no echo at all (every range ``inf``), a silent failure: the sensor looks alive
   and reports an empty field;
 * ``latency`` -- readings arrive ``value`` [s] late, with their true time stamps (a safeguard
@@ -204,8 +205,9 @@ class FaultInjector:
             elif f.kind == "stuck":
                 if f.value is not None:
                     ranges = np.full(ranges.shape, float(f.value))
-                elif name in self._last:
-                    ranges = np.array(self._last[name].ranges, dtype=float)
+                else:  # frozen at the last reading before the fault (or at this first one)
+                    frozen = self._last.setdefault(name, reading)
+                    ranges = np.array(frozen.ranges, dtype=float)
             elif f.kind == "blind":
                 ranges = np.full(ranges.shape, math.inf)
             elif f.kind == "latency":

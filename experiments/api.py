@@ -4,6 +4,8 @@
 >>> df = run_grid(["default"], ["ssm", "predictive"], seeds=3, duration_s=10.0,
 ...               sweeps={"predictive": {"alpha": [10.0, 100.0]}}, out_dir="runs/mine")
 >>> df[df.safeguard == "ssm"].contacts_moving.sum()
+>>> faults = run_grid(["default"], None, seeds=1, duration_s=12.0, fault_sets=["default"],
+...                   out_dir="runs/faults")   # every built-in fault set on every safeguard
 
 - :func:`run_one`: one episode, its summary (what ``fenceless run`` does).
 - :func:`run_grid`: a batch (what ``fenceless compare`` does): resumes in ``out_dir``, writes
@@ -30,6 +32,7 @@ from typing import Any
 import pandas as pd
 
 from experiments.errors import ScenarioError
+from experiments.faultsets import FaultSet, check_against_layouts, resolve_fault_sets
 from experiments.grid import Grid
 from experiments.report import write_report
 from experiments.results import load_results, results_table, write_results
@@ -63,6 +66,7 @@ def build_grid(
     duration_s: float | None = None,
     sweeps: Mapping[str, Mapping[str, Sequence[Any]]] | None = None,
     oracle: bool = False,
+    fault_sets: Sequence[FaultSet | str | Path] | None = None,
 ) -> Grid:
     """The grid of a comparison (validated: unknown names, bad settings are refused).
 
@@ -75,6 +79,10 @@ def build_grid(
         sweeps: per safeguard, per setting, the values to sweep (text is parsed by the field's
             type, like ``--set``), e.g. ``{"predictive": {"alpha": [10.0, 100.0]}}``.
         oracle: the oracle ablation for every episode.
+        fault_sets: :class:`~experiments.faultsets.FaultSet` objects, fault-set files and
+            ``"default"`` (the built-in file), in order; each multiplies the grid (None: only
+            the fault-free set ``none``). A file without a set ``none`` runs no fault-free
+            episode.
 
     Raises:
         ScenarioError: anything invalid, in one line.
@@ -84,7 +92,7 @@ def build_grid(
     typed: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {}
     for g, kv in (sweeps or {}).items():
         typed[g] = tuple((k, tuple(check_value(g, k, v) for v in vs)) for k, vs in kv.items())
-    return Grid(scs, gs, _seeds(seeds), duration_s, typed, oracle)
+    return Grid(scs, gs, _seeds(seeds), duration_s, typed, oracle, resolve_fault_sets(fault_sets))
 
 
 def run_one(
@@ -96,6 +104,7 @@ def run_one(
     out_dir: str | Path | None = None,
     *,
     oracle: bool = False,
+    fault_set: FaultSet | None = None,
 ) -> dict[str, Any]:
     """Run one episode and return its summary (the contents of ``summary.json``).
 
@@ -107,6 +116,7 @@ def run_one(
         settings: safeguard settings (values or text, checked against the config's types).
         out_dir: write ``summary.json`` and ``trace.csv`` there (None: write nothing).
         oracle: the oracle ablation.
+        fault_set: sensor faults injected on top of the scenario's (None: none).
 
     Raises:
         ScenarioError: bad arguments (one line); errors of the episode itself propagate.
@@ -117,6 +127,8 @@ def run_one(
     sc = _scenario(scenario)
     typed = {k: check_value(safeguard, k, v) for k, v in (settings or {}).items()}
     check_settings(safeguard, typed)
+    if fault_set is not None:
+        check_against_layouts([sc], [fault_set])
     cfg = EpisodeConfig(
         scenario=sc,
         safeguard=safeguard,
@@ -125,6 +137,7 @@ def run_one(
         oracle=oracle,
         safeguard_settings=typed,
         trace=out_dir is not None,
+        faults=() if fault_set is None else fault_set.faults,
     )
     with quiet_stdout():
         summary = run_episode(cfg, None if out_dir is None else Path(out_dir))
@@ -267,21 +280,29 @@ def run_grid(
     trace: str = "first",
     oracle: bool = False,
     render: bool = True,
+    fault_sets: Sequence[FaultSet | str | Path] | None = None,
 ) -> pd.DataFrame:
-    """Run scenarios x safeguards (x sweeps) x seeds and return the results table.
+    """Run scenarios x fault sets x safeguards (x sweeps) x seeds and return the results table.
 
     Completed episodes already in ``out_dir`` are kept (resume); ``out_dir`` gets the episodes'
     folders, ``grid.json``, ``results.parquet``, ``results.csv`` and ``report.md``. Arguments as
     :func:`build_grid`, plus ``workers`` (local processes, None = ``os.cpu_count()``),
     ``scheduler`` (a Dask scheduler address instead; needs ``fenceless[dask]``) and ``trace``
     (``"first"``: traces of the first seed, ``"all"``, ``"none"``) and ``render`` (the first
-    seed's animations, ``<episode>/episode.gif``, from their traces).
+    seed's animations, ``<episode>/episode.gif``, from their traces) and ``fault_sets`` (as
+    :func:`build_grid`; the report then gains the fault tables).
 
     Returns:
         one row per episode (see :mod:`experiments.results`); ``status`` says ok/failed.
     """
     grid = build_grid(
-        scenarios, safeguards, seeds, duration_s=duration_s, sweeps=sweeps, oracle=oracle
+        scenarios,
+        safeguards,
+        seeds,
+        duration_s=duration_s,
+        sweeps=sweeps,
+        oracle=oracle,
+        fault_sets=fault_sets,
     )
     return compare(
         grid, out_dir, workers=workers, scheduler=scheduler, trace=trace, render=render

@@ -1,9 +1,10 @@
 """``fenceless compare`` (run a grid of episodes) and ``fenceless report`` (rebuild its report).
 
-Bad input (unknown scenario or safeguard, bad ``--seeds``, bad ``--set``, ``--workers 0``, a
-different grid in ``--out``) ends with one line ``fenceless: error: ...`` and exit status 2
-(:func:`experiments.cli.main`). A batch in which some episodes failed exits with status 1
-after writing everything (the failures are in the tables).
+Bad input (unknown scenario or safeguard, bad ``--seeds``, bad ``--set``, a bad ``--faults``
+file, ``--workers 0``, a different grid in ``--out``) ends with one line
+``fenceless: error: ...`` and exit status 2 (:func:`experiments.cli.main`). A batch in which
+some episodes failed exits with status 1 after writing everything (the failures are in the
+tables).
 """
 
 from __future__ import annotations
@@ -103,6 +104,16 @@ def _names(option: str, text: str | None) -> list[str] | None:
     help="Sweep a setting of one safeguard (repeatable; multiplies that safeguard's episodes), "
     "e.g. --set predictive.alpha=10,100,1000",
 )
+@click.option(
+    "--faults",
+    "faults",
+    multiple=True,
+    metavar="FILE|default",
+    help="Run every fault set of a fault-set TOML file ([[sets]] with name and faults) on every "
+    "safeguard (repeatable; 'default' = the built-in sets: none, dropout, noise, stuck_far, "
+    "frozen, frozen_early, blind, latency, latency_hidden, dies, occluder). The report gains "
+    "a fault set x safeguard table.",
+)
 @click.option("--trace", is_flag=True, help="Write every episode's trace (default: first seed).")
 @click.option("--oracle", is_flag=True, help="Ablation: sensors see only the worker, noise-free.")
 @click.option(
@@ -121,13 +132,20 @@ def compare_command(
     workers: int | None,
     scheduler: str | None,
     sets: tuple[str, ...],
+    faults: tuple[str, ...],
     trace: bool,
     oracle: bool,
     render: bool,
 ) -> int:
     """Run scenarios x safeguards x seeds; write results.parquet/.csv and report.md."""
     from experiments.api import build_grid, compare
-    from experiments.report import overall_table
+    from experiments.report import (
+        fault_free,
+        fault_hits_text,
+        fault_table,
+        has_faults,
+        overall_table,
+    )
     from experiments.results import RESULTS_CSV, RESULTS_PARQUET
     from experiments.settings import parse_set_option
 
@@ -144,6 +162,7 @@ def compare_command(
         duration_s=duration,
         sweeps=sweeps,
         oracle=oracle,
+        fault_sets=list(faults) if faults else None,
     )
     result = compare(
         grid,
@@ -156,8 +175,18 @@ def compare_command(
     )
     batch = result.batch
     n_failed = len(batch.failed)
-    click.echo(overall_table(result.table))
-    click.echo("")
+    table = result.table
+    clean = fault_free(table)
+    if not clean.empty:
+        click.echo(overall_table(clean))
+        click.echo("")
+    if has_faults(table):
+        for sc in dict.fromkeys(table["scenario"]):
+            click.echo(f"sensor faults, scenario {sc} (moving contacts · min separation moving "
+                       "[m] · productivity ratio):")  # fmt: skip
+            click.echo(fault_table(table, str(sc)))
+            click.echo(fault_hits_text(table, str(sc)))
+            click.echo("")
     click.echo(
         f"{len(batch.records)} episodes: {batch.ran} run now, {batch.resumed} resumed, "
         f"{n_failed} failed ({batch.wall_time_s:.1f} s)"
@@ -177,10 +206,11 @@ def compare_command(
 @click.argument("out_dir", type=click.Path(file_okay=False, path_type=Path))
 def report_command(out_dir: Path) -> None:
     """Rebuild OUT_DIR/report.md and its figures from OUT_DIR/results.parquet."""
-    from experiments.report import overall_table, write_report
+    from experiments.report import fault_free, overall_table, write_report
     from experiments.results import load_results
 
     table = load_results(out_dir)
     path = write_report(out_dir, table)
-    click.echo(overall_table(table))
+    clean = fault_free(table)
+    click.echo(overall_table(clean) if not clean.empty else "no fault-free episode")
     click.echo(f"report: {path}")

@@ -34,7 +34,11 @@ workers from a clean server process that has imported the project but connected 
 client)."""
 
 TASKS_PER_CHILD = 25
-"""A local worker process is replaced after this many episodes (bounds any native-memory growth)."""
+"""Local worker processes are replaced after about this many episodes each (bounds any
+native-memory growth): a pool gets at most ``workers * TASKS_PER_CHILD`` episodes, then a fresh
+pool takes the next ones. (Not ``ProcessPoolExecutor(max_tasks_per_child=...)``: in Python 3.11
+to 3.13 a pool whose worker exits at that limit while tasks are queued never replaces it and the
+batch hangs, CPython gh-115634.)"""
 
 
 @dataclass(frozen=True)
@@ -123,19 +127,18 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     ctx = multiprocessing.get_context(START_METHOD)
     if START_METHOD == "forkserver":
         ctx.set_forkserver_preload(["experiments.runner", "experiments.episode", "cell.world"])
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, max_tasks_per_child=TASKS_PER_CHILD
-    )
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
 
 
 def run_pool(tasks: Sequence[Task], workers: int, on_done: OnDone) -> None:
-    """Run ``tasks`` in ``workers`` processes; after a pool breaks, retry, then isolate."""
+    """Run ``tasks`` in ``workers`` processes, a fresh pool every ``workers * TASKS_PER_CHILD``
+    tasks; after a pool breaks, retry, then isolate."""
     remaining = list(tasks)
     breaks = 0  # pools broken in a row: after two, tasks run one per pool to find the culprit
     stalled = 0  # rounds in a row that finished no task
     while remaining:
         isolate = breaks >= 2
-        batch = remaining[:1] if isolate else remaining
+        batch = remaining[:1] if isolate else remaining[: workers * TASKS_PER_CHILD]
         broke = False
         done: set[str] = set()
         pool = _pool(1 if isolate else min(workers, len(batch)))

@@ -1,15 +1,24 @@
-"""The comparison grid: scenarios x safeguards (x sweep points) x seeds, and episode identity.
+"""The comparison grid: scenarios x fault sets x safeguards (x sweep points) x seeds, and
+episode identity.
 
-An episode is (scenario, safeguard, settings, seed), plus the batch-wide duration and oracle
-flag. Its id is a stable, readable relative folder name, a pure function of that identity::
+An episode is (scenario, fault set, safeguard, settings, seed), plus the batch-wide duration and
+oracle flag. Its id is a stable, readable relative folder name, a pure function of that
+identity::
 
-    <scenario>/<safeguard>[__<key>=<value>...]/seed-<n>
+    <scenario>/<safeguard>[__<key>=<value>...][/faults-<set>]/seed-<n>
 
-e.g. ``default/predictive__alpha=1000.0/seed-2``. Nothing depends on the order in which
-episodes run: the episode runs :func:`~experiments.episode.run_episode` with ``seed = n``
-exactly, so ``fenceless run --scenario S --safeguard G --seed n --duration D`` reproduces it, and
-every safeguard of a scenario faces the same worker motion and the same sensor noise for a given
-seed (common random numbers: both streams are spawned from ``SeedSequence(n)`` alone).
+e.g. ``default/predictive__alpha=1000.0/seed-2`` or ``default/zones/faults-blind/seed-0``. The
+fault-free set ``none`` (:data:`~experiments.faultsets.NO_FAULTS`, the only one unless fault sets
+are given) adds nothing to the id or to the identity, so batches made before fault sets existed
+resume unchanged; any other set adds ``fault_set`` and its ``faults`` to the identity, so a set
+whose definition changed is refused on resume like any other change of the grid.
+
+Nothing depends on the order in which episodes run: the episode runs
+:func:`~experiments.episode.run_episode` with ``seed = n`` exactly, so ``fenceless run --scenario
+S --safeguard G --seed n --duration D`` reproduces it (a fault set: ``run_one(...,
+fault_set=...)``), and every safeguard of a scenario faces the same worker motion and the same
+sensor noise for a given seed (common random numbers: both streams are spawned from
+``SeedSequence(n)`` alone; injected faults draw from a third stream).
 
 A sweep (``--set predictive.alpha=10,100,1000``) multiplies the grid for that safeguard only:
 the cartesian product of its swept keys, in the order given.
@@ -30,6 +39,7 @@ from typing import Any
 
 from experiments.episode import EpisodeConfig
 from experiments.errors import ScenarioError
+from experiments.faultsets import NO_FAULTS, FaultSet, check_against_layouts
 from experiments.scenarios import Scenario
 from experiments.settings import check_settings
 from safety.registry import SAFEGUARDS, safeguard_names
@@ -93,6 +103,7 @@ class EpisodeSpec:
         oracle: the oracle ablation (noise-free ground-truth segmentation).
         seed_index: position of ``seed`` in the grid's seed list (0 = the first seed, whose
             traces the report's figures use).
+        fault_set: the sensor faults injected on top of the scenario's (default: none).
     """
 
     scenario: Scenario
@@ -102,6 +113,7 @@ class EpisodeSpec:
     settings: tuple[tuple[str, Any], ...] = ()
     oracle: bool = False
     seed_index: int = 0
+    fault_set: FaultSet = NO_FAULTS
 
     def __post_init__(self) -> None:
         if self.safeguard not in SAFEGUARDS:
@@ -136,9 +148,14 @@ class EpisodeSpec:
 
     @property
     def episode_id(self) -> str:
-        """The folder relative to the batch's: ``<scenario>/<safeguard>[__k=v...]/seed-<n>``."""
+        """The folder relative to the batch's:
+        ``<scenario>/<safeguard>[__k=v...][/faults-<set>]/seed-<n>`` (no ``faults-`` part for
+        the fault-free set ``none``)."""
         parts = [self.safeguard] + [f"{k}={format_value(v)}" for k, v in self.settings]
-        return f"{path_part(self.scenario.name)}/{path_part('__'.join(parts))}/seed-{self.seed}"
+        head = f"{path_part(self.scenario.name)}/{path_part('__'.join(parts))}"
+        if not self.fault_set.is_none:
+            head += f"/{path_part('faults-' + self.fault_set.name)}"
+        return f"{head}/seed-{self.seed}"
 
     def identity(self) -> dict[str, Any]:
         """What makes the episode (JSON): ``episode.json``'s identity and ``grid.json``'s entry."""
@@ -153,7 +170,13 @@ class EpisodeSpec:
             "seed_index": self.seed_index,
             "duration_s": self.duration_s,
             "oracle": self.oracle,
+            **self._fault_identity(),
         }
+
+    def _fault_identity(self) -> dict[str, Any]:
+        if self.fault_set.is_none:  # as before fault sets existed: old batches resume
+            return {}
+        return {"fault_set": self.fault_set.name, "faults": to_jsonable(self.fault_set.faults)}
 
     def config(self, trace: bool) -> EpisodeConfig:
         """The :class:`EpisodeConfig` that runs this episode (``trace``: write ``trace.csv``)."""
@@ -165,6 +188,7 @@ class EpisodeSpec:
             oracle=self.oracle,
             safeguard_settings=self.settings_dict,
             trace=trace,
+            faults=self.fault_set.faults,
         )
 
 
@@ -174,7 +198,7 @@ Sweeps = Mapping[str, Sequence[tuple[str, Sequence[Any]]]]
 
 @dataclass(frozen=True)
 class Grid:
-    """The batch: every combination of scenario, safeguard (sweep point) and seed.
+    """The batch: every combination of scenario, fault set, safeguard (sweep point) and seed.
 
     Attributes:
         scenarios: the scenarios, names unique.
@@ -183,6 +207,8 @@ class Grid:
         duration_s: episode length [s]; None = each scenario's own ``duration_s``.
         sweeps: per safeguard, ``(key, values)`` pairs (values already typed).
         oracle: run every episode with the oracle ablation.
+        fault_sets: the fault sets, names unique (default: only ``none``, no fault); each
+            scenario runs every set on every safeguard.
     """
 
     scenarios: tuple[Scenario, ...]
@@ -191,11 +217,19 @@ class Grid:
     duration_s: float | None = None
     sweeps: Mapping[str, tuple[tuple[str, tuple[Any, ...]], ...]] = field(default_factory=dict)
     oracle: bool = False
+    fault_sets: tuple[FaultSet, ...] = (NO_FAULTS,)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "scenarios", tuple(self.scenarios))
         object.__setattr__(self, "safeguards", tuple(self.safeguards))
         object.__setattr__(self, "seeds", tuple(self.seeds))
+        object.__setattr__(self, "fault_sets", tuple(self.fault_sets))
+        if not self.fault_sets:
+            raise ScenarioError("no fault sets; expected at least one (the default: 'none')")
+        for fs in self.fault_sets:
+            if not isinstance(fs, FaultSet):
+                raise ScenarioError(f"fault set {fs!r}: expected a FaultSet")
+        _unique("fault set", [fs.name for fs in self.fault_sets])
         sweeps = {g: tuple((k, tuple(vs)) for k, vs in kv) for g, kv in self.sweeps.items()}
         object.__setattr__(self, "sweeps", sweeps)
         if not self.scenarios or not self.safeguards or not self.seeds:
@@ -229,6 +263,12 @@ class Grid:
                     raise ScenarioError(f"--set {g}.{k}: no values; expected V1,V2,...")
             for point in self.points(g):
                 check_settings(g, dict(point))
+        check_against_layouts(self.scenarios, self.fault_sets)
+
+    @property
+    def has_faults(self) -> bool:
+        """True when a set other than the fault-free ``none`` is in the grid."""
+        return any(not fs.is_none for fs in self.fault_sets)
 
     def points(self, safeguard: str) -> list[tuple[tuple[str, Any], ...]]:
         """The sweep points of ``safeguard`` (sorted settings tuples), in the order given."""
@@ -240,14 +280,18 @@ class Grid:
         return [tuple(sorted(zip(keys, combo, strict=True))) for combo in combos]
 
     def episodes(self) -> tuple[EpisodeSpec, ...]:
-        """Every episode, in grid order (scenario, safeguard, sweep point, seed as given)."""
+        """Every episode, in grid order (scenario, fault set, safeguard, sweep point, seed as
+        given)."""
         out = []
         for sc in self.scenarios:
-            duration = sc.duration_s if self.duration_s is None else self.duration_s
-            for g in self.safeguards:
-                for point in self.points(g):
-                    for i, seed in enumerate(self.seeds):
-                        out.append(EpisodeSpec(sc, g, seed, float(duration), point, self.oracle, i))
+            duration = float(sc.duration_s if self.duration_s is None else self.duration_s)
+            for fs in self.fault_sets:
+                for g in self.safeguards:
+                    for point in self.points(g):
+                        for i, seed in enumerate(self.seeds):
+                            out.append(
+                                EpisodeSpec(sc, g, seed, duration, point, self.oracle, i, fs)
+                            )
         return tuple(out)
 
     def to_json(self) -> dict[str, Any]:
@@ -260,7 +304,18 @@ class Grid:
             "duration_s": self.duration_s,
             "sweeps": {g: [[k, to_jsonable(vs)] for k, vs in kv] for g, kv in self.sweeps.items()},
             "oracle": self.oracle,
+            **self._fault_sets_json(),
             "episodes": [e.identity() for e in self.episodes()],
+        }
+
+    def _fault_sets_json(self) -> dict[str, Any]:
+        if not self.has_faults:  # grid.json as before fault sets existed
+            return {}
+        return {
+            "fault_sets": {
+                fs.name: {"description": fs.description, "faults": to_jsonable(fs.faults)}
+                for fs in self.fault_sets
+            }
         }
 
 
@@ -284,6 +339,10 @@ def grid_difference(old: Mapping[str, Any], new: Mapping[str, Any]) -> str | Non
     for name in sorted(set(old_sc) & set(new_sc)):
         if _norm(old_sc[name]) != _norm(new_sc[name]):
             return f"scenario {name!r} is defined differently"
+    old_fs, new_fs = old.get("fault_sets", {}), new.get("fault_sets", {})
+    for name in sorted(set(old_fs) & set(new_fs)):
+        if _norm(old_fs[name].get("faults")) != _norm(new_fs[name].get("faults")):
+            return f"fault set {name!r} is defined differently"
     old_eps = {e["id"]: e for e in old.get("episodes", [])}
     new_eps = {e["id"]: e for e in new.get("episodes", [])}
     added = sorted(set(new_eps) - set(old_eps))

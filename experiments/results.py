@@ -5,7 +5,8 @@ Columns, in this order:
 - identity: ``episode_id``, ``scenario``, ``safeguard``, ``sweep`` (``alpha=10.0`` or
   ``default``), ``variant`` (``predictive[alpha=10.0]`` or the safeguard), ``seed``,
   ``seed_index`` (position in the seed list), ``duration_s``, ``status`` (``ok``/``failed``),
-  ``error``, ``error_type``;
+  ``error``, ``error_type``, ``fault_set`` (the injected fault set's name, ``none`` without
+  faults: :mod:`experiments.faultsets`);
 - ``setting.<key>``: the swept or set values of the episode's safeguard;
 - every field of ``summary.json`` flattened with ``.`` (``safeguard_settings.alpha``,
   ``safeguard_settings.fields.protective_radius_m``, ``decision_reasons.slow_field``); lists
@@ -30,6 +31,7 @@ import pandas as pd
 from experiments.atomic import atomic_write_bytes, atomic_write_text
 from experiments.errors import ScenarioError
 from experiments.executors import SUMMARY_FILE
+from experiments.faultsets import NONE_NAME
 
 RESULTS_PARQUET = "results.parquet"
 RESULTS_CSV = "results.csv"
@@ -46,6 +48,7 @@ IDENTITY_COLUMNS: tuple[str, ...] = (
     "status",
     "error",
     "error_type",
+    "fault_set",
 )
 
 TIMING_COLUMNS: tuple[str, ...] = ("wall_time_s", "cost_per_step_us")
@@ -69,6 +72,7 @@ _IDENTITY_KEYS = {
 def episode_row(out_dir: Path, record: dict[str, Any]) -> dict[str, Any]:
     """One episode's row (nested; flattened by :func:`results_table`) from its record."""
     row: dict[str, Any] = {col: record.get(key) for key, col in _IDENTITY_KEYS.items()}
+    row["fault_set"] = record.get("fault_set") or NONE_NAME  # absent for the fault-free set
     row["setting"] = dict(record.get("settings") or {})
     if record.get("status") == "ok":
         path = out_dir / record["id"] / SUMMARY_FILE

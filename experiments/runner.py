@@ -106,8 +106,8 @@ def prepare(grid: Grid, out_dir: Path) -> None:
         if diff is not None:
             raise ScenarioError(
                 f"--out {str(out_dir)!r} holds a different grid ({diff}); expected the same "
-                "scenarios, safeguards, --set sweeps, seeds, duration and --oracle to resume, "
-                "or use another --out"
+                "scenarios, fault sets, safeguards, --set sweeps, seeds, duration and --oracle "
+                "to resume, or use another --out"
             )
         return
     atomic_write_text(path, json.dumps(new, indent=2))

@@ -17,25 +17,31 @@ from experiments.errors import ScenarioError
 
 
 class Where:
-    """The scenario a value belongs to, for messages: ``scenario 'name' (source)``."""
+    """The scenario (or other named table) a value belongs to, for messages:
+    ``scenario 'name' (source)``; ``what`` replaces ``scenario`` (e.g. ``fault set``)."""
 
-    def __init__(self, name: str, source: str) -> None:
+    def __init__(self, name: str, source: str, what: str = "scenario") -> None:
         self.name = name
         self.source = source
+        self.what = what
+
+    @property
+    def where(self) -> str:
+        """``scenario 'name'``, with ``(source)`` unless it is built in."""
+        where = f"{self.what} {self.name!r}"
+        if self.source != "built-in":
+            where += f" ({self.source})"
+        return where
 
     def error(self, key: str, value: object, expected: str) -> ScenarioError:
         """A one-line error about field ``key``."""
-        where = f"scenario {self.name!r}"
-        if self.source != "built-in":
-            where += f" ({self.source})"
-        return ScenarioError(f"{where}: {key} = {value!r}, expected {expected}")
+        return ScenarioError(f"{self.where}: {key} = {value!r}, expected {expected}")
 
     def unknown(self, table: str, keys: list[str], valid: list[str]) -> ScenarioError:
         """An error about unknown keys of ``table``."""
-        where = f"scenario {self.name!r}"
-        if self.source != "built-in":
-            where += f" ({self.source})"
-        return ScenarioError(f"{where}: unknown fields {keys} in {table}; valid fields: {valid}")
+        return ScenarioError(
+            f"{self.where}: unknown fields {keys} in {table}; valid fields: {valid}"
+        )
 
 
 def number(w: Where, key: str, v: Any, *, positive: bool = False, nonneg: bool = False) -> float:
