@@ -8,8 +8,9 @@ computed exactly: in the box frame the squared distance to the box along the seg
 piecewise quadratic in the segment parameter, with breaks where the segment crosses a face
 plane; each piece is minimised in closed form.
 
-The functions are plain scalar Python compiled by numba when it is installed (``cache=True``:
-compiled once per machine); without numba the same code runs interpreted (slower, same results).
+The functions are plain scalar Python compiled by numba (``cache=True``: compiled once per
+machine) unless :mod:`safety.jit` is off (``FENCELESS_NO_JIT=1``, or no numba): then the same
+code runs interpreted (slower, same results). The choice is made when this module is imported.
 """
 
 from __future__ import annotations
@@ -20,13 +21,15 @@ from typing import Any
 
 import numpy as np
 
-try:  # numba is a dependency; the interpreted fallback keeps the module importable without it
+from safety import jit
+
+if jit.enabled():
     from numba import njit as _njit
 
     def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
         return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
 
-except ImportError:  # pragma: no cover - numba missing
+else:  # FENCELESS_NO_JIT or no numba: the same code, interpreted (slower, same results)
 
     def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
         return fn
