@@ -263,9 +263,9 @@ class GroundTruth:
     ) -> tuple[float, float]:
         """Worker ``k``'s separations now [m]: exact when within ``near_distance`` and asked
         for (``query_near``); beyond it queried only on the fixed grid of every
-        ``far_every``-th step, when it could lower a running minimum (a query with a large
-        threshold costs about 10x one with a small threshold); otherwise the last values, or
-        the bounds if larger (held values never lower a minimum). So the minima are exact
+        ``far_every``-th step, when it could lower a running minimum, and only up to that
+        minimum (farther: the larger of the minimum and the bound); otherwise the last values,
+        or the bounds if larger (held values never lower a minimum). So the minima are exact
         below ``near_distance`` and sampled on the grid above it, whatever the broad phase
         spared. ``moving_only``: the points on ``static_links`` are left out (their distance
         is known otherwise)."""
@@ -282,12 +282,17 @@ class GroundTruth:
                 self._fresh = True
                 return out
         if self._far_useful:
+            # Only points nearer than a running minimum can lower it; a query with a small
+            # threshold costs a sixth of one with a large threshold (30 vs 195 µs measured).
+            thr = min(self.max_distance, max(self.min_separation, self.min_separation_moving))
             self._ensure_synced()
             self.queries["far"] += 1
-            pts = contact_points(
-                self.client.getClosestPoints(self.robot.body, body, distance=self.max_distance)
+            pts = contact_points(self.client.getClosestPoints(self.robot.body, body, distance=thr))
+            d, dm = self._distances(pts, q, qd, moving_only)
+            out = (
+                d if d < thr else max(thr, lower_bound),
+                dm if dm < thr else max(thr, lower_bound_moving),
             )
-            out = self._distances(pts, q, qd, moving_only)
             self._last[k] = out
             self._fresh = True
             return out

@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from cell.errors import CellError
+from cell.kinematics_kernels import capsules_and_speeds
 from cell.model import CollisionShape, RobotSpec
 from safety.geometry import segment_distances
 
@@ -279,11 +280,12 @@ class Kinematics:
         pin.forwardKinematics(self.model, self.data, self._q(q), self._q(qd))
         pos = pin.updateFramePlacement(self.model, self.data, self._tool_fid).translation.copy()
         vel = pin.getFrameVelocity(self.model, self.data, self._tool_fid, _LWA).vector.copy()
+        segments, speeds = self._capsules_from_data()
         return KinematicState(
             tool_position=pos,
             tool_velocity=vel,
-            link_segments=self._segments_from_data(),
-            link_speeds=self._speeds_from_data(),
+            link_segments=segments,
+            link_speeds=speeds,
         )
 
     def inverse_kinematics(
@@ -372,29 +374,21 @@ class Kinematics:
         return int(fid)
 
     def _segments_from_data(self) -> np.ndarray:
-        oMi = self.data.oMi
-        out = np.empty((3, 2, 3))
-        for k, jid in enumerate(self._carrier):
-            M = oMi[jid]
-            out[k] = self._seg_local[k] @ M.rotation.T + M.translation
-        return out
+        return self._capsules_from_data()[0]
 
     def _speeds_from_data(self) -> np.ndarray:
+        return self._capsules_from_data()[1]
+
+    def _capsules_from_data(self) -> tuple[np.ndarray, np.ndarray]:
+        """Capsule axes (m, 2, 3) and speed bounds (m,) from the last forward kinematics
+        (:func:`cell.kinematics_kernels.capsules_and_speeds`)."""
+        oMi = self.data.oMi
         v = self.data.v  # spatial velocities of the joint frames, local axes: [linear; angular]
-        V = np.array([v[j].vector for j in self._all_group_joints])  # (g, 6)
-        Vc = V[self._carrier_rows]  # (3, 6)
-        e = self._seg_local  # (3, 2, 3), segment ends in their carrier frames
-        wx, wy, wz = Vc[:, 3:4], Vc[:, 4:5], Vc[:, 5:6]
-        ex, ey, ez = e[:, :, 0], e[:, :, 1], e[:, :, 2]
-        # point velocity v + w x p at both ends of every segment (its norm is frame-independent)
-        px = Vc[:, 0:1] + wy * ez - wz * ey
-        py = Vc[:, 1:2] + wz * ex - wx * ez
-        pz = Vc[:, 2:3] + wx * ey - wy * ex
-        end_speed = np.sqrt(px * px + py * py + pz * pz).max(axis=1)
-        W = V[:, 3:]
-        w_norm = np.sqrt((W * W).sum(axis=1))
-        w_max = np.maximum.reduceat(w_norm, self._group_starts)
-        return end_speed + w_max * self._radii
+        H = np.array([oMi[j].homogeneous for j in self._carrier])
+        V = np.array([v[j].vector for j in self._all_group_joints])
+        return capsules_and_speeds(
+            H, V, self._seg_local, self._carrier_rows, self._group_of_row, self._radii
+        )
 
     def _build_segments(self, where: str) -> None:
         """Segments in their carrier joint frames and radii from the collision primitives."""
@@ -410,6 +404,9 @@ class Kinematics:
         self._all_group_joints = [j for g in self._group for j in g]
         self._group_starts = np.cumsum([0] + [len(g) for g in self._group[:-1]])
         self._carrier_rows = self._group_starts.copy()  # each group's first joint carries it
+        self._group_of_row = np.array(
+            [k for k, g in enumerate(self._group) for _ in g], dtype=np.int64
+        )
         seg_local = np.zeros((3, 2, 3))
         seg_local[0, 1] = model.jointPlacements[j2].translation
         seg_local[1, 1] = model.jointPlacements[j3].translation
