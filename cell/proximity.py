@@ -194,11 +194,13 @@ def _point_segment_2d(px: float, py: float, ax: float, ay: float, bx: float, by:
 def _rect_corners(
     out: np.ndarray, cx: float, cy: float, co: float, si: float, hx: float, hy: float
 ) -> None:
-    k = 0
-    for a, b in ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)):  # in order around
+    """The corners of a rectangle (centre, yaw cosine and sine, half sides), in order around,
+    into ``out`` (4, 2)."""
+    for k in range(4):
+        a = 1.0 if k == 0 or k == 3 else -1.0
+        b = 1.0 if k < 2 else -1.0
         out[k, 0] = cx + a * hx * co - b * hy * si
         out[k, 1] = cy + a * hx * si + b * hy * co
-        k += 1
 
 
 @_jit
