@@ -149,6 +149,37 @@ class OrientedBoxes:
         object.__setattr__(self, "_sphere_h", _frozen(np.vstack((c.T, np.ones(k), radii))))
 
     @classmethod
+    def trusted(
+        cls,
+        centers: np.ndarray,
+        rotations: np.ndarray,
+        half_extents: np.ndarray,
+        copy: bool = True,
+    ) -> OrientedBoxes:
+        """Boxes from float arrays that are valid by construction (the cell's own worker
+        geometry: rotations built from rotations), without the checks of the constructor
+        (about 40 µs). The arrays are copied and frozen as by the constructor; ``copy=False``:
+        the caller hands them over (they are frozen in place, not copied)."""
+        out = object.__new__(cls)
+
+        def own(a: np.ndarray) -> np.ndarray:
+            if copy:
+                return _frozen(a)
+            if a.flags.writeable:
+                a.setflags(write=False)
+            return a
+
+        c = own(centers)
+        h = own(half_extents)
+        radii = np.linalg.norm(h, axis=1)
+        object.__setattr__(out, "centers", c)
+        object.__setattr__(out, "rotations", own(rotations))
+        object.__setattr__(out, "half_extents", h)
+        object.__setattr__(out, "radii", own(radii))
+        object.__setattr__(out, "_sphere_h", own(np.vstack((c.T, np.ones(c.shape[0]), radii))))
+        return out
+
+    @classmethod
     def from_poses(cls, poses: Iterable[tuple[np.ndarray, Sequence[float]]]) -> OrientedBoxes:
         """Boxes from ``(T_world_box, size)`` pairs.
 

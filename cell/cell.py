@@ -31,7 +31,7 @@ from cell.beam_geometry import OrientedBoxes
 from cell.broadphase import RobotBounds, Slack
 from cell.errors import CellError
 from cell.faults import FaultInjector, FaultSpec
-from cell.ground_truth import GroundTruth
+from cell.ground_truth import MOVING_CONTACT_SPEED, GroundTruth
 from cell.kinematics import Kinematics
 from cell.layout import Layout
 from cell.limits import MotionLimits
@@ -77,6 +77,10 @@ class CellConfig:
         sensor_model: ``"analytic"`` (workers from their geometry, fixtures from a static ray
             background: :class:`cell.sensor_sim.AnalyticSensorSim`) or ``"rays"`` (every
             update casts the spec's PyBullet rays: the sparse model, kept for comparison).
+        exhaustive_truth: the reference ground truth: every step asks the simulator for the
+            contacts and the closest points within ``max_distance`` (no broad phase, no
+            exact static distances, no caches); about 200 µs a step. Tests and
+            ``tools/check_truth.py`` compare the fast path with it.
     """
 
     time_step_s: float = 1e-3
@@ -85,6 +89,7 @@ class CellConfig:
     layout: Layout = field(default_factory=Layout)
     velocity_scale: float = VELOCITY_SCALE
     sensor_model: str = "analytic"
+    exhaustive_truth: bool = False
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.time_step_s) and 0.0 < self.time_step_s <= 0.1):
@@ -381,11 +386,16 @@ class Cell:
             occ = self.faults.occluders(self.t) if self._faults_on else None
             if occ is not None:
                 parts.append((occ.centers, occ.rotations, occ.half_extents))
-            self._boxes = OrientedBoxes(
-                np.concatenate([p[0] for p in parts]),
-                np.concatenate([p[1] for p in parts]),
-                np.concatenate([p[2] for p in parts]),
-            )
+            if len(parts) == 1:  # one worker: its fresh arrays are handed over
+                c, r, h = parts[0]
+                self._boxes = OrientedBoxes.trusted(c, r, h, copy=False)
+            else:
+                self._boxes = OrientedBoxes.trusted(
+                    np.concatenate([p[0] for p in parts]),
+                    np.concatenate([p[1] for p in parts]),
+                    np.concatenate([p[2] for p in parts]),
+                    copy=False,
+                )
             self._boxes_key = key
         return self._boxes
 
@@ -522,53 +532,89 @@ class Cell:
         qd_all = dq_all * tau_dots[:, None]
         tools = self.path_kinematics.tool_speeds(taus, tau_dots)
         motion = [motion_states(p.motion, ts) for p in self.people]
+        # Plain floats for the per-step loop (numpy scalar indexing costs ~100 ns a time).
+        ts_l = ts.tolist()
+        taus_l = taus.tolist()
+        tau_dots_l = tau_dots.tolist()
+        tools_l = tools.tolist()
+        pos_l = [m[0].tolist() for m in motion]
+        vel_l = [m[1].tolist() for m in motion]
         n_people = len(self.people)
         faults = not self.faults.empty
         self._next_due = next_due(self.active_sensors)
         fired: dict[str, SensorReading] = {}
         in_contact = False
         separation = separation_moving = math.inf
+        truth = self.truth
+        near = truth.near_distance
+        point_speed = self.stopping.max_point_speed
+        point_speed_dt = point_speed * dt
+        bodies = self.bodies
+        xy, vel, heading = self._xy, self._vel, self._heading
         for i in range(n):
             self._steps = k0 + i + 1
-            t = float(ts[i])
+            t = ts_l[i]
             reach_changed = False
             closing = 0.0  # how far a worker's parts may have moved in this step [m]
             for k in range(n_people):
-                p_k = motion[k][0][i]
-                v_k = motion[k][1][i]
-                self._xy[k] = p_k
-                self._vel[k] = v_k
-                vx, vy = float(v_k[0]), float(v_k[1])
-                before = float(self._heading[k])
-                after = self.bodies[k].next_heading(before, v_k)
-                self._heading[k] = after
-                turn = abs(math.remainder(after - before, math.tau))
-                free = self._reaching[k] or self._fixed_arms[k] is not None
-                closing = max(
-                    closing, math.hypot(vx, vy) * dt + turn * self.bounds.turn_radius(free)
-                )
+                px, py = pos_l[k][i]
+                vx, vy = vel_l[k][i]
+                xy[k, 0], xy[k, 1] = px, py
+                vel[k, 0], vel[k, 1] = vx, vy
+                before = float(heading[k])
+                after = bodies[k].next_heading(before, (vx, vy))
+                if after != before:
+                    heading[k] = after
+                    turn = abs(math.remainder(after - before, math.tau))
+                    free = self._reaching[k] or self._fixed_arms[k] is not None
+                    turn *= self.bounds.turn_radius(free)
+                else:
+                    turn = 0.0
+                closing = max(closing, math.hypot(vx, vy) * dt + turn)
                 window = self._reach_windows[k]
                 reaching = window is not None and window[0] <= t <= window[1]
                 if reaching != self._reaching[k]:
                     self._reaching[k] = reaching
                     reach_changed = True
-            tau, tau_dot = float(taus[i]), float(tau_dots[i])
-            q, qd = q_all[i], qd_all[i]
-            lb, lb_moving = self._lower_bounds(tau, tau_dot, closing, reach_changed, dt)
-            sync = self._syncer(q, qd)
-            key = self._scene(q, qd) if lb < self.truth.near_distance else None
-            in_contact, separation, separation_moving = self.truth.measure(
-                t,
-                q,
-                qd,
-                float(tools[i]),
-                lower_bound=lb,
-                lower_bound_moving=lb_moving,
-                sync=sync,
-                exact=exact_last and i == n - 1,
-                scene_key=key,
-                static_separation=self._static_separation,
+            tau_dot = tau_dots_l[i]
+            # Some robot point may move faster than the moving-contact speed (V τ̇ bounds every
+            # point's speed; 10 % margin for the sampled V).
+            moving = 1.1 * point_speed * tau_dot > MOVING_CONTACT_SPEED
+            threshold = truth.threshold(moving)
+            lb, lb_moving = self._lower_bounds(
+                taus_l[i], closing + point_speed_dt * tau_dot, reach_changed, threshold
             )
+            lb_query = lb if self._static_separation is None else lb_moving
+            q, qd = q_all[i], qd_all[i]
+            if self.config.exhaustive_truth:  # the reference: no bound, no shortcut
+                lb = lb_moving = lb_query = -math.inf
+                self._static_separation = None
+                threshold = math.inf
+                moving = True
+            if lb >= threshold:
+                # No contact, no near value and no minimum within reach: no query.
+                in_contact, separation, separation_moving = truth.skip(lb_query, lb_moving)
+            else:
+                in_contact, separation, separation_moving = truth.measure(
+                    t,
+                    q,
+                    qd,
+                    tools_l[i],
+                    lower_bound=lb,
+                    lower_bound_moving=lb_moving,
+                    sync=self._syncer(q, qd),
+                    exact=exact_last and i == n - 1,
+                    scene_key=(
+                        self._scene(q, qd)
+                        if lb < near and not self.config.exhaustive_truth
+                        else None
+                    ),
+                    static_separation=self._static_separation,
+                    moving_possible=moving,
+                    exhaustive=self.config.exhaustive_truth,
+                )
+            if not moving:
+                separation_moving = truth.max_distance  # no robot point moves (skip's too)
             self._faults_on = True
             fired = {}
             if t + SCHEDULE_TOL_S >= self._next_due:
@@ -628,13 +674,12 @@ class Cell:
         return sync
 
     def _lower_bounds(
-        self, tau: float, tau_dot: float, worker_closing: float, reach_changed: bool, dt: float
+        self, tau: float, closing: float, reach_changed: bool, threshold: float
     ) -> tuple[float, float]:
         """The broad phase (:mod:`cell.broadphase`): re-evaluated only when the motion since
-        the last evaluation (the robot's points at most ``V τ̇ dt``, a worker's parts at most
-        ``worker_closing`` [m] in this step) could have brought the parts within the near
-        threshold."""
-        closing = self.stopping.max_point_speed * tau_dot * dt + worker_closing
+        the last evaluation (``closing`` [m] in this step: the robot's points at most
+        ``V τ̇ dt``, a worker's parts by its speed and turn) could have brought the bound below
+        ``threshold`` [m] (:meth:`GroundTruth.threshold`; it only falls during an episode)."""
         if reach_changed:
             self._slack.invalidate()
         if self._slack.spend(closing):
@@ -646,13 +691,13 @@ class Cell:
         for k in range(len(self.people)):
             free = self._reaching[k] or self._fixed_arms[k] is not None
             a, m, s = self.bounds.distance(
-                tau, self._xy[k], float(self._heading[k]), free, cap=BROADPHASE_CAP_M
+                tau, self._xy[k], float(self._heading[k]), free, cap=threshold
             )
             lb, lbm = min(lb, a), min(lbm, m)
             static = None if s is None or static is None else min(static, s)
         self._lb = (lb, lbm)
         self._static_separation = static
-        self._slack.reset(lb, self.truth.near_distance)
+        self._slack.reset(lb, threshold)
         return lb, lbm
 
     def _sync(self, q: np.ndarray, qd: np.ndarray) -> None:
@@ -772,9 +817,6 @@ def _parked(k: int) -> np.ndarray:
 
 SENSOR_MODELS = ("analytic", "rays")
 
-BROADPHASE_CAP_M = 0.5
-"""Beyond this coarse distance [m] the broad phase skips the workers' boxes (the bound is only
-compared with the near distance there)."""
 
 _STATIC: dict[tuple[object, ...], np.ndarray] = {}
 

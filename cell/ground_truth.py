@@ -91,9 +91,7 @@ class GroundTruth:
         worker_bodies: PyBullet body ids of the workers (one int is accepted).
         kinematics: gives robot point speeds from the commanded joints.
         max_distance: separations beyond this are reported as this value [m].
-        near_distance: separations below this are computed exactly whenever they could lower
-            a running minimum (or the caller asks for an exact value) [m].
-        far_every: beyond ``near_distance`` the exact query runs every this many steps.
+        near_distance: within this a step may ask for its exact separation (a trace row) [m].
         contact_distance: contact points are looked for only when the broad-phase bound is
             below this [m]. PyBullet reports contact points up to a few millimetres apart
             (the largest measured over 4000 random placements of the worker at the robot:
@@ -109,7 +107,6 @@ class GroundTruth:
         kinematics: PointSpeeds,
         max_distance: float = 10.0,
         near_distance: float = 0.3,
-        far_every: int = 10,
         contact_distance: float = 0.05,
         static_links: Sequence[str] = (),
     ) -> None:
@@ -120,7 +117,6 @@ class GroundTruth:
         self.worker_bodies = bodies
         self.max_distance = float(max_distance)
         self.near_distance = float(near_distance)
-        self.far_every = int(far_every)
         self.contact_distance = float(contact_distance)
         self._calls = 0
         self._last = [(self.max_distance, self.max_distance)] * len(bodies)
@@ -140,12 +136,35 @@ class GroundTruth:
         self._synced = True
         self._detected = True
         self._sync: Callable[[], None] | None = None
-        self._far_useful = True
         self._scene_key: object = None
         self._fresh = False
         self._scene_result = (False, self.max_distance, self.max_distance)
-        self.queries = {"contacts": 0, "near": 0, "far": 0}
+        self.queries = {"contacts": 0, "closest": 0}
         """How many simulator queries of each kind were made (for the benchmarks)."""
+
+    def threshold(self, moving_possible: bool) -> float:
+        """A bound on the robot-worker distance at or above this [m] means nothing can change:
+        no contact, no near value, no running minimum lowered (the moving one only counts
+        when ``moving_possible``: some robot point may move faster than
+        ``MOVING_CONTACT_SPEED``)."""
+        t = max(self.near_distance, self.min_separation)
+        if moving_possible:
+            t = max(t, self.min_separation_moving)
+        return min(t, self.max_distance)
+
+    def skip(self, lower_bound: float, lower_bound_moving: float) -> tuple[bool, float, float]:
+        """What :meth:`measure` gives, without its work, for a step whose bound is at or above
+        :meth:`threshold` (``lower_bound``: the bound the query would resolve): no contact,
+        held separations (which lower no minimum)."""
+        self._calls += 1
+        self._scene_key = None
+        for k in range(len(self._current)):
+            self._current[k] = None
+        sep = sep_moving = self.max_distance
+        for last in self._last:
+            sep = min(sep, max(last[0], lower_bound))
+            sep_moving = min(sep_moving, max(last[1], lower_bound_moving))
+        return False, sep, sep_moving
 
     def measure(
         self,
@@ -160,8 +179,15 @@ class GroundTruth:
         exact: bool = False,
         scene_key: object = None,
         static_separation: float | None = None,
+        moving_possible: bool = True,
+        exhaustive: bool = False,
     ) -> tuple[bool, float, float]:
         """Contacts and separations now.
+
+        The running minima are exact: the simulator is asked for the closest points whenever
+        the bound shows a minimum could fall (and only up to that minimum: a query with a
+        small threshold costs a sixth of one with a large one, 30 vs 195 µs measured), and for
+        contacts whenever the bound is below ``contact_distance``.
 
         Args:
             t: time [s].
@@ -169,13 +195,12 @@ class GroundTruth:
             qd: commanded joint velocities, shape (n,).
             tool_speed: commanded tool speed [m/s].
             lower_bound: a proven lower bound on the robot-worker distance now [m] (the
-                broad phase, :mod:`cell.broadphase`); at or above ``near_distance`` no
-                contact or near query can find anything, so none is made.
+                broad phase, :mod:`cell.broadphase`).
             lower_bound_moving: the same for the robot's moving links [m].
             sync: brings the simulator's bodies to the current poses; called once before the
                 first query of the step (None: they are there already).
-            exact: compute the separations exactly when within ``near_distance`` even if they
-                cannot lower a running minimum (a trace row wants the value).
+            exact: the separations are wanted exactly when within ``near_distance`` even if
+                they cannot lower a running minimum (a trace row).
             scene_key: identifies the poses and velocities of every body (None: unknown). A
                 step with the same key as the last one that queried the simulator gets that
                 step's result again without a query (a stopped robot, a worker standing
@@ -184,12 +209,14 @@ class GroundTruth:
                 never move [m] (``static_links``), computed from the geometry
                 (:mod:`cell.proximity`), or None. When given, the simulator is asked only
                 about the moving links and ``lower_bound`` should hold for the whole robot.
+            moving_possible: some robot point may move faster than ``MOVING_CONTACT_SPEED``
+                (False: the moving separation cannot fall, so it asks for nothing).
+            exhaustive: the reference: contacts and closest points within ``max_distance``
+                asked for whatever the bounds (give bounds of -inf).
 
         Returns:
-            ``(in_contact, separation [m], moving separation [m])``: exact within
-            ``near_distance`` when they could lower a running minimum or ``exact`` asks;
-            beyond it sampled on the grid of every ``far_every``-th step (:meth:`_separation`);
-            else held values that never lower a minimum.
+            ``(in_contact, separation [m], moving separation [m])``: exact where queried,
+            else held values or bounds that never lower a minimum.
         """
         self._calls += 1
         if scene_key is not None and scene_key == self._scene_key:
@@ -204,17 +231,17 @@ class GroundTruth:
         # What the simulator must resolve: the whole robot, or only its moving links when the
         # static links' distance is known exactly.
         lb_query = lower_bound if static_separation is None else lower_bound_moving
-        near_possible = lb_query < self.near_distance
-        grid = self._calls % self.far_every == 0
-        self._far_useful = grid and (
-            lb_query < self.min_separation or lower_bound_moving < self.min_separation_moving
-        )
-        # A near query finds points within near_distance only: it can lower the moving minimum
-        # only if the moving links may be that close.
-        near_useful = lb_query < self.min_separation or lower_bound_moving < min(
-            self.min_separation_moving, self.near_distance
-        )
-        query_near = near_possible and (exact or near_useful)
+        need_all = lb_query < self.min_separation
+        need_moving = moving_possible and lower_bound_moving < self.min_separation_moving
+        need_near = exact and lb_query < self.near_distance
+        thr = 0.0
+        if need_all:
+            thr = max(thr, self.min_separation)
+        if need_moving:
+            thr = max(thr, self.min_separation_moving)
+        if need_near:
+            thr = max(thr, self.near_distance)
+        thr = self.max_distance if exhaustive else min(thr, self.max_distance)
         contact = False
         for k in range(len(self.worker_bodies)):
             if lower_bound < self.contact_distance:
@@ -222,20 +249,22 @@ class GroundTruth:
             else:
                 self._current[k] = None
         sep = sep_moving = self.max_distance
-        fresh = True
         moving_only = static_separation is not None
+        queried = thr > 0.0
         for k in range(len(self.worker_bodies)):
-            self._fresh = False
-            d, dm = self._separation(
-                k, q, qd, query_near, lb_query, lower_bound_moving, moving_only
-            )
-            fresh = fresh and self._fresh
+            if queried:
+                d, dm = self._separation(k, q, qd, thr, lb_query, lower_bound_moving, moving_only)
+            else:
+                last = self._last[k]
+                d, dm = max(last[0], lb_query), max(last[1], lower_bound_moving)
             sep, sep_moving = min(sep, d), min(sep_moving, dm)
-        if static_separation is not None and (grid or static_separation < self.near_distance):
+        if static_separation is not None:
             sep = min(sep, max(0.0, float(static_separation)))
+        if not moving_possible:
+            sep_moving = self.max_distance  # no robot point moves
         self.min_separation = min(self.min_separation, sep)
         self.min_separation_moving = min(self.min_separation_moving, sep_moving)
-        if query_near and fresh and scene_key is not None:
+        if queried and scene_key is not None:
             self._scene_key = scene_key
             self._scene_result = (contact, sep, sep_moving)
         return contact, sep, sep_moving
@@ -256,48 +285,27 @@ class GroundTruth:
         k: int,
         q: np.ndarray,
         qd: np.ndarray,
-        query_near: bool,
+        thr: float,
         lower_bound: float,
         lower_bound_moving: float,
-        moving_only: bool = False,
+        moving_only: bool,
     ) -> tuple[float, float]:
-        """Worker ``k``'s separations now [m]: exact when within ``near_distance`` and asked
-        for (``query_near``); beyond it queried only on the fixed grid of every
-        ``far_every``-th step, when it could lower a running minimum, and only up to that
-        minimum (farther: the larger of the minimum and the bound); otherwise the last values,
-        or the bounds if larger (held values never lower a minimum). So the minima are exact
-        below ``near_distance`` and sampled on the grid above it, whatever the broad phase
-        spared. ``moving_only``: the points on ``static_links`` are left out (their distance
-        is known otherwise)."""
-        body = self.worker_bodies[k]
-        if query_near:
-            self._ensure_synced()
-            self.queries["near"] += 1
-            pts = contact_points(
-                self.client.getClosestPoints(self.robot.body, body, distance=self.near_distance)
-            )
-            out = self._distances(pts, q, qd, moving_only)
-            if out[0] < self.near_distance:
-                self._last[k] = out
-                self._fresh = True
-                return out
-        if self._far_useful:
-            # Only points nearer than a running minimum can lower it; a query with a small
-            # threshold costs a sixth of one with a large threshold (30 vs 195 µs measured).
-            thr = min(self.max_distance, max(self.min_separation, self.min_separation_moving))
-            self._ensure_synced()
-            self.queries["far"] += 1
-            pts = contact_points(self.client.getClosestPoints(self.robot.body, body, distance=thr))
-            d, dm = self._distances(pts, q, qd, moving_only)
-            out = (
-                d if d < thr else max(thr, lower_bound),
-                dm if dm < thr else max(thr, lower_bound_moving),
-            )
-            self._last[k] = out
-            self._fresh = True
-            return out
-        last = self._last[k]
-        return max(last[0], lower_bound), max(last[1], lower_bound_moving)
+        """Worker ``k``'s separations [m] from the closest points within ``thr`` [m]; where
+        none is that near, the larger of ``thr`` and the bound (true, and no lower than any
+        minimum the query was for). ``moving_only``: the points on ``static_links`` are left
+        out (their distance is known otherwise)."""
+        self._ensure_synced()
+        self.queries["closest"] += 1
+        pts = contact_points(
+            self.client.getClosestPoints(self.robot.body, self.worker_bodies[k], distance=thr)
+        )
+        d, dm = self._distances(pts, q, qd, moving_only)
+        out = (
+            d if d < thr else max(thr, lower_bound),
+            dm if dm < thr else max(thr, lower_bound_moving),
+        )
+        self._last[k] = out
+        return out
 
     def _distances(
         self, pts: list[ContactPoint], q: np.ndarray, qd: np.ndarray, moving_only: bool

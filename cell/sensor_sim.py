@@ -170,6 +170,15 @@ class RangeSensorSim:
         draws ``len(r)`` normals and/or uniforms whatever the ranges."""
         spec = self.spec
         n = r.shape[0]
+        if n == 1:  # one range (a nearest echo): the same draws, on a float
+            x = float(r[0])
+            if spec.noise_std > 0.0:
+                e = float(self.rng.normal(0.0, spec.noise_std, 1)[0])
+                if math.isfinite(x):
+                    x = min(max(x + e, spec.min_range), spec.max_range)
+            if spec.dropout > 0.0 and float(self.rng.random(1)[0]) < spec.dropout:
+                x = math.nan
+            return np.array([x])
         if spec.noise_std > 0.0:
             noise = self.rng.normal(0.0, spec.noise_std, n)
             finite = np.isfinite(r)
@@ -335,6 +344,7 @@ class AnalyticSensorSim(RangeSensorSim):
         static.setflags(write=False)
         warm_up()  # the geometry kernels compiled or loaded now, not in the first step
         self.static_ranges = static
+        self._static_echo = float(static[0]) if spec.nearest_echo else math.inf
         self._boxes = boxes
         self.beam: Beam | None = None
         if spec.nearest_echo:
@@ -352,8 +362,15 @@ class AnalyticSensorSim(RangeSensorSim):
         boxes = self._boxes()
         if self.beam is not None:
             w = math.inf if boxes is None else nearest_range_in_beam(self.beam, boxes)
-            r = np.array([min(float(self.static_ranges[0]), w)])
-        elif boxes is None:
+            x = min(self._static_echo, w)
+            # min_range / max_range as below, on one float
+            x = spec.min_range if x < spec.min_range else (math.inf if x > spec.max_range else x)
+            reading = SensorReading(
+                sensor=spec.name, t=float(t), ranges=self._noise_and_dropout(np.array([x]))
+            )
+            self.last_reading = reading
+            return reading
+        if boxes is None:
             r = self.static_ranges.copy()
         else:
             w_rays = ray_box_ranges(

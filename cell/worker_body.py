@@ -87,7 +87,7 @@ class WorkerBody:
         self._arms_hanging = True
         self.set_state(np.zeros(2), np.zeros(2))
 
-    def next_heading(self, heading: float, velocity_xy: np.ndarray) -> float:
+    def next_heading(self, heading: float, velocity_xy: np.ndarray | tuple[float, float]) -> float:
         """The heading [rad] after a step at ``velocity_xy`` [m/s] from ``heading``: along the
         velocity when faster than ``min_heading_speed`` (``"velocity"`` mode), else kept."""
         vx, vy = float(velocity_xy[0]), float(velocity_xy[1])

@@ -199,7 +199,7 @@ def real_time_factors(cfg: BenchConfig) -> dict[str, dict[str, float]]:
 
 def _breakdown_targets(cell: Cell, sg: Safeguard[Any]) -> list[tuple[str, object, str]]:
     targets: list[tuple[str, object, str]] = [
-        ("cell step (rest)", cell, "step"),
+        ("cell step (rest)", cell, "advance"),
         ("path timer", cell.timer, "step"),
         ("path sample", cell.path, "sample"),
         ("tool speed (table)", cell.path_kinematics, "tool_speed"),
@@ -229,10 +229,14 @@ def _breakdown_targets(cell: Cell, sg: Safeguard[Any]) -> list[tuple[str, object
     return targets
 
 
-def breakdown(cfg: BenchConfig, safeguard: str = FULL_STEP_SAFEGUARD) -> dict[str, float]:
+def breakdown(
+    cfg: BenchConfig,
+    safeguard: str = FULL_STEP_SAFEGUARD,
+    clock: Callable[[], float] = time.perf_counter,
+) -> dict[str, float]:
     """µs per physics step by component of the closed loop under ``safeguard`` (one
     instrumented episode; ``loop rest`` = the loop's time no wrapper covers)."""
-    sw = Stopwatch()
+    sw = Stopwatch(clock)
 
     def instrument(cell: Cell, sg: Safeguard[Any]) -> None:
         wrap_all(sw, _breakdown_targets(cell, sg))
@@ -241,7 +245,8 @@ def breakdown(cfg: BenchConfig, safeguard: str = FULL_STEP_SAFEGUARD) -> dict[st
         summary = run_episode(_episode(cfg, safeguard), instrument=instrument)
     n = summary["steps"]
     out = {label: 1e6 * s / n for label, s in sw.seconds.items() if sw.calls[label]}
-    total = float(summary["cost_per_step_us"])
+    cpu = clock in (time.thread_time, time.process_time)
+    total = float(summary["cost_per_step_cpu_us" if cpu else "cost_per_step_us"])
     out["loop rest (recorder, trace rows, loop)"] = max(0.0, total - sum(out.values()))
     out["total"] = total
     return out

@@ -210,6 +210,7 @@ def run_episode(
         override = 1.0
         step_time = 0.0
         wall_start = time.perf_counter()
+        cpu_start = time.thread_time()
         k = 0
         while k < n_steps:
             ts = time.perf_counter()
@@ -239,7 +240,9 @@ def run_episode(
                 tool = cell.kinematics.tool_position(step.q)
                 trace.row(step, tool, override, cell.latest, cell.hand_positions())
 
+        loop_cpu = time.thread_time() - cpu_start
         summary = _summary(cfg, cell, recorder, safeguard.settings(), n_steps, dt, step_time)
+        summary["cost_per_step_cpu_us"] = round(1e6 * loop_cpu / n_steps, 3)
     summary["wall_time_s"] = round(time.perf_counter() - wall0, 3)
     if out_dir is not None:
         out = Path(out_dir)

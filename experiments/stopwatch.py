@@ -10,15 +10,20 @@ about 0.3-0.5 µs per call, included in the figures.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
 
 class Stopwatch:
-    """Self time [s] and call count per label of the wrapped callables."""
+    """Self time [s] and call count per label of the wrapped callables.
 
-    def __init__(self) -> None:
+    Args:
+        clock: the clock [s] (wall time by default; ``time.thread_time`` for CPU time).
+    """
+
+    def __init__(self, clock: Callable[[], float] = time.perf_counter) -> None:
+        self.clock = clock
         self.seconds: dict[str, float] = {}
         self.calls: dict[str, int] = {}
         self._stack: list[float] = []
@@ -36,7 +41,7 @@ class Stopwatch:
         self.calls.setdefault(label, 0)
         stack = self._stack
         seconds, calls = self.seconds, self.calls
-        clock = time.perf_counter
+        clock = self.clock
 
         def timed(*args: Any, **kwargs: Any) -> Any:
             t0 = clock()
