@@ -162,10 +162,11 @@ def parse_settings(items: tuple[str, ...]) -> dict[str, object]:
 
 
 def _register() -> None:
-    from experiments import bench, compare_cli, paper_case, plots
+    from experiments import bench, compare_cli, falsify_cli, paper_case, plots
 
     commands = (
         paper_case.command,
+        falsify_cli.falsify_command,
         bench.command,
         plots.command,
         compare_cli.compare_command,
