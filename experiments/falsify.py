@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import time
 from collections.abc import Callable
@@ -106,9 +107,12 @@ class FalsifyConfig:
             raise ScenarioError(
                 f"--safeguard {self.safeguard!r}: valid choices: {', '.join(safeguard_names())}"
             )
-        for name, value, low in (("budget", self.budget, 1), ("seed", self.seed, 0)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ScenarioError(f"--{name} {value!r}: expected an integer >= {low}")
+        for name, value, low, high in (
+            ("budget", self.budget, 1, 10**9),
+            ("seed", self.seed, 0, 2**32 - 1),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ScenarioError(f"--{name} {value!r}: expected an integer in [{low}, {high}]")
         v = self.max_speed_mps
         if not (math.isfinite(v) and 0.0 < v <= TRACK_MAX_SPEED_MPS):
             raise ScenarioError(
@@ -204,8 +208,6 @@ def evaluate(
     specs: list[CandidateSpec], workers: int | None, scheduler: str | None
 ) -> list[Outcome]:
     """Run the candidates' episodes on the executors; outcomes in ``specs`` order."""
-    import os
-
     tasks = [Task(s, False) for s in specs]
     done: dict[str, Outcome] = {}
 

@@ -247,6 +247,7 @@ _BAD = [
     (["--duration", "-1"], "--duration"),
     (["--safeguard", "bogus"], "--safeguard"),
     (["--turns", "0"], "--turns"),
+    (["--seed", str(2**32)], "--seed"),
     (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "exclude each other"),
     (["--scenario", "no_such_scenario"], "no_such_scenario"),
 ]
