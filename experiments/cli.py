@@ -162,10 +162,19 @@ def parse_settings(items: tuple[str, ...]) -> dict[str, object]:
 
 
 def _register() -> None:
-    from experiments import bench_cli, compare_cli, coverage_cli, paper_case, plots, render
+    from experiments import (
+        bench_cli,
+        compare_cli,
+        coverage_cli,
+        falsify_cli,
+        paper_case,
+        plots,
+        render,
+    )
 
     commands = (
         paper_case.command,
+        falsify_cli.falsify_command,
         bench_cli.command,
         plots.command,
         render.command,
