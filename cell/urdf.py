@@ -270,10 +270,13 @@ def _check_inertial(where: str, link) -> float:
     if inertia is None:
         raise CellError(f"{where}: link {link.name!r} has no <inertia>, expected one")
     J = np.asarray(inertia, dtype=float)
-    eig = np.linalg.eigvalsh(0.5 * (J + J.T)) if np.all(np.isfinite(J)) else np.array([np.nan])
+    with np.errstate(all="ignore"):  # 1e300 moments overflow: refused below, not warned about
+        finite = np.all(np.isfinite(J)) and np.all(np.isfinite(0.5 * (J + J.T)))
+        eig = np.linalg.eigvalsh(0.5 * (J + J.T)) if finite else np.array([np.nan])
     if not np.all(eig > 0.0):
         raise CellError(
-            f"{where}: link {link.name!r} <inertia> has eigenvalues {np.round(eig, 9).tolist()}, "
+            f"{where}: link {link.name!r} <inertia> has eigenvalues "
+            f"[{', '.join(f'{v:.9g}' for v in eig)}], "
             "expected a positive-definite inertia matrix"
         )
     return m

@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
+import tempfile
 from pathlib import Path
 
 import click
 
+from experiments.errors import ScenarioError
 from safety.errors import FencelessError
 from safety.registry import safeguard_names
 
@@ -40,6 +43,32 @@ def cli() -> None:
     """fenceless: a simulator and benchmark for safeguards in fenceless human-robot cells."""
 
 
+class FiniteFloat(click.ParamType):
+    """A finite number > 0 (``nan``, ``inf`` and numbers <= 0 are refused)."""
+
+    name = "number"
+
+    def __init__(self, unit: str) -> None:
+        self.unit = unit
+
+    def convert(
+        self, value: object, param: click.Parameter | None, ctx: click.Context | None
+    ) -> float:
+        expected = f"expected a number > 0 [{self.unit}]"
+        if isinstance(value, float):
+            v = value
+        else:
+            try:
+                v = float(str(value).strip())
+            except ValueError:
+                self.fail(f"{value!r} is not a number; {expected}", param, ctx)
+        if not math.isfinite(v):
+            self.fail(f"{value!r} is not a finite number; {expected}", param, ctx)
+        if not v > 0.0:
+            self.fail(f"{value!r}, {expected}", param, ctx)
+        return v
+
+
 @cli.command("run")
 @click.option(
     "--scenario",
@@ -56,11 +85,17 @@ def cli() -> None:
 )
 @click.option(
     "--duration",
-    type=click.FloatRange(min=0.0, min_open=True),
+    type=FiniteFloat("s"),
     default=None,
-    help="Episode length [s] (default: the scenario's).",
+    help="Episode length [s] (default: the scenario's; at most an hour).",
 )
-@click.option("--seed", type=int, default=1, show_default=True, help="Seed of every random draw.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=1,
+    show_default=True,
+    help="Seed of every random draw (an integer >= 0).",
+)
 @click.option(
     "--out",
     type=click.Path(file_okay=False, path_type=Path),
@@ -74,15 +109,22 @@ def cli() -> None:
     help="Replay a recorded worker track (CSV with header t,x,y) instead.",
 )
 @click.option(
+    "--max-track-speed",
+    type=FiniteFloat("m/s"),
+    default=None,
+    help="Speed bound between the rows of --worker-csv [m/s] (default 3.0: a person); "
+    "raise it for stress tests.",
+)
+@click.option(
     "--oracle",
     is_flag=True,
     help="Ablation: sensors see only the worker, noise-free (ground truth).",
 )
 @click.option(
     "--safety-rate-hz",
-    type=click.FloatRange(min=0.0, min_open=True),
+    type=FiniteFloat("Hz"),
     default=None,
-    help="Safety cycle rate [Hz] (default: the scenario's, 100 Hz; at most the physics rate).",
+    help="Safety cycle rate [Hz] (default: the scenario's, 100 Hz; a divisor of the physics rate).",
 )
 @click.option(
     "--monitor-only",
@@ -97,7 +139,8 @@ def cli() -> None:
     "settings",
     multiple=True,
     metavar="KEY=VALUE",
-    help="Override a safeguard setting (repeatable), e.g. --set restart_delay_s=1.0",
+    help="Override a safeguard setting (repeatable; parsed by the setting's type; dotted keys "
+    "reach a layer: predictive.alpha=10), e.g. --set restart_delay_s=1.0",
 )
 def run_command(
     scenario: str,
@@ -106,6 +149,7 @@ def run_command(
     seed: int,
     out: Path | None,
     worker_csv: Path | None,
+    max_track_speed: float | None,
     oracle: bool,
     safety_rate_hz: float | None,
     monitor_only: bool,
@@ -116,49 +160,92 @@ def run_command(
     """Run one headless episode of the cell and write summary.json and trace.csv."""
     from cell.world import quiet_stdout
     from experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
-    from experiments.scenarios import load_scenario
+    from experiments.scenarios import check_rates, load_scenario
+    from experiments.settings import parse_settings
 
     sc = load_scenario(scenario)
+    check_rates(sc)
     if safety_rate_hz is not None:
         try:
             sc = dataclasses.replace(sc, safety_hz=safety_rate_hz)
+            check_rates(sc)
         except FencelessError as exc:
             raise click.BadParameter(str(exc), param_hint="'--safety-rate-hz'") from None
     if worker_csv is not None and not worker_csv.is_file():
+        problem = "is a directory" if worker_csv.is_dir() else "does not exist"
         raise click.BadParameter(
-            f"file {str(worker_csv)!r} does not exist", param_hint="'--worker-csv'"
+            f"{str(worker_csv)!r} {problem}; expected a CSV file with header t,x,y",
+            param_hint="'--worker-csv'",
         )
-    cfg = EpisodeConfig(
-        scenario=sc,
-        safeguard=safeguard,
-        duration_s=sc.duration_s if duration is None else duration,
-        seed=seed,
-        worker_csv=worker_csv,
-        gui=gui,
-        oracle=oracle,
-        monitor_only=monitor_only,
-        safeguard_settings=parse_settings(settings),
-        trace=not no_trace,
-    )
+    if max_track_speed is not None and worker_csv is None:
+        raise click.BadParameter(
+            "only applies to a replayed track; expected --worker-csv FILE with it",
+            param_hint="'--max-track-speed'",
+        )
+    typed = parse_settings(safeguard, settings)
+    try:
+        cfg = EpisodeConfig(
+            scenario=sc,
+            safeguard=safeguard,
+            duration_s=sc.duration_s if duration is None else duration,
+            seed=seed,
+            worker_csv=worker_csv,
+            gui=gui,
+            oracle=oracle,
+            monitor_only=monitor_only,
+            safeguard_settings=typed,
+            trace=not no_trace,
+            max_track_speed_mps=max_track_speed,
+        )
+    except FencelessError as exc:
+        if duration is not None and str(exc).startswith("duration_s"):
+            raise click.BadParameter(str(exc), param_hint="'--duration'") from None
+        raise
     out_dir = out if out is not None else Path("runs") / f"{sc.name}-{safeguard}"
-    with quiet_stdout():
-        summary = run_episode(cfg, out_dir)
+    created = _prepare_out(out_dir)
+    try:
+        with quiet_stdout():
+            summary = run_episode(cfg, out_dir)
+    except OSError as exc:
+        _remove_empty(created)
+        raise ScenarioError(f"episode not completed: {exc}") from None
+    except BaseException:
+        _remove_empty(created)
+        raise
     click.echo(json.dumps({k: summary[k] for k in SUMMARY_KEYS}, indent=2))
     click.echo(f"wrote {out_dir / 'summary.json'}", err=True)
 
 
-def parse_settings(items: tuple[str, ...]) -> dict[str, object]:
-    """``KEY=VALUE`` strings -> dict; values parsed as JSON when they are JSON, else strings."""
-    out: dict[str, object] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise click.BadParameter(f"{item!r}: expected KEY=VALUE", param_hint="'--set'")
+def _prepare_out(out_dir: Path) -> list[Path]:
+    """Create ``out_dir`` (and its missing parents) and check a file can be written there,
+    before any work; returns the folders it created (deepest last).
+
+    Raises:
+        click.BadParameter: the folder cannot be created or written to (naming it and why).
+    """
+    missing: list[Path] = []
+    try:
+        missing = [p for p in (out_dir, *out_dir.parents) if not p.exists()]
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out_dir):
+            pass
+    except OSError as exc:
+        _remove_empty(list(reversed(missing)))
+        reason = exc.strerror or str(exc)
+        raise click.BadParameter(
+            f"cannot write in {str(out_dir)!r}: {reason}; expected a writable folder",
+            param_hint="'--out'",
+        ) from None
+    return list(reversed(missing))
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    """Remove the folders this run created, deepest first, if they are still empty."""
+    for p in reversed(folders):
         try:
-            out[key] = json.loads(value)
-        except json.JSONDecodeError:
-            out[key] = value
-    return out
+            p.rmdir()
+        except OSError:
+            return
 
 
 def _register() -> None:
@@ -176,6 +263,20 @@ def _register() -> None:
             cli.add_command(command)
 
 
+_LINE_BREAKS = "\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029"
+"""Every character ``str.splitlines`` breaks a line at."""
+
+
+def one_line(message: str) -> str:
+    """``message`` on one line: each line break in it (from a value quoted in the message)
+    written as its escape (``\\n``)."""
+    if not any(ch in message for ch in _LINE_BREAKS):
+        return message
+    return "".join(
+        ch.encode("unicode_escape").decode("ascii") if ch in _LINE_BREAKS else ch for ch in message
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning usage and input errors into one line and exit 2."""
     _register()
@@ -184,11 +285,11 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.NoArgsIsHelpError as exc:  # pragma: no cover - click >= 8.2
         click.echo(exc.ctx.get_help() if exc.ctx else str(exc))
         return 0
-    except click.UsageError as exc:
-        click.echo(f"fenceless: error: {exc.format_message()}", err=True)
+    except click.ClickException as exc:  # usage errors, bad option values, unreadable files
+        click.echo(f"fenceless: error: {one_line(exc.format_message())}", err=True)
         return 2
     except FencelessError as exc:
-        click.echo(f"fenceless: error: {exc}", err=True)
+        click.echo(f"fenceless: error: {one_line(str(exc))}", err=True)
         return 2
     except click.exceptions.Abort:
         click.echo("fenceless: aborted", err=True)

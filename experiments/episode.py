@@ -86,6 +86,8 @@ class EpisodeConfig:
             raise ScenarioError(
                 f"unknown safeguard {self.safeguard!r}; valid choices: {sorted(SAFEGUARDS)}"
             )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ScenarioError(f"seed = {self.seed!r}, expected an integer >= 0")
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ScenarioError(f"duration_s = {self.duration_s}, expected a number > 0")
         if self.duration_s > MAX_DURATION_S:

@@ -30,7 +30,7 @@ from typing import Any
 
 from experiments.episode import EpisodeConfig
 from experiments.errors import ScenarioError
-from experiments.scenarios import Scenario
+from experiments.scenarios import Scenario, check_rates
 from experiments.settings import check_settings
 from safety.registry import SAFEGUARDS, safeguard_names
 
@@ -217,6 +217,9 @@ class Grid:
         d = self.duration_s
         if d is not None and not (math.isfinite(d) and d > 0):
             raise ScenarioError(f"duration_s = {d!r}, expected a number > 0 [s] or None")
+        for sc in self.scenarios:  # the episode's own checks (rates, duration), up front
+            check_rates(sc)
+            EpisodeConfig(scenario=sc, duration_s=sc.duration_s if d is None else float(d))
         for g, kv in sweeps.items():
             if g not in self.safeguards:
                 raise ScenarioError(

@@ -13,7 +13,12 @@ from pathlib import Path
 from typing import Any
 
 from cell.motion import MOTION_MODELS, Param
+from cell.motion.track import TRACK_BOUND_M
 from experiments.errors import ScenarioError
+
+POSITION_BOUND_M = TRACK_BOUND_M
+"""Largest |coordinate| of a scenario position [m] (a worker's point, a reach target, a sensor
+mount): the cell's surroundings, as for a CSV track."""
 
 
 class Where:
@@ -52,10 +57,15 @@ def number(w: Where, key: str, v: Any, *, positive: bool = False, nonneg: bool =
 
 
 def point(w: Where, key: str, v: Any, dims: int = 2) -> tuple[float, ...]:
-    """``[x, y]`` (or ``[x, y, z]``) in metres."""
+    """``[x, y]`` (or ``[x, y, z]``) in metres, each within ``POSITION_BOUND_M`` of the origin."""
     if not (isinstance(v, list | tuple) and len(v) == dims):
         raise w.error(key, v, f"[{', '.join('xyz'[:dims])}] in metres")
-    return tuple(number(w, key, x) for x in v)
+    out = tuple(number(w, key, x) for x in v)
+    if any(abs(x) > POSITION_BOUND_M for x in out):
+        raise w.error(
+            key, v, f"coordinates within +-{POSITION_BOUND_M:g} m of the world origin (the cell)"
+        )
+    return out
 
 
 def text(w: Where, key: str, v: Any, choices: tuple[str, ...] | None = None) -> str:

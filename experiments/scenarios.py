@@ -17,8 +17,8 @@ A scenario is a TOML table (a file given by path, or one of the built-in library
   model's parameters, and optional ``reaches = [{side, target, start_s, end_s,
   hand_speed_mps}]`` (``side``: ``left`` or ``right``; ``target`` [x, y, z] in the world).
 
-SI units, positions in the world frame. Unknown keys are errors; an error names the scenario,
-its file, the field, the bad value and what was expected.
+SI units, positions in the world frame (each coordinate within +-10 m). Unknown keys are errors;
+an error names the scenario, its file, the field, the bad value and what was expected.
 """
 
 from __future__ import annotations
@@ -306,13 +306,22 @@ def load_scenario(name_or_path: str) -> Scenario:
         raw, path = _LIBRARY[name_or_path]
         return scenario_from_mapping(name_or_path, raw, base_dir=Path(path).parent)
     p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists():
-        if not p.is_file():
-            raise ScenarioError(f"scenario file {str(p)!r} does not exist")
+    try:
+        exists = p.exists()
+    except (OSError, ValueError):  # a name too long for the file system, a NUL byte
+        exists = False
+    if p.suffix == ".toml" or exists:
+        if not exists or not p.is_file():
+            problem = "is a directory" if exists and p.is_dir() else "does not exist"
+            raise ScenarioError(f"scenario file {str(p)!r} {problem}; expected a .toml file")
         try:
             raw = tomllib.loads(p.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ScenarioError(f"scenario file {str(p)!r} is not valid TOML: {exc}") from None
+        except OSError as exc:
+            raise ScenarioError(
+                f"scenario file {str(p)!r} cannot be read: {exc.strerror or exc}"
+            ) from None
         return scenario_from_mapping(p.stem, raw, base_dir=p.parent, source=str(p))
     raise ScenarioError(
         f"unknown scenario {name_or_path!r}; valid choices: {sorted(BUILTIN)} or a .toml file"

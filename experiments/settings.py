@@ -8,12 +8,16 @@ annotation                  accepted text
 =========================== ===========================================================
 ``bool``                    ``true`` or ``false``
 ``int``                     an integer (``3``, ``-1``)
-``float``                   a number (``0.5``, ``1e-3``, ``10``); not ``nan``
+``float``                   a finite number (``0.5``, ``1e-3``, ``10``); not ``nan``, ``inf``
 ``X | None``                ``none``, or what ``X`` accepts
 ``tuple[str, ...]``         a JSON list of strings (``["us_0","us_1"]``) or a single name
 other ``tuple[...]``        a JSON list whose items match (``[0.0, 0.0]``)
 ``str`` (choices)           the text as given (the config checks the choices)
+a nested config             not settable whole: dotted keys set its fields
 =========================== ===========================================================
+
+A key is a field of the safeguard's config, or a dotted path into a nested config (the layers of
+a layered safeguard): ``predictive_zones`` takes ``predictive.alpha`` and ``zones.slow_mode``.
 
 A bad value raises :class:`~experiments.errors.ScenarioError` naming the setting, the value and
 the accepted kind. :func:`check_settings` then builds the config itself, so a value of the right
@@ -22,17 +26,19 @@ kind but out of range (a negative time, an unknown mode) is refused up front too
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from experiments.errors import ScenarioError
+from safety.base import SafeguardConfig
 from safety.errors import SafetyError
-from safety.registry import SAFEGUARDS, safeguard_names, settings_fields
+from safety.registry import SAFEGUARDS, build_config, safeguard_names, settings_fields
 
 _INT = re.compile(r"[+-]?\d+")
 
@@ -49,6 +55,45 @@ def field_types(safeguard: str) -> dict[str, Any]:
         )
     hints = typing.get_type_hints(SAFEGUARDS[safeguard].config_class)
     return {name: hints[name] for name in settings_fields(safeguard)}
+
+
+def _config_fields(config_class: type[SafeguardConfig]) -> dict[str, Any]:
+    hints = typing.get_type_hints(config_class)
+    return {f.name: hints[f.name] for f in dataclasses.fields(config_class) if f.init}
+
+
+def _is_config(tp: Any) -> bool:
+    return isinstance(tp, type) and issubclass(tp, SafeguardConfig)
+
+
+def field_type(safeguard: str, key: str, option: str | None = None) -> Any:
+    """The type annotation of setting ``key`` of ``safeguard`` (a dotted key reaches into a
+    nested config: ``predictive.alpha`` of ``predictive_zones``).
+
+    Raises:
+        ScenarioError: unknown safeguard or key (naming the valid settings at that level).
+    """
+    shown = option or f"--set {safeguard}.{key}"
+    types_ = field_types(safeguard)
+    where = f"safeguard {safeguard!r}"
+    parts = key.split(".")
+    for i, part in enumerate(parts):
+        if part not in types_:
+            raise ScenarioError(
+                f"{shown}: unknown setting {part!r} of {where}; valid settings: "
+                f"{', '.join(sorted(types_))}"
+            )
+        tp = types_[part]
+        if i == len(parts) - 1:
+            return tp
+        if not _is_config(tp):
+            raise ScenarioError(
+                f"{shown}: setting {part!r} of {where} has no sub-settings; expected "
+                f"{'.'.join(parts[: i + 1])}=VALUE"
+            )
+        types_ = _config_fields(tp)
+        where = f"{where} layer {'.'.join(parts[: i + 1])!r}"
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def kind_of(tp: Any) -> str:
@@ -69,6 +114,9 @@ def kind_of(tp: Any) -> str:
         if len(args) == 2 and args[1] is Ellipsis and args[0] is str:
             return 'a JSON list of names (e.g. ["a","b"]) or a single name'
         return f"a JSON list ({_describe(tp)})"
+    if _is_config(tp):
+        fields = ", ".join(sorted(_config_fields(tp)))
+        return f"its settings one by one as dotted keys (LAYER.FIELD=VALUE, FIELD one of {fields})"
     return f"a value of type {tp}"
 
 
@@ -86,26 +134,24 @@ def _is_optional(tp: Any) -> bool:
     return origin in (typing.Union, types.UnionType) and type(None) in typing.get_args(tp)
 
 
-def parse_value(safeguard: str, key: str, text: str) -> Any:
+def parse_value(safeguard: str, key: str, text: str, option: str | None = None) -> Any:
     """Parse the text ``text`` of setting ``key`` of ``safeguard`` by the field's annotation.
+
+    ``option`` is how the setting is shown in messages (default ``--set SAFEGUARD.KEY``).
 
     Raises:
         ScenarioError: unknown safeguard or key (with the valid ones), or text of the wrong kind
             (naming the setting, the text and the accepted kind).
     """
-    types_ = field_types(safeguard)
-    if key not in types_:
-        raise ScenarioError(
-            f"--set {safeguard}.{key}: unknown setting {key!r} of safeguard {safeguard!r}; "
-            f"valid settings: {', '.join(sorted(types_))}"
-        )
-    tp = types_[key]
+    shown = option or f"--set {safeguard}.{key}"
+    tp = field_type(safeguard, key, shown)
+    if _is_config(tp):
+        raise ScenarioError(f"{shown}={text}: {key!r} is a layer, expected {kind_of(tp)}")
     try:
         return _from_text(tp, text)
-    except _KindError:
-        raise ScenarioError(
-            f"--set {safeguard}.{key}={text}: {text!r} is not {kind_of(tp)}"
-        ) from None
+    except _KindError as exc:
+        note = f" ({exc})" if str(exc) else ""
+        raise ScenarioError(f"{shown}={text}: {text!r} is not {kind_of(tp)}{note}") from None
 
 
 class _KindError(Exception):
@@ -126,7 +172,7 @@ def _from_text(tp: Any, text: str) -> Any:
             return s.lower() == "true"
         raise _KindError
     if tp is int:
-        if _INT.fullmatch(s):
+        if _INT.fullmatch(s) and len(s) <= 30:
             return int(s)
         raise _KindError
     if tp is float:
@@ -134,8 +180,8 @@ def _from_text(tp: Any, text: str) -> Any:
             v = float(s)
         except ValueError:
             raise _KindError from None
-        if math.isnan(v):
-            raise _KindError
+        if not math.isfinite(v):
+            raise _KindError("only finite numbers")
         return v
     if tp is str:
         return text
@@ -144,7 +190,7 @@ def _from_text(tp: Any, text: str) -> Any:
         if s.startswith("["):
             try:
                 raw = json.loads(s)
-            except json.JSONDecodeError:
+            except (ValueError, RecursionError):  # JSONDecodeError, a 5000-digit number
                 raise _KindError from None
             return _from_json(tp, raw)
         if len(args) == 2 and args[1] is Ellipsis and args[0] is str and s and "," not in s:
@@ -170,7 +216,13 @@ def _from_json(tp: Any, raw: Any) -> Any:
         raise _KindError
     if tp is float:
         if isinstance(raw, int | float) and not isinstance(raw, bool):
-            return float(raw)
+            try:
+                v = float(raw)
+            except OverflowError:
+                raise _KindError("only finite numbers") from None
+            if not math.isfinite(v):
+                raise _KindError("only finite numbers")
+            return v
         raise _KindError
     if tp is str:
         if isinstance(raw, str):
@@ -196,10 +248,7 @@ def check_value(safeguard: str, key: str, value: Any) -> Any:
     """
     if isinstance(value, str):
         return parse_value(safeguard, key, value)
-    types_ = field_types(safeguard)
-    if key not in types_:
-        parse_value(safeguard, key, "")  # raises the unknown-key error
-    tp = types_[key]
+    tp = field_type(safeguard, key)
     try:
         return _from_json(tp, _jsonable(value))
     except _KindError:
@@ -215,17 +264,40 @@ def _jsonable(value: Any) -> Any:
 
 
 def check_settings(safeguard: str, settings: Mapping[str, Any]) -> None:
-    """Build ``safeguard``'s config from ``settings`` to run its own validation up front.
+    """Build ``safeguard``'s config from ``settings`` to run its own validation up front
+    (dotted keys reach nested configs, as :func:`safety.registry.make_safeguard` takes them).
 
     Raises:
         ScenarioError: the config refuses the combination (its message, with the settings).
     """
     cls = SAFEGUARDS[safeguard].config_class
     try:
-        cls(**dict(settings))
+        build_config(cls, dict(settings), safeguard)
     except (SafetyError, TypeError, ValueError) as exc:
         shown = ", ".join(f"{k}={v!r}" for k, v in sorted(settings.items()))
         raise ScenarioError(f"--set {safeguard}: settings {shown} refused: {exc}") from None
+
+
+def parse_settings(safeguard: str, items: Sequence[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` texts of ``fenceless run --set`` -> typed settings of ``safeguard``,
+    checked by building its config (:func:`check_settings`).
+
+    Raises:
+        ScenarioError: a malformed item, a key given twice, an unknown key, a value of the wrong
+            kind or a combination the config refuses; the message names the setting, the value
+            and what was expected.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ScenarioError(f"--set {item!r}: expected KEY=VALUE")
+        if key in out:
+            raise ScenarioError(f"--set {key} given twice; expected each setting once")
+        out[key] = parse_value(safeguard, key, value, option=f"--set {key}")
+    check_settings(safeguard, out)
+    return out
 
 
 def split_values(text: str) -> list[str]:

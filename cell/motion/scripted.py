@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -183,6 +184,48 @@ class StraightCrossing(TrackedMotion):
         )
 
 
+EXACT_CYCLES = 64
+"""Cycles of an ``approach_retreat`` laid out as knots of one waypoint track (so a scenario
+with a few cycles moves exactly as a ``waypoints`` worker through the same points); any later
+cycle repeats one cycle's track periodically, evaluated when asked for (so ``repeat`` may be
+huge at no cost)."""
+
+
+class _RepeatedCycle:
+    """A track of ``prefix`` (the first cycles, as knots) followed by ``remaining`` copies of
+    one ``cycle`` track (starting at its time 0), each ``period`` long, from ``prefix``'s end.
+
+    ``state(t)`` finds the cycle index of ``t`` and evaluates ``cycle`` within it: O(1) memory
+    and time whatever the number of cycles. ``cycle`` holds still at its last point after its
+    end (the rest between cycles, and after the last one).
+    """
+
+    def __init__(
+        self, prefix: ScriptedWaypoints, cycle: ScriptedWaypoints, period: float, remaining: int
+    ) -> None:
+        self.prefix = prefix
+        self.cycle = cycle
+        self.period = float(period)
+        self.remaining = int(remaining)
+        self.tail_start = prefix.end_time
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        t = float(t)
+        if self.remaining <= 0 or not t >= self.tail_start:  # NaN: the prefix refuses it
+            return self.prefix.state(t)
+        u = t - self.tail_start
+        last = self.remaining - 1
+        q = u / self.period if self.period > 0.0 else math.inf
+        n = last if not q < last else math.floor(q)
+        return self.cycle.state(u - n * self.period)
+
+    @property
+    def end_time(self) -> float:
+        if self.remaining <= 0:
+            return self.prefix.end_time
+        return self.tail_start + (self.remaining - 1) * self.period + self.cycle.end_time
+
+
 @register_motion(
     "approach_retreat",
     {
@@ -198,6 +241,9 @@ class StraightCrossing(TrackedMotion):
 @dataclass(frozen=True, eq=False)
 class ApproachRetreat(TrackedMotion):
     """Walk to a target, dwell there, walk back to the start; optionally repeat.
+
+    The first ``EXACT_CYCLES`` cycles are one waypoint track; later ones repeat a cycle
+    periodically and are evaluated lazily (any ``repeat`` costs the same).
 
     Attributes:
         start: where the worker starts and returns to, world frame [m], shape (2,).
@@ -216,7 +262,7 @@ class ApproachRetreat(TrackedMotion):
     start_time: float = 0.0
     repeat: int = 1
     rest_s: float = 0.0
-    _track: ScriptedWaypoints = field(init=False, repr=False)
+    _track: _RepeatedCycle = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         start = as_xy(self.start, "start")
@@ -231,14 +277,19 @@ class ApproachRetreat(TrackedMotion):
             raise CellError(f"target={target.tolist()} equals start: expected a distinct target")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "target", target)
+        n_exact = min(self.repeat, EXACT_CYCLES)
         pts = [start]
         pauses = [0.0]
-        for r in range(self.repeat):
+        for r in range(n_exact):
             pts += [target, start]
             pauses += [self.dwell_s, self.rest_s if r < self.repeat - 1 else 0.0]
-        track = ScriptedWaypoints(
-            np.stack(pts), np.array([self.speed]), self.start_time, np.array(pauses)
+        speed = np.array([self.speed])
+        prefix = ScriptedWaypoints(np.stack(pts), speed, self.start_time, np.array(pauses))
+        cycle = ScriptedWaypoints(
+            np.stack([start, target, start]), speed, 0.0, np.array([0.0, self.dwell_s, 0.0])
         )
+        period = cycle.end_time + float(self.rest_s)
+        track = _RepeatedCycle(prefix, cycle, period, self.repeat - n_exact)
         object.__setattr__(self, "_track", track)
 
     @classmethod

@@ -109,8 +109,9 @@ class CsvTrack(TrackedMotion):
         if not (math.isfinite(vmax) and vmax > 0.0):
             raise CellError(f"max_speed_mps={max_speed_mps!r}, expected a speed > 0 [m/s]")
         if not p.is_file():
+            problem = "is a directory" if p.is_dir() else "does not exist"
             raise CellError(
-                f"worker track CSV {name!r} does not exist (expected a file with header t,x,y)"
+                f"worker track CSV {name!r} {problem} (expected a file with header t,x,y)"
             )
         try:
             text = p.read_text(encoding="utf-8-sig")

@@ -136,6 +136,11 @@ PAPER_ATTENUATOR_A = 1.0 / 0.24
 
 ATTENUATOR_SOURCES = ("paper", "calibrated", "manual")
 DISTANCE_TO = ("robot", "tool")
+
+MAX_PREDICTION_SAMPLES = 10_000
+"""Most prediction times per cycle (``horizon_s / prediction_step_s``): the defaults give 100;
+a finer grid costs memory and time every cycle without bound."""
+
 RANGE_SENSOR_KINDS = ("ultrasonic", "laser")
 REASONS = ("clear", "near", "near_partial", "predicted_collision", "inconsistent_fix")
 """Reasons of a non-fault decision; faults are ``"fault:<kind>"``."""
@@ -285,6 +290,12 @@ class PredictiveConfig(SafeguardConfig):
                 f"prediction_step_s={self.prediction_step_s} s exceeds horizon_s="
                 f"{self.horizon_s} s; expected step <= horizon"
             )
+        if self.horizon_s / self.prediction_step_s > MAX_PREDICTION_SAMPLES:
+            raise SafetyError(
+                f"horizon_s={self.horizon_s} s / prediction_step_s={self.prediction_step_s} s "
+                f"gives {self.horizon_s / self.prediction_step_s:.3g} prediction times per cycle, "
+                f"expected at most {MAX_PREDICTION_SAMPLES} (a coarser step or a shorter horizon)"
+            )
         if self.delta <= 0.0 or self.epsilon <= 0.0:
             raise SafetyError(
                 f"epsilon={self.epsilon}, delta={self.delta}: expected both > 0 (they bound x1 "
@@ -406,6 +417,13 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
 
     def __init__(self, config: PredictiveConfig, context: SafeguardContext) -> None:
         super().__init__(config, context)
+        cycle = context.cycle_time_s
+        if cycle is not None and cycle > config.horizon_s:
+            raise SafetyError(
+                f"predictive: the safety cycle ({cycle:.4g} s) is longer than the prediction "
+                f"horizon horizon_s = {config.horizon_s:g} s, so the robot would run unchecked "
+                "past what was predicted; expected a faster safety cycle or a longer horizon"
+            )
         specs = [context.sensor(n) for n in self.filter.sensor_names]
         self.localizer = RangeLocalizer(
             specs,

@@ -260,6 +260,32 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         # A person seen within the separation that limits the robot at full speed who then
         # vanishes from every scanner is lost, not gone (safety.presence).
         self.presence = PresenceMonitor(self.required_separation(1.0, config.v_h_mps))
+        self._check_coverage(names)
+
+    def _check_coverage(self, names: tuple[str, ...]) -> None:
+        """Refuse a sizing the scanners cannot serve: S_p(0) (the separation needed even for a
+        stop from rest) measured from the hazard envelope must lie within every used scanner's
+        range (as zones does for its protective field).
+
+        Raises:
+            SafetyError: S_p(0) + envelope beyond the scanners' reach from the robot's axis.
+        """
+        ctx = self.context
+        axis = np.asarray(ctx.axis_xy_m, dtype=float)
+        specs = [ctx.sensor(n) for n in names]
+        reach = min(s.max_range - float(np.hypot(*(axis - s.position_in_world[:2]))) for s in specs)
+        envelope = ctx.envelope_radius_m or 0.0
+        sp0 = self.required_separation(0.0, self.config.v_h_mps)
+        if not envelope + sp0 <= reach:
+            timing = f"T_r = {self.t_r_s:.4g} s"
+            if self.config.t_r_s is None and ctx.cycle_time_s is not None:
+                timing += f" with a {ctx.cycle_time_s:.4g} s cycle"
+            raise SafetyError(
+                f"ssm: the separation needs {envelope + sp0:.3f} m from the robot's axis "
+                f"(envelope {envelope:.3f} m + S_p(0) = {sp0:.3f} m, {timing}, v_h = "
+                f"{self.config.v_h_mps:g} m/s), beyond what the scanners see ({reach:.3f} m); "
+                "expected a faster safety cycle or longer-range scanners"
+            )
 
     def reset(self, t: float) -> None:
         """A manual reset: release a hold for a person lost from view."""
