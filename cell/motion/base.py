@@ -243,8 +243,6 @@ class PiecewiseLinear:
 class _Track(Protocol):
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def states(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
-
     @property
     def end_time(self) -> float: ...
 
@@ -260,7 +258,7 @@ class TrackedMotion:
 
     def states(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions [m] and velocities [m/s], each (m, 2), at times ``ts`` [s], shape (m,)."""
-        return self._track.states(ts)
+        return motion_states(self._track, ts)
 
     @property
     def end_time(self) -> float:
