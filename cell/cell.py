@@ -30,6 +30,7 @@ from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
 from cell.beam_geometry import OrientedBoxes
 from cell.broadphase import RobotBounds, Slack
 from cell.errors import CellError
+from cell.exact_distance import UprightRobot
 from cell.faults import FaultInjector, FaultSpec
 from cell.ground_truth import MOVING_CONTACT_SPEED, GroundTruth
 from cell.kinematics import Kinematics
@@ -297,6 +298,13 @@ class Cell:
         self._steps = 0
         self.path_kinematics = _path_kinematics(self.path, self.kinematics)
         self.bounds = RobotBounds(self.geometry, self.kinematics, self.worker_geometry)
+        self._upright = UprightRobot(self.kinematics)
+        centers, rots = self.worker_geometry.body_boxes(None)
+        self._hanging_body = (
+            np.ascontiguousarray(centers),
+            np.arctan2(rots[:, 1, 0], rots[:, 0, 0]),
+            np.ascontiguousarray(self.worker_geometry.half_extents),
+        )
         self._slack = Slack()
         self._reach_windows = [_reach_window(p.reaches) for p in self.people]
         self._reaching = [False] * len(self.people)
@@ -612,6 +620,7 @@ class Cell:
                     static_separation=self._static_separation,
                     moving_possible=moving,
                     exhaustive=self.config.exhaustive_truth,
+                    link_distances=self._link_distances(q),
                 )
             if not moving:
                 separation_moving = truth.max_distance  # no robot point moves (skip's too)
@@ -646,6 +655,33 @@ class Cell:
             workers_velocity_xy=self._vel.copy(),
         )
         return Chunk(last=self._last, tool_speeds=tools, path_speeds=tau_dots)
+
+    def _link_distances(self, q: np.ndarray) -> tuple[Sequence[str], np.ndarray, np.ndarray] | None:
+        """The exact distance from the workers to each moving link and its witness point, when
+        the geometry allows it (an upright robot, every worker's arms hanging, the static
+        links' distance known: :mod:`cell.exact_distance`), else None."""
+        if (
+            not self._upright.upright
+            or self.config.exhaustive_truth
+            or self._static_separation is None
+            or any(self._reaching)
+            or any(a is not None for a in self._fixed_arms)
+        ):
+            return None
+        best_d: np.ndarray | None = None
+        best_w: np.ndarray | None = None
+        for k in range(len(self.people)):
+            d, w = self._upright.worker_distances(
+                q, self._hanging_body, self._xy[k, 0], self._xy[k, 1], self._heading[k]
+            )
+            if best_d is None or best_w is None:
+                best_d, best_w = d, w
+            else:
+                nearer = d < best_d
+                best_d = np.where(nearer, d, best_d)
+                best_w = np.where(nearer[:, None], w, best_w)
+        assert best_d is not None and best_w is not None
+        return self._upright.link_names, best_d, best_w
 
     def _scene(self, q: np.ndarray, qd: np.ndarray) -> tuple[object, ...] | None:
         """A key of every body's pose and velocity now (None while an arm reaches: its pose

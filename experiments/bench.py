@@ -4,16 +4,17 @@ Prints figures and asserts none (speed goals are read, never tested). Everything
 this process, one after the other, on the default scenario (``--scenario``):
 
 * **evaluation latency** of every registered safeguard (median, p99, max over
-  ``--evaluations`` calls of ``update``) on inputs recorded from a real episode: the default
+  ``--evaluations`` calls of ``update``; the thread's CPU time per call, so what a free core
+  gives, with the wall-time p99 beside it) on inputs recorded from a real episode: the default
   scenario with the robot at full speed (safeguard ``none``) and every sensor simulated, so each
   safeguard sees the same readings, robot states and path views; the recording is replayed as
   often as needed, each pass with a fresh safeguard (built outside the timing). ``predictive``
   is also timed at 50, 200 and 800 horizon intervals (``prediction_step_s = horizon_s / n``);
-* the **bare step**: the mean time of ``Cell.step`` with no sensor simulated and no safeguard
-  (robot, workers, ground truth), in an episode under ``none``;
-* the **full step**: the mean time of one physics step of the closed loop under ``predictive``
-  (cell step, its sensors, the safeguard at its rate, the recorder, the trace), and its ratio to
-  the bare step;
+* the **bare step**: the mean CPU time of the cell's stepping with no sensor simulated and no
+  safeguard (robot, workers, ground truth), per physics step, in an episode under ``none``;
+* the **full step**: the mean CPU time of one physics step of the closed loop under
+  ``predictive`` (cell step, its sensors, the safeguard at its rate, the recorder, the trace),
+  and its ratio to the bare step;
 * the **real-time factor** of the default episode under every safeguard: simulated time over
   the episode's wall time (set-up included), and over its process CPU time;
 * **batch throughput** with 1 and 2 local worker processes (``experiments.executors``), the
@@ -134,16 +135,19 @@ def record_inputs(cfg: BenchConfig) -> tuple[SafeguardContext, Inputs]:
 
 
 def bare_step_us(cfg: BenchConfig) -> float:
-    """Mean time of ``Cell.step`` [µs] with no sensor simulated (episode under ``none``)."""
-    sw = Stopwatch()
+    """Mean CPU time of the cell's stepping per physics step [µs] with no sensor simulated
+    (episode under ``none``: robot, workers, ground truth)."""
+    sw = Stopwatch(time.thread_time)
+    steps: list[int] = []
 
     def instrument(cell: Cell, safeguard: Safeguard[Any]) -> None:
         cell.use_sensors(())
-        sw.wrap("step", cell, "step")
+        sw.wrap("advance", cell, "advance")
 
     with sw.active():
-        run_episode(_episode(cfg, "none", trace=False), instrument=instrument)
-    return sw.per_call_us("step")
+        summary = run_episode(_episode(cfg, "none", trace=False), instrument=instrument)
+    steps.append(int(summary["steps"]))
+    return 1e6 * sw.seconds["advance"] / steps[0]
 
 
 def eval_latency(
@@ -153,27 +157,36 @@ def eval_latency(
     evaluations: int,
     settings: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Latency of ``update`` [µs] over ``evaluations`` calls replaying ``inputs``."""
-    samples = np.empty(evaluations)
+    """Latency of ``update`` [µs] over ``evaluations`` calls replaying ``inputs``: the
+    thread's CPU time per call (what it costs on a free core; the figures quoted) and the
+    wall time (which adds whatever else the machine does)."""
+    cpu = np.empty(evaluations)
+    wall = np.empty(evaluations)
     k = 0
     sg = make_safeguard(name, context, **dict(settings or {}))
     derived = sg.settings().get("derived", {})
     clock = time.perf_counter_ns
+    cpu_clock = time.thread_time_ns
     while k < evaluations:
         sg = make_safeguard(name, context, **dict(settings or {}))
         gc.collect()
         for t, readings, robot, path in inputs:
             if k == evaluations:
                 break
-            t0 = clock()
+            w0 = clock()
+            c0 = cpu_clock()
             sg.update(t, readings, robot, path)
-            samples[k] = clock() - t0
+            cpu[k] = cpu_clock() - c0
+            wall[k] = clock() - w0
             k += 1
-    us = samples / 1e3
+    cpu_us = cpu / 1e3
+    wall_us = wall / 1e3
     return {
-        "median_us": float(np.median(us)),
-        "p99_us": float(np.percentile(us, 99)),
-        "max_us": float(us.max()),
+        "median_us": float(np.median(cpu_us)),
+        "p99_us": float(np.percentile(cpu_us, 99)),
+        "max_us": float(cpu_us.max()),
+        "wall_median_us": float(np.median(wall_us)),
+        "wall_p99_us": float(np.percentile(wall_us, 99)),
         "evaluations": evaluations,
         "prediction_samples": derived.get("prediction_samples")
         if isinstance(derived, dict)
@@ -192,7 +205,8 @@ def real_time_factors(cfg: BenchConfig) -> dict[str, dict[str, float]]:
             "real_time_factor": summary["duration_s"] / summary["wall_time_s"],
             "real_time_factor_cpu": summary["duration_s"] / cpu,
             "wall_time_s": summary["wall_time_s"],
-            "step_us": summary["cost_per_step_us"],
+            "step_us": summary["cost_per_step_cpu_us"],
+            "step_wall_us": summary["cost_per_step_us"],
         }
     return out
 
@@ -324,6 +338,7 @@ def run_bench(cfg: BenchConfig, progress: Progress | None = None) -> dict[str, A
         "speedup_2": batch["speedup_2"],
         "breakdown_us": parts,
         "eval_max_us": {k: v["max_us"] for k, v in latency.items()},
+        "eval_wall_p99_us": {k: v["wall_p99_us"] for k, v in latency.items()},
         "eval_by_horizon": by_horizon,
         "real_time_factor_cpu": {k: v["real_time_factor_cpu"] for k, v in rtf.items()},
         "episode_step_us": {k: v["step_us"] for k, v in rtf.items()},

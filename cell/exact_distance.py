@@ -1,0 +1,515 @@
+"""Exact robot-worker distances from the URDF primitives, when every one stands upright.
+
+The SCARA turns about vertical axes and its quill slides vertically, and every collision
+primitive of its URDF is a box or a cylinder whose z axis is along its link's z axis: at any
+joint state each is an upright prism (a rectangle or a circle swept vertically). A worker whose
+arms hang is upright boxes too. The distance between two upright prisms is exact in closed form:
+``sqrt(gap_z² + gap_xy²)``, with ``gap_z`` the gap between their height intervals and ``gap_xy``
+the distance between their footprints (two rectangles: the nearest vertex-edge pair when they do
+not overlap; a circle and a rectangle: centre to rectangle minus radius).
+
+:class:`UprightRobot` checks that the robot qualifies (else the cell keeps PyBullet's queries)
+and gives, per moving link, the distance to a set of upright boxes and a witness point on the
+link (its point nearest to the worker, where the moving test takes the point speed). PyBullet's
+GJK reports the same distances to within 1 mm (box-box 0.8 mm at most over 800 random
+placements; a test cross-checks recorded states). The kernels are compiled by numba unless
+:mod:`safety.jit` is off.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from cell.kinematics import Kinematics
+from safety import jit
+
+if jit.enabled():
+    from numba import njit as _njit
+
+    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
+        return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+
+else:  # the same code, interpreted
+
+    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
+        return fn
+
+
+BOX, CYLINDER = 0, 1
+"""Shape kinds in the arrays of :class:`UprightRobot`."""
+
+UPRIGHT_TOL = 1e-9
+"""A z axis within this of the world's (component-wise) counts as upright."""
+
+
+@_jit
+def _interval_gap(a0: float, a1: float, b0: float, b1: float) -> float:
+    return max(0.0, max(a0, b0) - min(a1, b1))
+
+
+@_jit
+def _point_rect(
+    px: float, py: float, cx: float, cy: float, co: float, si: float, hx: float, hy: float
+) -> tuple[float, float, float]:
+    """Distance [m] from a point to a rectangle (centre, yaw cosine/sine, half sides), and the
+    rectangle's point nearest to it (x, y)."""
+    dx = px - cx
+    dy = py - cy
+    u = co * dx + si * dy
+    v = -si * dx + co * dy
+    uc = min(hx, max(-hx, u))
+    vc = min(hy, max(-hy, v))
+    ex = u - uc
+    ey = v - vc
+    return math.sqrt(ex * ex + ey * ey), cx + co * uc - si * vc, cy + si * uc + co * vc
+
+
+@_jit
+def _seg_point_2d(
+    px: float, py: float, ax: float, ay: float, bx: float, by: float
+) -> tuple[float, float, float]:
+    """Distance from point p to segment a-b, and the segment's nearest point."""
+    dx = bx - ax
+    dy = by - ay
+    a = dx * dx + dy * dy
+    s = 0.0 if a <= 1e-18 else min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / a))
+    qx = ax + s * dx
+    qy = ay + s * dy
+    ex = px - qx
+    ey = py - qy
+    return math.sqrt(ex * ex + ey * ey), qx, qy
+
+
+@_jit
+def _corners(out: np.ndarray, cx: float, cy: float, co: float, si: float, hx: float, hy: float):  # type: ignore[no-untyped-def]
+    for k in range(4):
+        a = 1.0 if k == 0 or k == 3 else -1.0
+        b = 1.0 if k < 2 else -1.0
+        out[k, 0] = cx + a * hx * co - b * hy * si
+        out[k, 1] = cy + a * hx * si + b * hy * co
+
+
+@_jit
+def _separated(A: np.ndarray, B: np.ndarray, ux: float, uy: float) -> bool:
+    lo_a = math.inf
+    hi_a = -math.inf
+    lo_b = math.inf
+    hi_b = -math.inf
+    for k in range(4):
+        pa = A[k, 0] * ux + A[k, 1] * uy
+        pb = B[k, 0] * ux + B[k, 1] * uy
+        lo_a = min(lo_a, pa)
+        hi_a = max(hi_a, pa)
+        lo_b = min(lo_b, pb)
+        hi_b = max(hi_b, pb)
+    return hi_a < lo_b or hi_b < lo_a
+
+
+@_jit
+def _rect_rect(
+    A: np.ndarray,
+    B: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+) -> tuple[float, float, float]:
+    """Footprint distance between rectangle ``a`` and ``b`` (rows cx, cy, cos, sin, hx, hy),
+    and the point of ``a`` nearest to ``b`` (x, y). ``A``, ``B``: corner work space (4, 2).
+    Disjoint rectangles: the nearest vertex-edge pair (separating axes decide overlap)."""
+    _corners(A, a[0], a[1], a[2], a[3], a[4], a[5])
+    _corners(B, b[0], b[1], b[2], b[3], b[4], b[5])
+    if not (
+        _separated(A, B, a[2], a[3])
+        or _separated(A, B, -a[3], a[2])
+        or _separated(A, B, b[2], b[3])
+        or _separated(A, B, -b[3], b[2])
+    ):
+        _, wx, wy = _point_rect(b[0], b[1], a[0], a[1], a[2], a[3], a[4], a[5])
+        return 0.0, wx, wy
+    best = math.inf
+    wx = a[0]
+    wy = a[1]
+    for k in range(4):
+        k2 = (k + 1) % 4
+        for j in range(4):
+            # a's vertex j to b's edge k: the witness on a is the vertex
+            d, _, _ = _seg_point_2d(A[j, 0], A[j, 1], B[k, 0], B[k, 1], B[k2, 0], B[k2, 1])
+            if d < best:
+                best = d
+                wx = A[j, 0]
+                wy = A[j, 1]
+            # b's vertex j to a's edge k: the witness on a is the edge point
+            d, qx, qy = _seg_point_2d(B[j, 0], B[j, 1], A[k, 0], A[k, 1], A[k2, 0], A[k2, 1])
+            if d < best:
+                best = d
+                wx = qx
+                wy = qy
+    return best, wx, wy
+
+
+@_jit
+def link_distances(
+    shapes: np.ndarray, link_of_shape: np.ndarray, n_links: int, boxes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per link: the distance [m] from its shapes to the boxes, and its witness point [m].
+
+    Args:
+        shapes: upright robot shapes in the world, (s, 9): kind (``BOX`` or ``CYLINDER``),
+            centre x, y, z, yaw cosine, sine, then half sides x, y and half height for a box,
+            or radius, radius, half height for a cylinder.
+        link_of_shape: each shape's link index, (s,).
+        n_links: number of links.
+        boxes: upright worker boxes, (b, 8): centre x, y, z, yaw cosine, sine, half extents.
+
+    Returns:
+        distances (n_links,) (inf for a link with no shape), witnesses (n_links, 3).
+    """
+    dist = np.full(n_links, math.inf)
+    wit = np.zeros((n_links, 3))
+    A = np.empty((4, 2))
+    B = np.empty((4, 2))
+    ra = np.empty(6)
+    rb = np.empty(6)
+    for i in range(shapes.shape[0]):
+        s = shapes[i]
+        link = link_of_shape[i]
+        z0 = s[3] - s[8]
+        z1 = s[3] + s[8]
+        for j in range(boxes.shape[0]):
+            bx = boxes[j]
+            w0 = bx[2] - bx[7]
+            w1 = bx[2] + bx[7]
+            gz = _interval_gap(z0, z1, w0, w1)
+            if gz >= dist[link]:
+                continue
+            # cull by the footprints' bounding circles
+            ddx = s[1] - bx[0]
+            ddy = s[2] - bx[1]
+            reach = math.sqrt(s[6] * s[6] + s[7] * s[7]) + math.sqrt(bx[5] * bx[5] + bx[6] * bx[6])
+            lo = math.sqrt(ddx * ddx + ddy * ddy) - reach
+            if lo > 0.0 and gz * gz + lo * lo >= dist[link] * dist[link]:
+                continue
+            if s[0] == CYLINDER:
+                d, nx, ny = _point_rect(s[1], s[2], bx[0], bx[1], bx[3], bx[4], bx[5], bx[6])
+                r = s[6]
+                if d <= r:
+                    gxy = 0.0
+                    wx = nx
+                    wy = ny
+                    if d == 0.0:
+                        wx = s[1]
+                        wy = s[2]
+                else:
+                    gxy = d - r
+                    wx = s[1] + (nx - s[1]) * r / d
+                    wy = s[2] + (ny - s[2]) * r / d
+            else:
+                ra[0] = s[1]
+                ra[1] = s[2]
+                ra[2] = s[4]
+                ra[3] = s[5]
+                ra[4] = s[6]
+                ra[5] = s[7]
+                rb[0] = bx[0]
+                rb[1] = bx[1]
+                rb[2] = bx[3]
+                rb[3] = bx[4]
+                rb[4] = bx[5]
+                rb[5] = bx[6]
+                gxy, wx, wy = _rect_rect(A, B, ra, rb)
+            d3 = math.sqrt(gz * gz + gxy * gxy)
+            if d3 < dist[link]:
+                dist[link] = d3
+                wit[link, 0] = wx
+                wit[link, 1] = wy
+                # the witness height: the shape's end nearest the box, or where they overlap
+                if z1 < w0:
+                    wit[link, 2] = z1
+                elif z0 > w1:
+                    wit[link, 2] = z0
+                else:
+                    wit[link, 2] = 0.5 * (max(z0, w0) + min(z1, w1))
+    return dist, wit
+
+
+@_jit
+def chain_poses(
+    q: np.ndarray, joints: np.ndarray, frames: np.ndarray
+) -> np.ndarray:  # pragma: no cover - compiled
+    """Forward kinematics of an upright chain: each frame's pose (x, y, z, cos yaw, sin yaw).
+
+    Args:
+        q: joint positions, (nq,).
+        joints: per joint in model order, rows (parent, kind 0 revolute / 1 prismatic, sign,
+            idx_q, x, y, z, yaw) of its placement in the parent joint frame, (nj, 8); the
+            universe is joint 0 (its row is ignored).
+        frames: per wanted frame, rows (parent joint, x, y, z, yaw) of its placement, (f, 5).
+    """
+    nj = joints.shape[0]
+    P = np.zeros((nj, 4))  # x, y, z, yaw of each joint frame in the world
+    for j in range(1, nj):
+        par = int(joints[j, 0])
+        px, py, pz, pt = P[par, 0], P[par, 1], P[par, 2], P[par, 3]
+        c = math.cos(pt)
+        s = math.sin(pt)
+        x = px + c * joints[j, 4] - s * joints[j, 5]
+        y = py + s * joints[j, 4] + c * joints[j, 5]
+        z = pz + joints[j, 6]
+        th = pt + joints[j, 7]
+        v = joints[j, 2] * q[int(joints[j, 3])]
+        if joints[j, 1] == 0.0:
+            th += v
+        else:
+            z += v
+        P[j, 0] = x
+        P[j, 1] = y
+        P[j, 2] = z
+        P[j, 3] = th
+    out = np.empty((frames.shape[0], 5))
+    for f in range(frames.shape[0]):
+        par = int(frames[f, 0])
+        c = math.cos(P[par, 3])
+        s = math.sin(P[par, 3])
+        out[f, 0] = P[par, 0] + c * frames[f, 1] - s * frames[f, 2]
+        out[f, 1] = P[par, 1] + s * frames[f, 1] + c * frames[f, 2]
+        out[f, 2] = P[par, 2] + frames[f, 3]
+        th = P[par, 3] + frames[f, 4]
+        out[f, 3] = math.cos(th)
+        out[f, 4] = math.sin(th)
+    return out
+
+
+@_jit
+def worker_link_distances(
+    q: np.ndarray,
+    joints: np.ndarray,
+    frames: np.ndarray,
+    local: np.ndarray,
+    link_of: np.ndarray,
+    centers_body: np.ndarray,
+    yaw_body: np.ndarray,
+    halves: np.ndarray,
+    x: float,
+    y: float,
+    heading: float,
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """:func:`link_distances` for a worker with hanging arms at (x, y) facing ``heading``
+    (its boxes given in the body frame: centres (b, 3), yaws (b,), half extents (b, 3)), the
+    robot at joints ``q`` (:func:`chain_poses`), in one call."""
+    poses = chain_poses(q, joints, frames)
+    shapes = world_shapes(local, link_of, poses)
+    c = math.cos(heading)
+    s = math.sin(heading)
+    b = centers_body.shape[0]
+    boxes = np.empty((b, 8))
+    for j in range(b):
+        boxes[j, 0] = x + c * centers_body[j, 0] - s * centers_body[j, 1]
+        boxes[j, 1] = y + s * centers_body[j, 0] + c * centers_body[j, 1]
+        boxes[j, 2] = centers_body[j, 2]
+        boxes[j, 3] = math.cos(heading + yaw_body[j])
+        boxes[j, 4] = math.sin(heading + yaw_body[j])
+        boxes[j, 5] = halves[j, 0]
+        boxes[j, 6] = halves[j, 1]
+        boxes[j, 7] = halves[j, 2]
+    return link_distances(shapes, link_of, frames.shape[0], boxes)
+
+
+def _yaw_upright(R: np.ndarray) -> float | None:
+    """The yaw [rad] of a rotation about z, or None if it is not one."""
+    R = np.asarray(R, dtype=float)
+    if abs(R[2, 2] - 1.0) > UPRIGHT_TOL or abs(R[0, 2]) + abs(R[1, 2]) > UPRIGHT_TOL:
+        return None
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+def _chain(model: Any, fids: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The rows of :func:`chain_poses` for ``model``, or None if a joint is not a rotation
+    about or a slide along the vertical."""
+    rows = [[0.0] * 8]
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        name = jm.shortname()
+        if name in ("JointModelRZ", "JointModelPZ"):
+            kind, sign = (0.0 if name == "JointModelRZ" else 1.0), 1.0
+        elif name in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
+            axis = np.asarray(jm.extract().axis, dtype=float)
+            if abs(axis[0]) + abs(axis[1]) > UPRIGHT_TOL or abs(abs(axis[2]) - 1.0) > UPRIGHT_TOL:
+                return None
+            kind = 0.0 if name == "JointModelRevoluteUnaligned" else 1.0
+            sign = float(np.sign(axis[2]))
+        else:
+            return None
+        M = model.jointPlacements[j]
+        yaw = _yaw_upright(M.rotation)
+        if yaw is None:
+            return None
+        t = M.translation
+        rows.append([float(model.parents[j]), kind, sign, float(jm.idx_q), t[0], t[1], t[2], yaw])
+    frames = []
+    for fid in fids:
+        f = model.frames[fid]
+        yaw = _yaw_upright(f.placement.rotation)
+        if yaw is None:
+            return None
+        t = f.placement.translation
+        frames.append([float(f.parentJoint), t[0], t[1], t[2], yaw])
+    return np.array(rows, dtype=float), np.array(frames, dtype=float).reshape(-1, 5)
+
+
+class UprightRobot:
+    """The robot's moving collision primitives as upright prisms, and their distances.
+
+    Args:
+        kinematics: the robot's kinematics (its spec's collision shapes, Pinocchio model).
+
+    Attributes:
+        upright: every moving primitive stays upright at any joint state (all joint axes and
+            shape z axes vertical); when False, :meth:`distances` must not be used.
+        link_names: the moving links with primitives, in the order of the results.
+    """
+
+    def __init__(self, kinematics: Kinematics) -> None:
+        self.kinematics = kinematics
+        model = kinematics.model
+        self._data = model.createData()
+        spec = kinematics.spec
+        static = set(kinematics.static_link_names())
+        axes_up = all(
+            abs(abs(float(a[2])) - 1.0) <= UPRIGHT_TOL and abs(a[0]) + abs(a[1]) <= UPRIGHT_TOL
+            for a in np.asarray(spec.joint_axes, dtype=float)
+        )
+        names: list[str] = []
+        fids: list[int] = []
+        rows: list[list[float]] = []
+        link_of: list[int] = []
+        upright = axes_up
+        for fid, frame in enumerate(model.frames):
+            if frame.type != pin.FrameType.BODY or frame.name in static:
+                continue
+            shapes = spec.collision_shapes.get(frame.name, ())
+            if not shapes:
+                continue
+            names.append(frame.name)
+            fids.append(fid)
+            for sh in shapes:
+                T = sh.transform_shape_to_link
+                if abs(T[2, 2] - 1.0) > UPRIGHT_TOL or sh.kind not in ("box", "cylinder"):
+                    upright = False
+                    continue
+                yaw = math.atan2(T[1, 0], T[0, 0])
+                if sh.kind == "box":
+                    hx, hy, hz = (0.5 * float(v) for v in sh.size)
+                    kind = BOX
+                else:
+                    r, length = (float(v) for v in sh.size)
+                    hx = hy = r
+                    hz = 0.5 * length
+                    kind = CYLINDER
+                rows.append([kind, T[0, 3], T[1, 3], T[2, 3], yaw, hx, hy, hz])
+                link_of.append(len(names) - 1)
+        self.link_names = tuple(names)
+        self._fids = fids
+        self._local = np.array(rows, dtype=float).reshape(-1, 8)
+        self._link_of = np.array(link_of, dtype=np.int64)
+        chain = _chain(model, fids)
+        self.upright = upright and chain is not None and self._stays_upright()
+        self._joints, self._frames = (
+            chain if chain is not None else (np.zeros((1, 8)), np.zeros((0, 5)))
+        )
+
+    def _stays_upright(self, samples: int = 32) -> bool:
+        """Every moving link frame's z axis is vertical at random joint states (seeded)."""
+        k = self.kinematics
+        model, data = k.model, self._data
+        rng = np.random.default_rng(0)
+        lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.pi)
+        hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.pi)
+        for _ in range(samples):
+            pin.forwardKinematics(model, data, rng.uniform(lo, hi))
+            for fid in self._fids:
+                R = pin.updateFramePlacement(model, data, fid).rotation
+                if abs(R[2, 2] - 1.0) > UPRIGHT_TOL:
+                    return False
+        return True
+
+    def poses(self, q: np.ndarray) -> np.ndarray:
+        """Each moving link's pose at joints ``q``: rows (x, y, z, cos yaw, sin yaw), (n, 5)."""
+        k = self.kinematics
+        model, data = k.model, self._data
+        pin.forwardKinematics(model, data, k._q(np.asarray(q, dtype=float)))
+        out = np.empty((len(self._fids), 5))
+        for i, fid in enumerate(self._fids):
+            M = pin.updateFramePlacement(model, data, fid)
+            out[i, 0:3] = M.translation
+            R = M.rotation
+            out[i, 3] = R[0, 0]
+            out[i, 4] = R[1, 0]
+        return out
+
+    def shapes(self, q: np.ndarray) -> np.ndarray:
+        """The moving primitives in the world at joints ``q``, (s, 9) (see
+        :func:`link_distances`)."""
+        return world_shapes(self._local, self._link_of, self.poses(q))
+
+    def worker_distances(
+        self,
+        q: np.ndarray,
+        body: tuple[np.ndarray, np.ndarray, np.ndarray],
+        x: float,
+        y: float,
+        heading: float,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`distances` to a worker with hanging arms whose boxes in the body frame are
+        ``body`` (centres (b, 3), yaws (b,), half extents (b, 3)), standing at (x, y) [m]
+        facing ``heading`` [rad]; one compiled call (the robot's forward kinematics from the
+        chain, which a test checks against Pinocchio)."""
+        c, yaw, h = body
+        return worker_link_distances(
+            np.asarray(q, dtype=float), self._joints, self._frames, self._local,
+            self._link_of, c, yaw, h, float(x), float(y), float(heading),
+        )  # fmt: skip
+
+    def distances(self, q: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per moving link (:attr:`link_names`): the exact distance [m] to the upright
+        ``boxes`` (b, 8) and the link's witness point [m] (n, 3)."""
+        return link_distances(self.shapes(q), self._link_of, len(self.link_names), boxes)
+
+
+@_jit
+def world_shapes(local: np.ndarray, link_of: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """Shapes (s, 9) in the world from their link-frame rows (s, 8: kind, x, y, z, yaw, half
+    sides) and the links' poses (n, 5: x, y, z, cos yaw, sin yaw)."""
+    out = np.empty((local.shape[0], 9))
+    for i in range(local.shape[0]):
+        p = poses[link_of[i]]
+        c = p[3]
+        s = p[4]
+        lx = local[i, 1]
+        ly = local[i, 2]
+        cy = math.cos(local[i, 4])
+        sy = math.sin(local[i, 4])
+        out[i, 0] = local[i, 0]
+        out[i, 1] = p[0] + c * lx - s * ly
+        out[i, 2] = p[1] + s * lx + c * ly
+        out[i, 3] = p[2] + local[i, 3]
+        out[i, 4] = c * cy - s * sy
+        out[i, 5] = s * cy + c * sy
+        out[i, 6] = local[i, 5]
+        out[i, 7] = local[i, 6]
+        out[i, 8] = local[i, 7]
+    return out
+
+
+def upright_boxes(centers: np.ndarray, rotations: np.ndarray, halves: np.ndarray) -> np.ndarray:
+    """Worker boxes as rows (cx, cy, cz, cos, sin, hx, hy, hz) for :func:`link_distances`
+    (their z axes must be vertical)."""
+    out = np.empty((centers.shape[0], 8))
+    out[:, 0:3] = centers
+    out[:, 3] = rotations[:, 0, 0]
+    out[:, 4] = rotations[:, 1, 0]
+    out[:, 5:8] = halves
+    return out
