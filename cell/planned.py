@@ -7,6 +7,7 @@ cheap periodic interpolation.
 
 from __future__ import annotations
 
+import functools
 from typing import Protocol
 
 import numpy as np
@@ -39,6 +40,16 @@ class PathGeometry:
         self.links = np.array([kinematics.link_segments(qi) for qi in q])  # (n+1, m, 2, 3)
         self.n = n
 
+    @functools.cached_property
+    def _tool_delta(self) -> np.ndarray:
+        """``tool[k + 1] - tool[k]`` per table interval, shape (n, 3)."""
+        return self.tool[1:] - self.tool[:-1]
+
+    @functools.cached_property
+    def _links_delta(self) -> np.ndarray:
+        """``links[k + 1] - links[k]`` per table interval, shape (n, m, 2, 3)."""
+        return self.links[1:] - self.links[:-1]
+
     def _index(self, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x = np.mod(np.asarray(taus, dtype=float), self.duration) / self.step
         i = np.minimum(x.astype(np.int64), self.n - 1)
@@ -46,14 +57,18 @@ class PathGeometry:
 
     def tool_at(self, taus: np.ndarray) -> np.ndarray:
         """Tool positions [m] at path times ``taus`` [s], shape (k, 3)."""
-        i, f = self._index(taus)
-        return self.tool[i] + f[:, None] * (self.tool[i + 1] - self.tool[i])
+        return self._tool_at(*self._index(taus))
 
     def links_at(self, taus: np.ndarray) -> np.ndarray:
         """Link capsule axes [m] at path times ``taus`` [s], shape (k, m, 2, 3)."""
-        i, f = self._index(taus)
-        a, b = self.links[i], self.links[i + 1]
-        return a + f[:, None, None, None] * (b - a)
+        return self._links_at(*self._index(taus))
+
+    def _tool_at(self, i: np.ndarray, f: np.ndarray) -> np.ndarray:
+        # tool[i] + f (tool[i + 1] - tool[i]), the differences tabulated once
+        return self.tool[i] + f[:, None] * self._tool_delta[i]
+
+    def _links_at(self, i: np.ndarray, f: np.ndarray) -> np.ndarray:
+        return self.links[i] + f[:, None, None, None] * self._links_delta[i]
 
 
 class PathView:
@@ -74,11 +89,30 @@ class PathView:
         s = self.path_speed if path_speed is None else float(path_speed)
         return self.tau + s * np.asarray(dt, dtype=float)
 
+    def _table_index(
+        self, dt: np.ndarray, path_speed: float | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The table rows and fractions of ``t + dt``; the last ones are kept, so a safeguard
+        asking for the tool and the links at the same read-only times computes them once."""
+        key = (dt, path_speed)
+        cached = self.__dict__.get("_last")
+        if (
+            cached is not None
+            and cached[0][0] is dt
+            and cached[0][1] == path_speed
+            and isinstance(dt, np.ndarray)
+            and not dt.flags.writeable
+        ):
+            return cached[1]
+        index = self.geometry._index(self._taus(dt, path_speed))
+        self.__dict__["_last"] = (key, index)
+        return index
+
     def tool_positions(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
         """Tool positions [m] at ``t + dt`` (``dt`` [s], (k,)) if τ̇ stays at ``path_speed``
         (default: as now), shape (k, 3)."""
-        return self.geometry.tool_at(self._taus(dt, path_speed))
+        return self.geometry._tool_at(*self._table_index(dt, path_speed))
 
     def link_segments(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
         """Link capsule axes [m] at ``t + dt``, shape (k, m, 2, 3) (see :meth:`tool_positions`)."""
-        return self.geometry.links_at(self._taus(dt, path_speed))
+        return self.geometry._links_at(*self._table_index(dt, path_speed))

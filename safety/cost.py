@@ -74,6 +74,9 @@ class CostConfig:
                 "semidefinite (so that C = X W Xᵀ >= 0)"
             )
         object.__setattr__(self, "weights", tuple(tuple(float(v) for v in row) for row in W))
+        W = np.array(self.weights, dtype=float)
+        W.setflags(write=False)
+        object.__setattr__(self, "_W", W)  # not a field: W without a conversion per call
 
     @classmethod
     def diagonal(
@@ -91,8 +94,9 @@ class CostConfig:
 
     @property
     def W(self) -> np.ndarray:
-        """The weight matrix, shape (4, 4)."""
-        return np.asarray(self.weights, dtype=float)
+        """The weight matrix, shape (4, 4) (read-only)."""
+        W: np.ndarray = self.__dict__["_W"]
+        return W
 
 
 def state_vector(
@@ -185,6 +189,8 @@ def speed_override(C: np.ndarray | float, A: float) -> np.ndarray:
     a = float(A)
     if not math.isfinite(a) or a <= 0.0:
         raise SafetyError(f"A={A!r}, expected a finite value > 0")
+    if type(C) is float:  # one cost: the same arithmetic on floats, as a 0-d array
+        return np.asarray(0.0 if C != C else min(max(1.0 - C / a, 0.0), 1.0))
     c = np.asarray(C, dtype=float)
     s = np.clip(1.0 - c / a, 0.0, 1.0)
     return np.where(np.isnan(c), 0.0, s)

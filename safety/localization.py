@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from safety import jit
 from safety.errors import SafetyError
 from safety.geometry import points_near_capsules
 from safety.perception import Perception
@@ -209,6 +210,95 @@ def locate_least_squares(
     return LocalizationFix(position=sol.x.copy(), residual=rms, range_residuals=res)
 
 
+GAUSS_NEWTON_MAX_ITERATIONS = 60
+GAUSS_NEWTON_STEP_M = 1e-13
+"""The Gauss-Newton fix has converged when a step is shorter than this [m]."""
+
+
+def gauss_newton_fix(
+    sensor_positions: np.ndarray, ranges: np.ndarray, start: np.ndarray
+) -> np.ndarray | None:
+    """The least-squares fix of :func:`locate_least_squares` by Gauss-Newton steps from
+    ``start``, or None when the steps do not converge (then ``least_squares`` answers).
+
+    Each step solves the 2x2 normal equations ``(Jᵀ J) δ = -Jᵀ e`` of the range residuals
+    ``e_i = ||P - S_i|| - r_i`` in closed form; the fix is the point where a step becomes
+    shorter than ``GAUSS_NEWTON_STEP_M`` (the same minimum as Levenberg-Marquardt's to ~1e-13 m;
+    ``tests/safety/test_localization_fast.py``). Gives up (None) on a fix within 1e-12 m of a
+    sensor, singular normal equations, a non-finite step or no convergence in
+    ``GAUSS_NEWTON_MAX_ITERATIONS`` steps. Compiled (:mod:`safety.kernels`) unless
+    :mod:`safety.jit` selects this module's plain Python loop (the same arithmetic, bit for
+    bit).
+
+    Args:
+        sensor_positions: sensor positions [m], shape (n, 2), finite, n >= 2.
+        ranges: ranges to the worker's centre [m], shape (n,), finite and > 0.
+        start: the start [m], shape (2,), finite.
+    """
+    sx = np.ascontiguousarray(sensor_positions[:, 0], dtype=float)
+    sy = np.ascontiguousarray(sensor_positions[:, 1], dtype=float)
+    r = np.ascontiguousarray(ranges, dtype=float)
+    x0, y0 = float(start[0]), float(start[1])
+    if jit.ENABLED:
+        from safety import kernels
+
+        ok, x, y = kernels.gauss_newton_fix(
+            sx, sy, r, x0, y0, GAUSS_NEWTON_MAX_ITERATIONS, GAUSS_NEWTON_STEP_M
+        )
+    else:
+        ok, x, y = _gauss_newton_loop(
+            sx.tolist(),
+            sy.tolist(),
+            r.tolist(),
+            x0,
+            y0,
+            GAUSS_NEWTON_MAX_ITERATIONS,
+            GAUSS_NEWTON_STEP_M,
+        )
+    return np.array([x, y]) if ok else None
+
+
+def _gauss_newton_loop(
+    sx: Sequence[float],
+    sy: Sequence[float],
+    r: Sequence[float],
+    x: float,
+    y: float,
+    max_iterations: int,
+    step_m: float,
+) -> tuple[bool, float, float]:
+    """:func:`gauss_newton_fix`'s iteration in plain Python (the kernel's reference)."""
+    n = len(r)
+    for _ in range(max_iterations):
+        a11 = a12 = a22 = g1 = g2 = 0.0
+        for i in range(n):
+            dx = x - sx[i]
+            dy = y - sy[i]
+            dist = math.sqrt(dx * dx + dy * dy)
+            if not dist > 1e-12:
+                return False, x, y
+            jx = dx / dist
+            jy = dy / dist
+            e = dist - r[i]
+            a11 += jx * jx
+            a12 += jx * jy
+            a22 += jy * jy
+            g1 += jx * e
+            g2 += jy * e
+        det = a11 * a22 - a12 * a12
+        if not det > 1e-12 * (a11 * a22):
+            return False, x, y
+        step_x = (a12 * g2 - a22 * g1) / det
+        step_y = (a12 * g1 - a11 * g2) / det
+        if not (math.isfinite(step_x) and math.isfinite(step_y)):
+            return False, x, y
+        x += step_x
+        y += step_y
+        if step_x * step_x + step_y * step_y <= step_m * step_m:
+            return True, x, y
+    return False, x, y
+
+
 def _start_point(S: np.ndarray, r: np.ndarray, side: int) -> np.ndarray:
     """A start for the least-squares fix (see :func:`locate_least_squares`)."""
     n = S.shape[0]
@@ -349,6 +439,8 @@ class RangeLocalizer:
         self.self_filter_margin_m = self_filter_margin_m
         self._key: tuple[tuple[str, float], ...] | None = None
         self._fix: WorkerFix | None = None
+        self._names = tuple(s.name for s in self.specs)
+        self._pairs: dict[tuple[int, int], tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
 
     def forget(self) -> None:
         """Drop the cached fix (the next call recomputes even from the same readings)."""
@@ -365,18 +457,27 @@ class RangeLocalizer:
                 self-filter.
         """
         out: list[tuple[int, float]] = []
-        if seen.points_in_world.shape[0] == 0:
+        points = seen.points_in_world
+        if points.shape[0] == 0:
             return out
         idx = seen.sensor_index
+        if robot_capsules is None or self.self_filter_margin_m is None:
+            # Only each sensor's first point counts: find it once for all sensors.
+            first = {i: k for k, i in reversed(list(enumerate(idx.tolist())))}
+            for i, spec in enumerate(self.specs):
+                k = first.get(i)
+                if k is not None:
+                    v = points[k] - spec.position_in_world
+                    out.append((i, math.sqrt(v.dot(v))))  # np.linalg.norm's arithmetic
+            return out
         for i, spec in enumerate(self.specs):
             mask = idx == i
             if not mask.any():
                 continue
-            pts = seen.points_in_world[mask]
-            if robot_capsules is not None and self.self_filter_margin_m is not None:
-                segs, radii = robot_capsules
-                if points_near_capsules(pts, segs, radii, self.self_filter_margin_m).any():
-                    continue
+            pts = points[mask]
+            segs, radii = robot_capsules
+            if points_near_capsules(pts, segs, radii, self.self_filter_margin_m).any():
+                continue
             out.append((i, float(np.linalg.norm(pts[0] - spec.position_in_world))))
         return out
 
@@ -420,20 +521,24 @@ class RangeLocalizer:
         """
         if len(seeing) < 2:
             return None
-        key = tuple((self.specs[i].name, times[self.specs[i].name]) for i, _ in seeing)
+        names = self._names
+        key = tuple((names[i], times[names[i]]) for i, _ in seeing)
         if key == self._key and self._fix is not None:
             return self._fix
-        S = np.array([self.geometry[i].position_xy for i, _ in seeing])
-        r = np.array([rng for _, rng in seeing]) + self.body_radius_m
         idx = [i for i, _ in seeing]
-        # The pair farthest apart gives the two mirror roots; keep the one in view.
-        dists = np.hypot(S[:, None, 0] - S[None, :, 0], S[:, None, 1] - S[None, :, 1])
-        a, b = np.unravel_index(int(np.argmax(dists)), dists.shape)
+        r = np.array([rng for _, rng in seeing]) + self.body_radius_m
+        if len(idx) == 2:
+            # The argmax of the 2x2 distance matrix below: (0, 1) unless the sensors coincide.
+            a, b = (0, 1) if self._pair(idx[0], idx[1])[1] > 0.0 else (0, 0)
+            S = None
+        else:
+            S = np.array([self.geometry[i].position_xy for i in idx])
+            # The pair farthest apart gives the two mirror roots; keep the one in view.
+            dists = np.hypot(S[:, None, 0] - S[None, :, 0], S[:, None, 1] - S[None, :, 1])
+            ia, ib = np.unravel_index(int(np.argmax(dists)), dists.shape)
+            a, b = int(ia), int(ib)
         start: np.ndarray | None = None
-        try:
-            roots = [locate_two(S[a], r[a], S[b], r[b], side=s) for s in (+1, -1)]
-        except SafetyError:
-            roots = []
+        roots = self._roots(idx[a], float(r[a]), idx[b], float(r[b]))
         if roots:
             excess = [max(self.fov_excess(i, p)[1] for i in idx) for p in roots]
             inside = [p for p, e in zip(roots, excess, strict=True) if e <= 0.0]
@@ -445,8 +550,9 @@ class RangeLocalizer:
         if len(seeing) == 2 and start is not None:
             position, residual = start, 0.0
         else:
-            fix = locate_least_squares(S, r, initial_guess=start)
-            position, residual = fix.position, fix.residual
+            if S is None:
+                S = np.array([self.geometry[i].position_xy for i in idx])
+            position, residual = self._least_squares(S, r, start)
         if residual > self.max_residual_m:
             raise InconsistentFixError(
                 f"range residual {residual:.3g} m > max_residual_m={self.max_residual_m}"
@@ -456,11 +562,57 @@ class RangeLocalizer:
             raise InconsistentFixError("fix outside a seeing sensor's field of view")
         if max(e[0] for e in views) > 0.0:
             return None  # the body is only partly in a cone: its range is biased, no fix
-        names = tuple(self.specs[i].name for i in idx)
-        t_fix = float(np.mean([times[n] for n in names]))
+        used = tuple(names[i] for i in idx)
+        t_fix = float(np.mean([times[n] for n in used]))
         self._key = key
-        self._fix = WorkerFix(t_fix, np.asarray(position, dtype=float), names, float(residual))
+        self._fix = WorkerFix(t_fix, np.asarray(position, dtype=float), used, float(residual))
         return self._fix
+
+    def _pair(self, i: int, j: int) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+        """Sensors i, j's baseline ``S_j - S_i``, its length, unit vector and left normal (the
+        constants of :func:`locate_two`, computed as it does)."""
+        pair = self._pairs.get((i, j))
+        if pair is None:
+            baseline = self.geometry[j].position_xy - self.geometry[i].position_xy
+            d = float(np.hypot(*baseline))
+            u = baseline / d if d > 1e-12 else baseline
+            pair = (baseline, d, u, np.array([-u[1], u[0]]))
+            self._pairs[(i, j)] = pair
+        return pair
+
+    def _roots(self, i: int, r1: float, j: int, r2: float) -> list[np.ndarray]:
+        """``[locate_two(S_i, r1, S_j, r2, side) for side in (+1, -1)]``, or [] where
+        :func:`locate_two` raises (the same arithmetic, the sensor constants cached)."""
+        if not (math.isfinite(r1) and r1 > 0.0 and math.isfinite(r2) and r2 > 0.0):
+            return []
+        _, d, u, normal_left = self._pair(i, j)
+        if d <= 1e-12:
+            return []
+        a = (r1 * r1 - r2 * r2 + d * d) / (2.0 * d)
+        h2 = r1 * r1 - a * a
+        if h2 < 0.0:
+            if max(d - (r1 + r2), abs(r1 - r2) - d) > TANGENT_TOLERANCE * max(r1, r2, d):
+                return []
+            h2 = 0.0
+        foot = self.geometry[i].position_xy + a * u
+        h = math.sqrt(h2)
+        return [foot + h * normal_left, foot + -h * normal_left]
+
+    def _least_squares(
+        self, S: np.ndarray, r: np.ndarray, start: np.ndarray | None
+    ) -> tuple[np.ndarray, float]:
+        """The fix and RMS residual of :func:`locate_least_squares` from ``start``: by
+        :func:`gauss_newton_fix` where it converges (valid ranges and a start), else by
+        ``locate_least_squares`` itself."""
+        if start is None or not (np.all(np.isfinite(r)) and np.all(r > 0.0)):
+            fix = locate_least_squares(S, r, initial_guess=start)
+            return fix.position, fix.residual
+        x = gauss_newton_fix(S, r, start)
+        if x is None:
+            fix = locate_least_squares(S, r, initial_guess=start)
+            return fix.position, fix.residual
+        res = np.hypot(S[:, 0] - x[0], S[:, 1] - x[1]) - r
+        return x, float(np.sqrt(np.mean(res * res)))
 
     def echo_arc(self, i: int, range_m: float) -> np.ndarray:
         """Body centres [m], shape (n_rays, 2), that could have sent sensor i's echo at

@@ -39,11 +39,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from types import MappingProxyType
+from types import MappingProxyType, ModuleType
 from typing import Protocol
 
 import numpy as np
 
+from safety import jit
 from safety.decision import fault_reason
 from safety.errors import SafetyError
 from safety.sensing import SensorReading, SensorSpec
@@ -249,6 +250,24 @@ class ForegroundFilter:
             self._contour.append(limit)
         # Range tolerance for the consistency check: noise can push a range past its limits.
         self._range_tol = [5.0 * s.noise_std + 1e-6 for s in self._specs]
+        # The screen's per-sensor constants (see _screen): bounds, and for a one-range sensor
+        # its threshold and contour as floats; each sensor's owner indices, mask scratch.
+        self._low = [s.min_range - tol for s, tol in zip(self._specs, self._range_tol, strict=True)]
+        self._high = [
+            s.max_range + tol for s, tol in zip(self._specs, self._range_tol, strict=True)
+        ]
+        self._shape = [(s.n_ranges,) for s in self._specs]
+        self._single = [float(th[0]) if th.size == 1 else None for th in self._thresholds]
+        self._single_contour = [float(c[0]) if c.size == 1 else None for c in self._contour]
+        self._owners = []
+        for i, spec in enumerate(self._specs):
+            owner = np.full(spec.n_ranges if not spec.nearest_echo else spec.n_rays, i, np.intp)
+            owner.setflags(write=False)
+            self._owners.append(owner)
+        self._masks = [np.zeros(s.n_ranges, dtype=bool) for s in self._specs]
+        self.fast = True
+        """Screen valid readings with :meth:`_screen` (False: the full check for every reading,
+        the reference the screen is tested against)."""
 
     def check(self, t: float, name: str, reading: SensorReading | None) -> SensorFault | None:
         """The fault of one sensor's reading at time ``t`` [s], or None when it is valid."""
@@ -322,6 +341,56 @@ class ForegroundFilter:
             ), None
         return None, ranges
 
+    def _screen(
+        self, t: float, i: int, reading: SensorReading | None
+    ) -> tuple[float, np.ndarray, np.ndarray | bool] | None:
+        """The fast path of :meth:`_check`: ``(t_read, ranges, foreground)`` for a reading that
+        passes every check, None for one that may not (then :meth:`_check` decides).
+
+        The same tests as :meth:`_check` on a float64 array of the right shape: scalar ones for
+        a one-range sensor (``foreground`` a bool), :func:`safety.kernels.screen_ranges` for
+        the others (``foreground`` the mask; with the kernels off, None: the full check).
+        """
+        if reading is None or reading.sensor != self.sensor_names[i]:
+            return None
+        t_read = float(reading.t)
+        if not (t_read <= t + 1e-9 and t - t_read <= self.stale_after_s and t_read > -math.inf):
+            return None
+        ranges = reading.ranges
+        if (
+            type(ranges) is not np.ndarray
+            or ranges.dtype != np.float64
+            or ranges.shape != self._shape[i]
+        ):
+            return None
+        threshold = self._single[i]
+        if threshold is not None:
+            r = float(ranges[0])
+            contour = self._single_contour[i]
+            if (
+                r != r
+                or r == -math.inf
+                or (r != math.inf and (r < self._low[i] or r > self._high[i]))
+                or (contour is not None and r > contour)
+            ):
+                return None
+            return t_read, ranges, r < threshold
+        if not jit.ENABLED:
+            return None
+        mask = self._masks[i]
+        count = _kernels().screen_ranges(
+            ranges,
+            self._low[i],
+            self._high[i],
+            self._contour[i],
+            self._thresholds[i],
+            self.max_nan_run,
+            mask,
+        )
+        if count < 0:
+            return None
+        return t_read, ranges, mask if count else False
+
     def __call__(self, t: float, readings: Mapping[str, SensorReading]) -> Perception:
         """Check every used sensor's newest reading at time ``t`` [s] and extract foreground.
 
@@ -333,26 +402,32 @@ class ForegroundFilter:
         times: dict[str, float] = {}
         newest = -math.inf
         for i, spec in enumerate(self._specs):
-            fault, ranges = self._check(t, i, readings.get(spec.name))
-            if fault is not None or ranges is None:
-                if fault is not None:
-                    faults.append(fault)
-                continue
-            t_read = float(readings[spec.name].t)
+            reading = readings.get(spec.name)
+            screened = self._screen(t, i, reading) if self.fast else None
+            if screened is None:
+                fault, checked = self._check(t, i, reading)
+                if fault is not None or checked is None or reading is None:
+                    if fault is not None:
+                        faults.append(fault)
+                    continue
+                ranges = checked
+                t_read = float(reading.t)
+                # NaN and inf compare False: neither is foreground.
+                mask: np.ndarray | bool = ranges < self._thresholds[i]
+            else:
+                t_read, ranges, mask = screened
             times[spec.name] = t_read
             newest = max(newest, t_read)
-            # NaN and inf compare False: neither is foreground.
-            mask = ranges < self._thresholds[i]
             if spec.nearest_echo:
-                if mask[0]:
+                if mask if isinstance(mask, bool) else mask[0]:
                     pts = spec.position_in_world + ranges[0] * spec.ray_directions_in_world
                     chunks.append(pts)
-                    owners.append(np.full(pts.shape[0], i, dtype=np.intp))
-            elif mask.any():
+                    owners.append(self._owners[i])
+            elif isinstance(mask, np.ndarray) and mask.any():
                 r = ranges[mask]
                 pts = spec.position_in_world + r[:, None] * spec.ray_directions_in_world[mask]
                 chunks.append(pts)
-                owners.append(np.full(r.shape[0], i, dtype=np.intp))
+                owners.append(self._owners[i][: r.shape[0]])
         if chunks:
             points = np.concatenate(chunks) if len(chunks) > 1 else chunks[0]
             index = np.concatenate(owners) if len(owners) > 1 else owners[0]
@@ -362,6 +437,19 @@ class ForegroundFilter:
         return Perception(
             points, index, self.sensor_names, tuple(faults), newest, reading_times=times
         )
+
+
+def _kernels() -> ModuleType:
+    """:mod:`safety.kernels`, imported (compiled or loaded) at the first use."""
+    global _KERNELS
+    if _KERNELS is None:
+        from safety import kernels
+
+        _KERNELS = kernels
+    return _KERNELS
+
+
+_KERNELS: ModuleType | None = None
 
 
 class ScannerFilterSettings(Protocol):

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from safety import jit
 from safety.errors import SafetyError
 
 
@@ -277,12 +278,29 @@ class MotionTracker:
         Constant acceleration from the newest fix (the fix's age ``t - t_fix`` compensated), the
         acceleration acting for at most ``acceleration_time_s``, the speed ``|v + a τ|`` capped
         at ``max_speed_mps`` and integrated (trapezoid rule: exact when the cap is not reached).
+        Compiled (:func:`safety.kernels.predict_path`, the same arithmetic) unless
+        :mod:`safety.jit` selects the numpy below.
         """
         est = self.estimate()
         if est is None:
             raise SafetyError("no fix in the history: nothing to predict")
         cfg = self.settings
         lag = max(0.0, float(t) - self._history[-1][0])
+        if jit.ENABLED and est.position.shape == (2,):
+            from safety import kernels
+
+            out = np.empty((self.prediction_dt.shape[0], 2))
+            kernels.predict_path(
+                est.position,
+                est.velocity,
+                est.acceleration,
+                lag,
+                self.prediction_dt,
+                cfg.acceleration_time_s,
+                cfg.max_speed_mps,
+                out,
+            )
+            return out
         tau = np.concatenate(([0.0], lag + self.prediction_dt))
         t_acc = np.minimum(tau, cfg.acceleration_time_s)
         vel = est.velocity[None, :] + t_acc[:, None] * est.acceleration[None, :]

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from safety import jit
 from safety.validation import readonly
 
 
@@ -80,6 +82,9 @@ def robot_geometry(robot: RobotState) -> RobotGeometry | None:
     Checks: tool (3,), segments (m, 2, 3) with m >= 1, radii and speeds (m,), radii >= 0, every
     value finite (path speed and tool speed included).
     """
+    fast = _fast_geometry(robot)
+    if fast is not None:
+        return fast
     try:
         tool = np.asarray(robot.tool_position_in_world, dtype=float)
         segs = np.asarray(robot.link_segments_in_world, dtype=float)
@@ -106,6 +111,51 @@ def robot_geometry(robot: RobotState) -> RobotGeometry | None:
     ):
         return None
     return RobotGeometry(tool, segs, radii, speeds, ps)
+
+
+def _fast_geometry(robot: RobotState) -> RobotGeometry | None:
+    """:func:`robot_geometry` for the usual state (float64 arrays of the right shapes, finite,
+    float speeds) in one compiled check; None for anything else (the full check decides)."""
+    if not jit.ENABLED:
+        return None
+    tool = robot.tool_position_in_world
+    segs = robot.link_segments_in_world
+    radii = robot.link_radii
+    speeds = robot.link_speeds
+    ps = robot.path_speed
+    if not (
+        type(tool) is np.ndarray
+        and type(segs) is np.ndarray
+        and type(radii) is np.ndarray
+        and type(speeds) is np.ndarray
+        and tool.dtype == _F64
+        and segs.dtype == _F64
+        and radii.dtype == _F64
+        and speeds.dtype == _F64
+        and type(ps) is float
+        and type(robot.tool_speed) is float
+        and tool.shape == (3,)
+        and segs.ndim == 3
+        and segs.shape[0] > 0
+        and segs.shape[1:] == (2, 3)
+        and radii.shape == (segs.shape[0],)
+        and speeds.shape == radii.shape
+        and math.isfinite(ps)
+        and math.isfinite(robot.tool_speed)
+    ):
+        return None
+    global _KERNELS
+    if _KERNELS is None:
+        from safety import kernels
+
+        _KERNELS = kernels
+    if not _KERNELS.robot_values_ok(tool, segs, radii, speeds):
+        return None
+    return RobotGeometry(tool, segs, radii, speeds, ps)
+
+
+_F64 = np.dtype(np.float64)
+_KERNELS: ModuleType | None = None
 
 
 class PlannedPathView(Protocol):

@@ -397,6 +397,12 @@ class Assessment:
     present_distance: float
 
 
+def _all_finite(a: np.ndarray) -> bool:
+    """``np.all(np.isfinite(a))``: a finite sum has no NaN or inf term (one reduction); the full
+    test only for a sum that is not finite (a NaN, an inf or an overflow)."""
+    return math.isfinite(float(a.sum())) or bool(np.all(np.isfinite(a)))
+
+
 class _FaultError(Exception):
     """Internal: a condition that stops the robot this cycle (reason ``fault:<kind>``)."""
 
@@ -630,12 +636,12 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         dt = self.prediction_dt
         n = dt.size
         tool = np.asarray(path.tool_positions(dt, path_speed=1.0), dtype=float)
-        if tool.shape != (n, 3) or not np.all(np.isfinite(tool)):
+        if tool.shape != (n, 3) or not _all_finite(tool):
             raise _FaultError("invalid_path")
         if not self.config.include_links:
             return tool[:, :2], None
         segs = np.asarray(path.link_segments(dt, path_speed=1.0), dtype=float)
-        if segs.shape != (n, m, 2, 3) or not np.all(np.isfinite(segs)):
+        if segs.shape != (n, m, 2, 3) or not _all_finite(segs):
             raise _FaultError("invalid_path")
         return tool[:, :2], segs[:, :, :, :2]
 
