@@ -41,14 +41,12 @@ class PathGeometry:
         self.n = n
 
     @functools.cached_property
-    def _tool_delta(self) -> np.ndarray:
-        """``tool[k + 1] - tool[k]`` per table interval, shape (n, 3)."""
-        return self.tool[1:] - self.tool[:-1]
-
-    @functools.cached_property
-    def _links_delta(self) -> np.ndarray:
-        """``links[k + 1] - links[k]`` per table interval, shape (n, m, 2, 3)."""
-        return self.links[1:] - self.links[:-1]
+    def _table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tool and links side by side, one row per table point, shape (n+1, 3 + 6m), and
+        each interval's difference ``row[k + 1] - row[k]``, shape (n, 3 + 6m): one gather and
+        one interpolation give both (the same arithmetic as interpolating each)."""
+        rows = np.concatenate([self.tool, self.links.reshape(self.n + 1, -1)], axis=1)
+        return rows, rows[1:] - rows[:-1]
 
     def _index(self, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x = np.mod(np.asarray(taus, dtype=float), self.duration) / self.step
@@ -57,18 +55,18 @@ class PathGeometry:
 
     def tool_at(self, taus: np.ndarray) -> np.ndarray:
         """Tool positions [m] at path times ``taus`` [s], shape (k, 3)."""
-        return self._tool_at(*self._index(taus))
+        return self.rows_at(*self._index(taus))[:, :3]
 
     def links_at(self, taus: np.ndarray) -> np.ndarray:
         """Link capsule axes [m] at path times ``taus`` [s], shape (k, m, 2, 3)."""
-        return self._links_at(*self._index(taus))
+        rows = self.rows_at(*self._index(taus))
+        return rows[:, 3:].reshape(rows.shape[0], *self.links.shape[1:])
 
-    def _tool_at(self, i: np.ndarray, f: np.ndarray) -> np.ndarray:
-        # tool[i] + f (tool[i + 1] - tool[i]), the differences tabulated once
-        return self.tool[i] + f[:, None] * self._tool_delta[i]
-
-    def _links_at(self, i: np.ndarray, f: np.ndarray) -> np.ndarray:
-        return self.links[i] + f[:, None, None, None] * self._links_delta[i]
+    def rows_at(self, i: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """Interpolated table rows (tool, then links) at rows ``i`` and fractions ``f``,
+        shape (k, 3 + 6m): ``row[i] + f (row[i + 1] - row[i])``."""
+        rows, delta = self._table
+        return rows[i] + f[:, None] * delta[i]
 
 
 class PathView:
@@ -89,30 +87,30 @@ class PathView:
         s = self.path_speed if path_speed is None else float(path_speed)
         return self.tau + s * np.asarray(dt, dtype=float)
 
-    def _table_index(
-        self, dt: np.ndarray, path_speed: float | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The table rows and fractions of ``t + dt``; the last ones are kept, so a safeguard
+    def _rows(self, dt: np.ndarray, path_speed: float | None) -> np.ndarray:
+        """The interpolated table rows at ``t + dt``; the last ones are kept, so a safeguard
         asking for the tool and the links at the same read-only times computes them once."""
-        key = (dt, path_speed)
         cached = self.__dict__.get("_last")
         if (
             cached is not None
-            and cached[0][0] is dt
-            and cached[0][1] == path_speed
+            and cached[0] is dt
+            and cached[1] == path_speed
             and isinstance(dt, np.ndarray)
             and not dt.flags.writeable
         ):
-            return cached[1]
-        index = self.geometry._index(self._taus(dt, path_speed))
-        self.__dict__["_last"] = (key, index)
-        return index
+            rows: np.ndarray = cached[2]
+            return rows
+        rows = self.geometry.rows_at(*self.geometry._index(self._taus(dt, path_speed)))
+        rows.setflags(write=False)
+        self.__dict__["_last"] = (dt, path_speed, rows)
+        return rows
 
     def tool_positions(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
         """Tool positions [m] at ``t + dt`` (``dt`` [s], (k,)) if τ̇ stays at ``path_speed``
-        (default: as now), shape (k, 3)."""
-        return self.geometry._tool_at(*self._table_index(dt, path_speed))
+        (default: as now), shape (k, 3) (read-only)."""
+        return self._rows(dt, path_speed)[:, :3]
 
     def link_segments(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
         """Link capsule axes [m] at ``t + dt``, shape (k, m, 2, 3) (see :meth:`tool_positions`)."""
-        return self.geometry._links_at(*self._table_index(dt, path_speed))
+        rows = self._rows(dt, path_speed)
+        return rows[:, 3:].reshape(rows.shape[0], *self.geometry.links.shape[1:])

@@ -32,6 +32,8 @@ import numpy as np
 from safety import jit
 from safety.errors import SafetyError
 
+_add_reduce = np.add.reduce
+
 
 @dataclass(frozen=True)
 class MotionEstimate:
@@ -224,8 +226,14 @@ class MotionTracker:
         w = self.settings.smoothing_s
         if w <= 0.0:
             return float(times[j]), pts[j]
-        sel = slice(int(np.searchsorted(times, times[j] - w, side="right")), j + 1)
-        return float(times[sel].mean()), pts[sel].mean(axis=0)
+        start = int(np.searchsorted(times, times[j] - w, side="right"))
+        k = j + 1 - start
+        # ndarray.mean's arithmetic (numpy's _mean: the sum, then one division) without its
+        # Python wrapper
+        return (
+            float(_add_reduce(times[start : j + 1]) / k),
+            _add_reduce(pts[start : j + 1], 0) / k,
+        )
 
     def estimate(self) -> MotionEstimate | None:
         """Velocity and acceleration at the newest fix (None when there is no fix)."""

@@ -24,6 +24,8 @@ SI units throughout (m, s, m/s).
 
 from __future__ import annotations
 
+import bisect
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -205,3 +207,70 @@ def max_override_for_separation(
     sp = separation_at_override(grid, params, stopping)
     k = int(np.searchsorted(sp, d, side="right"))  # sp[:k] <= d
     return 0.0 if k == 0 else float(grid[k - 1])
+
+
+class SeparationSearch:
+    """:func:`max_override_for_separation` and :func:`separation_at_override` for one stopping
+    behaviour, with the same results at a fraction of the cost (the SSM safeguard's cycle).
+
+    ``max_override_for_separation`` evaluates S_p over the whole 0.0005 grid (about 2000
+    points) and binary-searches it. Here S_p at the grid points at or above the speed floor is
+    tabulated once per set of the other terms (``v_h``, V, T_r, C, Z_d, Z_r: with a constant
+    human speed they rarely change), below it S_p is the single value at the floor, and the
+    search visits only the ~11 grid points that numpy's binary search reads (its exact probe
+    sequence, so the index is the same even for a grid that is not sorted). Each value is the
+    vectorised formula's arithmetic on floats (``tests/safety/test_ssm_fast.py``).
+    """
+
+    def __init__(self, stopping: StoppingBehaviour) -> None:
+        self.stopping = stopping
+        b, t, d = stopping.worst_case_table
+        self._grid_array = b
+        self._b = b.tolist()
+        self._t = t.tolist()
+        self._d = d.tolist()
+        self._vmax = float(stopping.max_path_speed)
+        self._key: tuple[float, ...] | None = None
+        self._at_grid: list[float] = []
+
+    def separation(self, s: float, params: SsmParameters, floor: float | None = None) -> float:
+        """``float(separation_at_override(s, params, stopping))`` (``floor``: the speed floor
+        to use instead of ``params.speed_floor``)."""
+        f = params.speed_floor if floor is None else floor
+        return self._at(max(float(s), f), params)
+
+    def max_override(
+        self, separation_m: float, params: SsmParameters, floor: float | None = None
+    ) -> float:
+        """``max_override_for_separation(separation_m, params, stopping)`` (``floor`` as in
+        :meth:`separation`)."""
+        d = float(separation_m)
+        if math.isnan(d):
+            return 0.0
+        f = params.speed_floor if floor is None else floor
+        key = (params.v_h, params.robot_speed_bound, params.t_r, params.c, params.z_d, params.z_r)
+        if key != self._key:
+            at_rest = dataclasses.replace(params, speed_floor=0.0)
+            self._at_grid = separation_at_override(
+                self._grid_array, at_rest, self.stopping
+            ).tolist()
+            self._key = key
+        grid, at_grid = self._b, self._at_grid
+        below = self._at(f, params)  # S_p at every grid point under the floor
+        lo, hi = 0, len(grid)
+        while lo < hi:  # numpy's searchsorted(side="right") probe sequence for one key
+            mid = lo + ((hi - lo) >> 1)
+            v = at_grid[mid] if grid[mid] >= f else below
+            if d < v or v != v:
+                hi = mid
+            else:
+                lo = mid + 1
+        return 0.0 if lo == 0 else grid[lo - 1]
+
+    def _at(self, b: float, p: SsmParameters) -> float:
+        """S_p at the speed bound ``b`` (the arithmetic of :func:`separation_at_override` and
+        :meth:`StoppingBehaviour.worst_case_at`)."""
+        x = min(max(b, 0.0), self._vmax)
+        i = min(bisect.bisect_left(self._b, x - 1e-12), len(self._b) - 1)
+        V = p.robot_speed_bound
+        return p.v_h * (p.t_r + self._t[i]) + b * V * p.t_r + V * self._d[i] + p.c + p.z_d + p.z_r

@@ -57,7 +57,6 @@ protective_separation_distance`, :class:`~safety.standards.SsmParameters`).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -67,16 +66,20 @@ import numpy as np
 from safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
-from safety.geometry import horizontal_distances_to_segments, points_near_capsules
+from safety.geometry import (
+    horizontal_distances_to_segments,
+    points_near_capsules,
+    segment_distances,
+)
 from safety.perception import ForegroundFilter, Perception, scanner_filter
 from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState, robot_geometry
 from safety.standards import (
     ISO13855_EDITIONS,
+    SeparationSearch,
     SsmParameters,
     iso13855_intrusion_distance,
-    max_override_for_separation,
     separation_at_override,
 )
 from safety.validation import check_count
@@ -260,6 +263,7 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         # A person seen within the separation that limits the robot at full speed who then
         # vanishes from every scanner is lost, not gone (safety.presence).
         self.presence = PresenceMonitor(self.required_separation(1.0, config.v_h_mps))
+        self._search = SeparationSearch(stop)
 
     def reset(self, t: float) -> None:
         """A manual reset: release a hold for a person lost from view."""
@@ -349,7 +353,11 @@ class SsmSafeguard(Safeguard[SsmConfig]):
                 return self._stop(fault_reason("lost_track"), fault=False)
             self._stopped = False
             return Decision(1.0, "clear", {"distance_m": None, "margin_m": None})
-        dist = horizontal_distances_to_segments(points, segments, radii)
+        if points.ndim == 2 and points.shape[1] == 3:
+            # horizontal_distances_to_segments without re-checking the validated state
+            dist = segment_distances(points[:, :2], segments[:, :, :2])[0] - radii[None, :]
+        else:
+            dist = horizontal_distances_to_segments(points, segments, radii)
         k = int(np.argmin(dist))
         separation = float(dist.flat[k])
         self.presence.update(t, separation)
@@ -359,15 +367,15 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         else:
             self.last_v_h = self.config.v_h_mps
         params = self.parameters()
-        stopping = self.context.stopping
+        search = self._search
         # Feasible overrides (from the robot's state: its speed floor) for the separation now;
         # the command keeps a headroom below that so it can follow a shrinking allowance.
-        s = max_override_for_separation(separation, params, stopping)
+        # (SeparationSearch: max_override_for_separation and separation_at_override, fast.)
+        s = search.max_override(separation, params)
         if s > 0.0:
-            at_rest = dataclasses.replace(params, speed_floor=0.0)
             headroom = self.last_v_h * self._headroom_s
-            s = min(s, max_override_for_separation(separation - headroom, at_rest, stopping))
-        margin = separation - float(separation_at_override(s, params, stopping))
+            s = min(s, search.max_override(separation - headroom, params, floor=0.0))
+        margin = separation - search.separation(s, params)
         if self._stopped and ps >= _STANDSTILL_PATH_SPEED:
             # A protective stop runs to standstill before the speed is recomputed from rest:
             # resuming from a half-finished stop would re-accelerate into the same shortfall.
