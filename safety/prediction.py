@@ -29,7 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from safety import jit
 from safety.errors import SafetyError
+
+_add_reduce = np.add.reduce
 
 
 @dataclass(frozen=True)
@@ -223,8 +226,14 @@ class MotionTracker:
         w = self.settings.smoothing_s
         if w <= 0.0:
             return float(times[j]), pts[j]
-        sel = slice(int(np.searchsorted(times, times[j] - w, side="right")), j + 1)
-        return float(times[sel].mean()), pts[sel].mean(axis=0)
+        start = int(np.searchsorted(times, times[j] - w, side="right"))
+        k = j + 1 - start
+        # ndarray.mean's arithmetic (numpy's _mean: the sum, then one division) without its
+        # Python wrapper
+        return (
+            float(_add_reduce(times[start : j + 1]) / k),
+            _add_reduce(pts[start : j + 1], 0) / k,
+        )
 
     def estimate(self) -> MotionEstimate | None:
         """Velocity and acceleration at the newest fix (None when there is no fix)."""
@@ -277,12 +286,29 @@ class MotionTracker:
         Constant acceleration from the newest fix (the fix's age ``t - t_fix`` compensated), the
         acceleration acting for at most ``acceleration_time_s``, the speed ``|v + a τ|`` capped
         at ``max_speed_mps`` and integrated (trapezoid rule: exact when the cap is not reached).
+        Compiled (:func:`safety.kernels.predict_path`, the same arithmetic) unless
+        :mod:`safety.jit` selects the numpy below.
         """
         est = self.estimate()
         if est is None:
             raise SafetyError("no fix in the history: nothing to predict")
         cfg = self.settings
         lag = max(0.0, float(t) - self._history[-1][0])
+        if jit.ENABLED and est.position.shape == (2,):
+            from safety import kernels
+
+            out = np.empty((self.prediction_dt.shape[0], 2))
+            kernels.predict_path(
+                est.position,
+                est.velocity,
+                est.acceleration,
+                lag,
+                self.prediction_dt,
+                cfg.acceleration_time_s,
+                cfg.max_speed_mps,
+                out,
+            )
+            return out
         tau = np.concatenate(([0.0], lag + self.prediction_dt))
         t_acc = np.minimum(tau, cfg.acceleration_time_s)
         vel = est.velocity[None, :] + t_acc[:, None] * est.acceleration[None, :]
