@@ -215,7 +215,11 @@ def _breakdown_targets(cell: Cell, sg: Safeguard[Any]) -> list[tuple[str, object
     targets: list[tuple[str, object, str]] = [
         ("cell step (rest)", cell, "advance"),
         ("path timer", cell.timer, "step"),
-        ("path sample", cell.path, "sample"),
+        ("path sample", cell.path, "sample_many"),
+        ("worker motion", cell_module, "motion_states"),
+        ("exact distances", cell, "_link_distances"),
+        ("ground truth (no query)", cell.truth, "skip"),
+        ("ground truth (no query)", cell.truth, "threshold"),
         ("tool speed (table)", cell.path_kinematics, "tool_speed"),
         ("broad phase", cell, "_lower_bounds"),
         ("ground truth queries", cell.truth, "measure"),
@@ -236,8 +240,6 @@ def _breakdown_targets(cell: Cell, sg: Safeguard[Any]) -> list[tuple[str, object
         ("safeguard: horizon check", getattr(sg, "horizon", None), "first_overlap"),
         ("safeguard: presence", getattr(sg, "presence", None), "update"),
     ]
-    for person in cell.people:
-        targets.append(("worker motion", person.motion, "state"))
     for body in cell.bodies:
         targets.append(("worker heading", body, "next_heading"))
     return targets
