@@ -30,7 +30,7 @@ from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
 from cell.beam_geometry import OrientedBoxes
 from cell.broadphase import RobotBounds, Slack
 from cell.errors import CellError
-from cell.exact_distance import UprightRobot
+from cell.exact_distance import ExactDistances, UprightRobot
 from cell.faults import FaultInjector, FaultSpec
 from cell.ground_truth import MOVING_CONTACT_SPEED, GroundTruth
 from cell.kinematics import Kinematics
@@ -589,16 +589,17 @@ class Cell:
             # point's speed; 10 % margin for the sampled V).
             moving = 1.1 * point_speed * tau_dot > MOVING_CONTACT_SPEED
             threshold = truth.threshold(moving)
-            lb, lb_moving = self._lower_bounds(
-                taus_l[i], closing + point_speed_dt * tau_dot, reach_changed, threshold
+            q, qd = q_all[i], qd_all[i]
+            lb, lb_moving, exact = self._lower_bounds(
+                taus_l[i], q, qd, closing + point_speed_dt * tau_dot, reach_changed, threshold
             )
             lb_query = lb if self._static_separation is None else lb_moving
-            q, qd = q_all[i], qd_all[i]
             if self.config.exhaustive_truth:  # the reference: no bound, no shortcut
                 lb = lb_moving = lb_query = -math.inf
                 self._static_separation = None
                 threshold = math.inf
                 moving = True
+                exact = None
             if lb >= threshold:
                 # No contact, no near value and no minimum within reach: no query.
                 in_contact, separation, separation_moving = truth.skip(lb_query, lb_moving)
@@ -620,7 +621,7 @@ class Cell:
                     static_separation=self._static_separation,
                     moving_possible=moving,
                     exhaustive=self.config.exhaustive_truth,
-                    link_distances=self._link_distances(q),
+                    link_distances=exact,
                 )
             if not moving:
                 separation_moving = truth.max_distance  # no robot point moves (skip's too)
@@ -656,32 +657,33 @@ class Cell:
         )
         return Chunk(last=self._last, tool_speeds=tools, path_speeds=tau_dots)
 
-    def _link_distances(self, q: np.ndarray) -> tuple[Sequence[str], np.ndarray, np.ndarray] | None:
-        """The exact distance from the workers to each moving link and its witness point, when
-        the geometry allows it (an upright robot, every worker's arms hanging, the static
-        links' distance known: :mod:`cell.exact_distance`), else None."""
+    def _exact_distances(self, q: np.ndarray, qd: np.ndarray) -> ExactDistances | None:
+        """The exact distance from the workers to each robot link, its witness point and the
+        point's speed, when the geometry allows it (an upright robot, every worker's arms
+        hanging: :mod:`cell.exact_distance`), else None."""
         if (
             not self._upright.upright
             or self.config.exhaustive_truth
-            or self._static_separation is None
             or any(self._reaching)
             or any(a is not None for a in self._fixed_arms)
         ):
             return None
-        best_d: np.ndarray | None = None
-        best_w: np.ndarray | None = None
+        best: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         for k in range(len(self.people)):
-            d, w = self._upright.worker_distances(
-                q, self._hanging_body, self._xy[k, 0], self._xy[k, 1], self._heading[k]
+            d, w, v = self._upright.worker_distances(
+                q, qd, self._hanging_body, self._xy[k, 0], self._xy[k, 1], self._heading[k]
             )
-            if best_d is None or best_w is None:
-                best_d, best_w = d, w
+            if best is None:
+                best = (d, w, v)
             else:
-                nearer = d < best_d
-                best_d = np.where(nearer, d, best_d)
-                best_w = np.where(nearer[:, None], w, best_w)
-        assert best_d is not None and best_w is not None
-        return self._upright.link_names, best_d, best_w
+                nearer = d < best[0]
+                best = (
+                    np.where(nearer, d, best[0]),
+                    np.where(nearer[:, None], w, best[1]),
+                    np.where(nearer, v, best[2]),
+                )
+        assert best is not None
+        return ExactDistances(self._upright.link_names, self._upright.moving, *best)
 
     def _scene(self, q: np.ndarray, qd: np.ndarray) -> tuple[object, ...] | None:
         """A key of every body's pose and velocity now (None while an arm reaches: its pose
@@ -710,31 +712,44 @@ class Cell:
         return sync
 
     def _lower_bounds(
-        self, tau: float, closing: float, reach_changed: bool, threshold: float
-    ) -> tuple[float, float]:
+        self,
+        tau: float,
+        q: np.ndarray,
+        qd: np.ndarray,
+        closing: float,
+        reach_changed: bool,
+        threshold: float,
+    ) -> tuple[float, float, ExactDistances | None]:
         """The broad phase (:mod:`cell.broadphase`): re-evaluated only when the motion since
         the last evaluation (``closing`` [m] in this step: the robot's points at most
         ``V τ̇ dt``, a worker's parts by its speed and turn) could have brought the bound below
-        ``threshold`` [m] (:meth:`GroundTruth.threshold`; it only falls during an episode)."""
+        ``threshold`` [m] (:meth:`GroundTruth.threshold`; it only falls during an episode).
+        Where the exact distances are available they are the bound (and returned); else the
+        capsule bounds."""
         if reach_changed:
             self._slack.invalidate()
         if self._slack.spend(closing):
             lb, lbm = self._lb
             self._static_separation = None
-            return lb - self._slack.spent, lbm - self._slack.spent
-        lb = lbm = math.inf
-        static: float | None = math.inf
-        for k in range(len(self.people)):
-            free = self._reaching[k] or self._fixed_arms[k] is not None
-            a, m, s = self.bounds.distance(
-                tau, self._xy[k], float(self._heading[k]), free, cap=threshold
-            )
-            lb, lbm = min(lb, a), min(lbm, m)
-            static = None if s is None or static is None else min(static, s)
+            return lb - self._slack.spent, lbm - self._slack.spent, None
+        exact = self._exact_distances(q, qd)
+        if exact is not None:
+            lb, lbm = exact.minimum, exact.minimum_moving
+            self._static_separation = exact.minimum_static
+        else:
+            lb = lbm = math.inf
+            static: float | None = math.inf
+            for k in range(len(self.people)):
+                free = self._reaching[k] or self._fixed_arms[k] is not None
+                a, m, s = self.bounds.distance(
+                    tau, self._xy[k], float(self._heading[k]), free, cap=threshold
+                )
+                lb, lbm = min(lb, a), min(lbm, m)
+                static = None if s is None or static is None else min(static, s)
+            self._static_separation = static
         self._lb = (lb, lbm)
-        self._static_separation = static
         self._slack.reset(lb, threshold)
-        return lb, lbm
+        return lb, lbm, exact
 
     def _sync(self, q: np.ndarray, qd: np.ndarray) -> None:
         """Bring the simulator's bodies to the current poses (closest points need nothing

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -240,6 +241,13 @@ def link_distances(
 def chain_poses(
     q: np.ndarray, joints: np.ndarray, frames: np.ndarray
 ) -> np.ndarray:  # pragma: no cover - compiled
+    return _chain_poses(q, joints, frames)[0]
+
+
+@_jit
+def _chain_poses(
+    q: np.ndarray, joints: np.ndarray, frames: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
     """Forward kinematics of an upright chain: each frame's pose (x, y, z, cos yaw, sin yaw).
 
     Args:
@@ -280,14 +288,43 @@ def chain_poses(
         th = P[par, 3] + frames[f, 4]
         out[f, 3] = math.cos(th)
         out[f, 4] = math.sin(th)
-    return out
+    return out, P
+
+
+@_jit
+def _point_speed(
+    px: float,
+    py: float,
+    f: int,
+    qd: np.ndarray,
+    joints: np.ndarray,
+    P: np.ndarray,
+    ancestors: np.ndarray,
+) -> float:  # pragma: no cover - compiled
+    """Speed [m/s] of the material point (px, py, ·) of frame ``f`` for joint velocities ``qd``:
+    each ancestor joint adds ``s q̇ ẑ × (p - o)`` (revolute) or ``s q̇ ẑ`` (prismatic)."""
+    vx = 0.0
+    vy = 0.0
+    vz = 0.0
+    for j in range(1, joints.shape[0]):
+        if not ancestors[f, j]:
+            continue
+        w = joints[j, 2] * qd[int(joints[j, 3])]
+        if joints[j, 1] == 0.0:
+            vx -= w * (py - P[j, 1])
+            vy += w * (px - P[j, 0])
+        else:
+            vz += w
+    return math.sqrt(vx * vx + vy * vy + vz * vz)
 
 
 @_jit
 def worker_link_distances(
     q: np.ndarray,
+    qd: np.ndarray,
     joints: np.ndarray,
     frames: np.ndarray,
+    ancestors: np.ndarray,
     local: np.ndarray,
     link_of: np.ndarray,
     centers_body: np.ndarray,
@@ -296,11 +333,12 @@ def worker_link_distances(
     x: float,
     y: float,
     heading: float,
-) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
     """:func:`link_distances` for a worker with hanging arms at (x, y) facing ``heading``
     (its boxes given in the body frame: centres (b, 3), yaws (b,), half extents (b, 3)), the
-    robot at joints ``q`` (:func:`chain_poses`), in one call."""
-    poses = chain_poses(q, joints, frames)
+    robot at joints ``q`` moving at ``qd`` (:func:`chain_poses`), in one call; also the speed
+    [m/s] of each link's witness point, (n,)."""
+    poses, P = _chain_poses(q, joints, frames)
     shapes = world_shapes(local, link_of, poses)
     c = math.cos(heading)
     s = math.sin(heading)
@@ -315,7 +353,11 @@ def worker_link_distances(
         boxes[j, 5] = halves[j, 0]
         boxes[j, 6] = halves[j, 1]
         boxes[j, 7] = halves[j, 2]
-    return link_distances(shapes, link_of, frames.shape[0], boxes)
+    d, w = link_distances(shapes, link_of, frames.shape[0], boxes)
+    speeds = np.empty(frames.shape[0])
+    for f in range(frames.shape[0]):
+        speeds[f] = _point_speed(w[f, 0], w[f, 1], f, qd, joints, P, ancestors)
+    return d, w, speeds
 
 
 def _yaw_upright(R: np.ndarray) -> float | None:
@@ -360,16 +402,53 @@ def _chain(model: Any, fids: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
     return np.array(rows, dtype=float), np.array(frames, dtype=float).reshape(-1, 5)
 
 
+@dataclass(frozen=True)
+class ExactDistances:
+    """Exact distances from the workers to every robot link at one instant.
+
+    Attributes:
+        link_names: the links, (n,).
+        moving: per link: it moves, (n,).
+        distances: distance to the nearest worker [m], (n,).
+        witnesses: each link's point nearest to the workers [m], (n, 3).
+        speeds: that point's speed [m/s], (n,).
+    """
+
+    link_names: tuple[str, ...]
+    moving: np.ndarray
+    distances: np.ndarray
+    witnesses: np.ndarray
+    speeds: np.ndarray
+
+    @property
+    def minimum(self) -> float:
+        """Distance to the whole robot [m] (>= 0)."""
+        return max(0.0, float(self.distances.min(initial=math.inf)))
+
+    @property
+    def minimum_moving(self) -> float:
+        """Distance to the links that move [m] (inf if none)."""
+        d = self.distances[self.moving]
+        return max(0.0, float(d.min(initial=math.inf)))
+
+    @property
+    def minimum_static(self) -> float:
+        """Distance to the static links [m] (inf if none)."""
+        d = self.distances[~self.moving]
+        return max(0.0, float(d.min(initial=math.inf)))
+
+
 class UprightRobot:
-    """The robot's moving collision primitives as upright prisms, and their distances.
+    """The robot's collision primitives as upright prisms, and their distances.
 
     Args:
         kinematics: the robot's kinematics (its spec's collision shapes, Pinocchio model).
 
     Attributes:
-        upright: every moving primitive stays upright at any joint state (all joint axes and
-            shape z axes vertical); when False, :meth:`distances` must not be used.
-        link_names: the moving links with primitives, in the order of the results.
+        upright: every primitive stays upright at any joint state (all joint axes and shape z
+            axes vertical); when False, :meth:`distances` must not be used.
+        link_names: the links with primitives (static and moving), in the order of the
+            results.
     """
 
     def __init__(self, kinematics: Kinematics) -> None:
@@ -388,7 +467,7 @@ class UprightRobot:
         link_of: list[int] = []
         upright = axes_up
         for fid, frame in enumerate(model.frames):
-            if frame.type != pin.FrameType.BODY or frame.name in static:
+            if frame.type != pin.FrameType.BODY:
                 continue
             shapes = spec.collision_shapes.get(frame.name, ())
             if not shapes:
@@ -412,6 +491,9 @@ class UprightRobot:
                 rows.append([kind, T[0, 3], T[1, 3], T[2, 3], yaw, hx, hy, hz])
                 link_of.append(len(names) - 1)
         self.link_names = tuple(names)
+        self.moving = np.array([n not in static for n in names], dtype=np.bool_)
+        """Per link of :attr:`link_names`: it moves (False: a static link, speed 0)."""
+        self.moving.setflags(write=False)
         self._fids = fids
         self._local = np.array(rows, dtype=float).reshape(-1, 8)
         self._link_of = np.array(link_of, dtype=np.int64)
@@ -420,6 +502,13 @@ class UprightRobot:
         self._joints, self._frames = (
             chain if chain is not None else (np.zeros((1, 8)), np.zeros((0, 5)))
         )
+        # ancestors[f, j]: joint j moves frame f
+        self._ancestors = np.zeros((len(fids), self._joints.shape[0]), dtype=np.bool_)
+        for f, fid in enumerate(fids):
+            j = int(model.frames[fid].parentJoint)
+            while j > 0:
+                self._ancestors[f, j] = True
+                j = int(model.parents[j])
 
     def _stays_upright(self, samples: int = 32) -> bool:
         """Every moving link frame's z axis is vertical at random joint states (seeded)."""
@@ -458,19 +547,22 @@ class UprightRobot:
     def worker_distances(
         self,
         q: np.ndarray,
+        qd: np.ndarray,
         body: tuple[np.ndarray, np.ndarray, np.ndarray],
         x: float,
         y: float,
         heading: float,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`distances` to a worker with hanging arms whose boxes in the body frame are
         ``body`` (centres (b, 3), yaws (b,), half extents (b, 3)), standing at (x, y) [m]
-        facing ``heading`` [rad]; one compiled call (the robot's forward kinematics from the
-        chain, which a test checks against Pinocchio)."""
+        facing ``heading`` [rad], and each witness point's speed [m/s] with the joints moving
+        at ``qd``; one compiled call (the chain's forward kinematics and point velocities,
+        which tests check against Pinocchio)."""
         c, yaw, h = body
         return worker_link_distances(
-            np.asarray(q, dtype=float), self._joints, self._frames, self._local,
-            self._link_of, c, yaw, h, float(x), float(y), float(heading),
+            np.asarray(q, dtype=float), np.asarray(qd, dtype=float), self._joints,
+            self._frames, self._ancestors, self._local, self._link_of, c, yaw, h, float(x),
+            float(y), float(heading),
         )  # fmt: skip
 
     def distances(self, q: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

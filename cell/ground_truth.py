@@ -17,6 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from cell.bullet import BodyInfo, ContactPoint, JointInfo, contact_points
+from cell.exact_distance import ExactDistances
 from cell.robot import Robot
 
 MOVING_CONTACT_SPEED = 0.01
@@ -181,7 +182,7 @@ class GroundTruth:
         static_separation: float | None = None,
         moving_possible: bool = True,
         exhaustive: bool = False,
-        link_distances: tuple[Sequence[str], np.ndarray, np.ndarray] | None = None,
+        link_distances: ExactDistances | None = None,
     ) -> tuple[bool, float, float]:
         """Contacts and separations now.
 
@@ -214,9 +215,8 @@ class GroundTruth:
                 (False: the moving separation cannot fall, so it asks for nothing).
             exhaustive: the reference: contacts and closest points within ``max_distance``
                 asked for whatever the bounds (give bounds of -inf).
-            link_distances: the exact distance [m] from the workers to each moving link and
-                the link's witness point [m], ``(names, (n,), (n, 3))``
-                (:class:`cell.exact_distance.UprightRobot`), with ``static_separation``: then
+            link_distances: the exact distances from the workers to every link, the witness
+                points and their speeds (:class:`cell.exact_distance.ExactDistances`): then
                 the simulator is asked for contacts only.
 
         Returns:
@@ -233,11 +233,8 @@ class GroundTruth:
         self._synced = sync is None
         self._detected = False
         self._sync = sync
-        if link_distances is not None and static_separation is not None:
-            out = self._measure_exact(
-                t, q, qd, tool_speed, lower_bound, link_distances, static_separation,
-                moving_possible,
-            )  # fmt: skip
+        if link_distances is not None:
+            out = self._measure_exact(t, q, qd, tool_speed, link_distances, moving_possible)
             if scene_key is not None:
                 self._scene_key = scene_key
                 self._scene_result = out
@@ -289,33 +286,26 @@ class GroundTruth:
         q: np.ndarray,
         qd: np.ndarray,
         tool_speed: float,
-        lower_bound: float,
-        link_distances: tuple[Sequence[str], np.ndarray, np.ndarray],
-        static_separation: float,
+        exact: ExactDistances,
         moving_possible: bool,
     ) -> tuple[bool, float, float]:
         """:meth:`measure` from exact link distances: contacts from the simulator (when the
-        bound allows one), separations from the geometry, the moving one over the links whose
-        witness point moves faster than ``MOVING_CONTACT_SPEED``."""
-        names, d, witness = link_distances
-        sep = min(max(0.0, float(static_separation)), max(0.0, float(d.min(initial=math.inf))))
+        distance allows one), separations from the geometry, the moving one over the links
+        whose witness point moves faster than ``MOVING_CONTACT_SPEED``."""
+        sep = min(exact.minimum, self.max_distance)
         contact = False
         for k in range(len(self.worker_bodies)):
-            # the exact distance bounds the contact test (PyBullet reports contact points up
-            # to a few millimetres apart, well inside contact_distance)
+            # PyBullet reports contact points up to a few millimetres apart, well inside
+            # contact_distance
             if sep < self.contact_distance:
                 contact |= self._contacts(k, t, q, qd, tool_speed)
             else:
                 self._current[k] = None
         sep_moving = self.max_distance
         if moving_possible:
-            for i in np.argsort(d):
-                di = max(0.0, float(d[i]))
-                if di >= sep_moving:
-                    break
-                if self.kinematics.point_speed(q, qd, names[i], witness[i]) > MOVING_CONTACT_SPEED:
-                    sep_moving = di
-        sep = min(sep, self.max_distance)
+            fast = exact.moving & (exact.speeds > MOVING_CONTACT_SPEED)
+            if fast.any():
+                sep_moving = max(0.0, float(exact.distances[fast].min()))
         for k in range(len(self._last)):
             self._last[k] = (sep, sep_moving)
         self.min_separation = min(self.min_separation, sep)
