@@ -310,6 +310,7 @@ class Cell:
         self._reaching = [False] * len(self.people)
         self._lb = (math.inf, math.inf)
         self._static_separation: float | None = None
+        self._slack_threshold = -math.inf  # the threshold the slack was last set against
 
     def _make_sensor_sims(self, rng: np.random.Generator) -> list[RangeSensorSim]:
         children = rng.spawn(len(self.sensor_specs))
@@ -540,14 +541,51 @@ class Cell:
         qd_all = dq_all * tau_dots[:, None]
         tools = self.path_kinematics.tool_speeds(taus, tau_dots)
         motion = [motion_states(p.motion, ts) for p in self.people]
-        # Plain floats for the per-step loop (numpy scalar indexing costs ~100 ns a time).
+        n_people = len(self.people)
+        bodies = self.bodies
+        # Per-step worker quantities: headings (each follows its velocity), reach windows, and
+        # how far each step may close the gap (speed, turn times the parts' radius).
         ts_l = ts.tolist()
+        heads: list[list[float]] = []
+        reach: list[list[bool]] = []
+        reach_change = np.zeros(n, dtype=bool)
+        worst = np.zeros(n)  # the most any person's parts may move in each step [m]
+        for k in range(n_people):
+            vel_k = motion[k][1]
+            h = float(self._heading[k])
+            hk: list[float] = []
+            for vx, vy in vel_k.tolist():
+                h = bodies[k].next_heading(h, (vx, vy))
+                hk.append(h)
+            heads.append(hk)
+            window = self._reach_windows[k]
+            if window is None:
+                rk = np.zeros(n, dtype=bool)
+            else:
+                rk = (window[0] <= ts) & (ts <= window[1])
+            reach_change |= rk != np.concatenate(([self._reaching[k]], rk[:-1]))
+            reach.append(rk.tolist())
+            h_arr = np.array(hk)
+            turn = np.abs(
+                np.remainder(
+                    h_arr - np.concatenate(([float(self._heading[k])], h_arr[:-1])) + math.pi,
+                    math.tau,
+                )
+                - math.pi
+            )
+            free = rk | (self._fixed_arms[k] is not None)
+            radius = np.where(free, self.bounds.turn_radius(True), self.bounds.turn_radius(False))
+            worst = np.maximum(worst, np.hypot(vel_k[:, 0], vel_k[:, 1]) * dt + turn * radius)
+        # robot points at most V τ̇ dt, workers' parts at most `worst`
+        closing = self.stopping.max_point_speed * dt * tau_dots + worst
+        cum = np.cumsum(closing)
+        cum_l = cum.tolist()
+        closing_l = closing.tolist()
         taus_l = taus.tolist()
         tau_dots_l = tau_dots.tolist()
         tools_l = tools.tolist()
         pos_l = [m[0].tolist() for m in motion]
         vel_l = [m[1].tolist() for m in motion]
-        n_people = len(self.people)
         faults = not self.faults.empty
         self._next_due = next_due(self.active_sensors)
         fired: dict[str, SensorReading] = {}
@@ -556,34 +594,41 @@ class Cell:
         truth = self.truth
         near = truth.near_distance
         point_speed = self.stopping.max_point_speed
-        point_speed_dt = point_speed * dt
-        bodies = self.bodies
         xy, vel, heading = self._xy, self._vel, self._heading
-        for i in range(n):
-            self._steps = k0 + i + 1
+        may_skip = not (faults or self.config.gui or self.config.exhaustive_truth)
+        i = 0
+        while i < n:
+            if (
+                may_skip
+                and self._slack.remaining > 0.0
+                and truth.threshold(True) <= self._slack_threshold
+            ):
+                # Steps that need nothing: the slack holds, no sensor is due, no reach begins
+                # or ends, and the last step is not wanted exactly.
+                limit = n - 1 if exact_last else n
+                due = int(np.searchsorted(ts, self._next_due - SCHEDULE_TOL_S, side="left"))
+                limit = min(limit, due)
+                changes = np.flatnonzero(reach_change[i:limit])
+                if changes.size:
+                    limit = i + int(changes[0])
+                base = cum_l[i - 1] if i > 0 else 0.0
+                m = int(np.searchsorted(cum[i:limit], self._slack.remaining + base, side="left"))
+                if m > 0:
+                    self._slack.spend(cum_l[i + m - 1] - base)
+                    truth.skip_steps(m)
+                    i += m
+                    if i == n:  # the chunk ends in a skipped run: its last step's values
+                        self._set_step(k0 + n, xy, vel, heading, pos_l, vel_l, heads, reach, n - 1)
+                        lb0, lbm0 = self._lb
+                        in_contact, separation, separation_moving = truth.last_skip(
+                            lb0 - self._slack.spent, lbm0 - self._slack.spent
+                        )
+                        if not 1.1 * point_speed * tau_dots_l[n - 1] > MOVING_CONTACT_SPEED:
+                            separation_moving = truth.max_distance
+                        fired = {}
+                    continue
+            self._set_step(k0 + i + 1, xy, vel, heading, pos_l, vel_l, heads, reach, i)
             t = ts_l[i]
-            reach_changed = False
-            closing = 0.0  # how far a worker's parts may have moved in this step [m]
-            for k in range(n_people):
-                px, py = pos_l[k][i]
-                vx, vy = vel_l[k][i]
-                xy[k, 0], xy[k, 1] = px, py
-                vel[k, 0], vel[k, 1] = vx, vy
-                before = float(heading[k])
-                after = bodies[k].next_heading(before, (vx, vy))
-                if after != before:
-                    heading[k] = after
-                    turn = abs(math.remainder(after - before, math.tau))
-                    free = self._reaching[k] or self._fixed_arms[k] is not None
-                    turn *= self.bounds.turn_radius(free)
-                else:
-                    turn = 0.0
-                closing = max(closing, math.hypot(vx, vy) * dt + turn)
-                window = self._reach_windows[k]
-                reaching = window is not None and window[0] <= t <= window[1]
-                if reaching != self._reaching[k]:
-                    self._reaching[k] = reaching
-                    reach_changed = True
             tau_dot = tau_dots_l[i]
             # Some robot point may move faster than the moving-contact speed (V τ̇ bounds every
             # point's speed; 10 % margin for the sampled V).
@@ -591,7 +636,7 @@ class Cell:
             threshold = truth.threshold(moving)
             q, qd = q_all[i], qd_all[i]
             lb, lb_moving, exact = self._lower_bounds(
-                taus_l[i], q, qd, closing + point_speed_dt * tau_dot, reach_changed, threshold
+                taus_l[i], q, qd, closing_l[i], bool(reach_change[i]), threshold
             )
             lb_query = lb if self._static_separation is None else lb_moving
             if self.config.exhaustive_truth:  # the reference: no bound, no shortcut
@@ -637,6 +682,7 @@ class Cell:
                 fired = self.faults.apply(t, fired)
             if fired:
                 self.latest.update(fired)
+            i += 1
         i = n - 1
         self._last = StepResult(
             t=float(ts[i]),
@@ -656,6 +702,26 @@ class Cell:
             workers_velocity_xy=self._vel.copy(),
         )
         return Chunk(last=self._last, tool_speeds=tools, path_speeds=tau_dots)
+
+    def _set_step(
+        self,
+        steps: int,
+        xy: np.ndarray,
+        vel: np.ndarray,
+        heading: np.ndarray,
+        pos_l: list[list[list[float]]],
+        vel_l: list[list[list[float]]],
+        heads: list[list[float]],
+        reach: list[list[bool]],
+        i: int,
+    ) -> None:
+        """Put the cell's per-person state at step ``i`` of the chunk (``steps`` since t=0)."""
+        self._steps = steps
+        for k in range(len(self.people)):
+            xy[k, 0], xy[k, 1] = pos_l[k][i]
+            vel[k, 0], vel[k, 1] = vel_l[k][i]
+            heading[k] = heads[k][i]
+            self._reaching[k] = reach[k][i]
 
     def _exact_distances(self, q: np.ndarray, qd: np.ndarray) -> ExactDistances | None:
         """The exact distance from the workers to each robot link, its witness point and the
@@ -749,6 +815,7 @@ class Cell:
             self._static_separation = static
         self._lb = (lb, lbm)
         self._slack.reset(lb, threshold)
+        self._slack_threshold = threshold
         return lb, lbm, exact
 
     def _sync(self, q: np.ndarray, qd: np.ndarray) -> None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -420,22 +420,35 @@ class ExactDistances:
     witnesses: np.ndarray
     speeds: np.ndarray
 
-    @property
-    def minimum(self) -> float:
-        """Distance to the whole robot [m] (>= 0)."""
-        return max(0.0, float(self.distances.min(initial=math.inf)))
+    minimum: float = field(init=False)
+    """Distance to the whole robot [m] (>= 0)."""
+    minimum_moving: float = field(init=False)
+    """Distance to the links that move [m] (inf if none)."""
+    minimum_static: float = field(init=False)
+    """Distance to the static links [m] (inf if none)."""
 
-    @property
-    def minimum_moving(self) -> float:
-        """Distance to the links that move [m] (inf if none)."""
-        d = self.distances[self.moving]
-        return max(0.0, float(d.min(initial=math.inf)))
+    def __post_init__(self) -> None:
+        lo = lo_m = lo_s = math.inf
+        for d, m in zip(self.distances.tolist(), self.moving.tolist(), strict=True):
+            lo = min(lo, d)
+            if m:
+                lo_m = min(lo_m, d)
+            else:
+                lo_s = min(lo_s, d)
+        object.__setattr__(self, "minimum", max(0.0, lo))
+        object.__setattr__(self, "minimum_moving", max(0.0, lo_m))
+        object.__setattr__(self, "minimum_static", max(0.0, lo_s))
 
-    @property
-    def minimum_static(self) -> float:
-        """Distance to the static links [m] (inf if none)."""
-        d = self.distances[~self.moving]
-        return max(0.0, float(d.min(initial=math.inf)))
+    def minimum_moving_faster(self, speed: float) -> float:
+        """Distance to the moving links whose witness point moves faster than ``speed``
+        [m/s] [m] (inf if none)."""
+        lo = math.inf
+        for d, m, v in zip(
+            self.distances.tolist(), self.moving.tolist(), self.speeds.tolist(), strict=True
+        ):
+            if m and v > speed:
+                lo = min(lo, d)
+        return max(0.0, lo)
 
 
 class UprightRobot:

@@ -167,6 +167,19 @@ class GroundTruth:
             sep_moving = min(sep_moving, max(last[1], lower_bound_moving))
         return False, sep, sep_moving
 
+    def skip_steps(self, m: int) -> None:
+        """:meth:`skip` for ``m`` steps whose values nobody reads (the cell's skipped runs)."""
+        self._calls += m
+        self._scene_key = None
+        for k in range(len(self._current)):
+            self._current[k] = None
+
+    def last_skip(self, lower_bound: float, lower_bound_moving: float) -> tuple[bool, float, float]:
+        """The values :meth:`skip` would have given for the last of the skipped steps (already
+        counted by :meth:`skip_steps`)."""
+        self._calls -= 1
+        return self.skip(lower_bound, lower_bound_moving)
+
     def measure(
         self,
         t: float,
@@ -303,9 +316,7 @@ class GroundTruth:
                 self._current[k] = None
         sep_moving = self.max_distance
         if moving_possible:
-            fast = exact.moving & (exact.speeds > MOVING_CONTACT_SPEED)
-            if fast.any():
-                sep_moving = max(0.0, float(exact.distances[fast].min()))
+            sep_moving = min(sep_moving, exact.minimum_moving_faster(MOVING_CONTACT_SPEED))
         for k in range(len(self._last)):
             self._last[k] = (sep, sep_moving)
         self.min_separation = min(self.min_separation, sep)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
+from cell.chunk_kernels import path_samples
 from cell.errors import CellError
 from cell.limits import MotionLimits
 
@@ -183,15 +184,7 @@ class TimedPath:
             raise CellError(f"taus has shape {t.shape}, expected (m,)")
         if not np.all(np.isfinite(t)):
             raise CellError("taus holds non-finite path times")
-        p = np.mod(t, self.duration)
-        i = np.clip(np.searchsorted(self.times, p, side="right") - 1, 0, self.n_intervals - 1)
-        s = (p - self.times[i])[:, None]
-        c = self._coef[i]
-        q0, v0, a0, j = c[:, 0], c[:, 1], c[:, 2], c[:, 3]
-        ddq = a0 + j * s
-        dq = v0 + s * (a0 + 0.5 * j * s)
-        q = q0 + s * (v0 + s * (0.5 * a0 + j * s / 6.0))
-        return q, dq, ddq
+        return path_samples(self.times, self._coef, self.duration, np.ascontiguousarray(t))
 
     def command(
         self, tau: float, tau_dot: float, tau_ddot: float

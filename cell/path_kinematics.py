@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from cell.chunk_kernels import tool_speeds
 from cell.kinematics import Kinematics
 from cell.path import TimedPath
 
@@ -90,21 +91,14 @@ class PathKinematics:
     def tool_speeds(self, taus: np.ndarray, path_speeds: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`tool_speed`: tool speeds [m/s] at path times ``taus`` [s] moving
         at ``path_speeds``, each shape (m,) -> shape (m,)."""
-        t = np.asarray(self._t_array)
-        x = np.mod(np.asarray(taus, dtype=float), self.duration)
-        i = np.minimum(np.searchsorted(t, x, side="right") - 1, self._n - 1)
-        h = t[i + 1] - t[i]
-        s = ((x - t[i]) / h)[:, None]
-        s2 = s * s
-        s3 = s2 * s
-        u, du = self.unit_velocities, self.unit_accelerations
-        v = (
-            (2 * s3 - 3 * s2 + 1) * u[i]
-            + ((s3 - 2 * s2 + s) * h[:, None]) * du[i]
-            + (-2 * s3 + 3 * s2) * u[i + 1]
-            + ((s3 - s2) * h[:, None]) * du[i + 1]
+        return tool_speeds(
+            self._t_array,
+            self.unit_velocities,
+            self.unit_accelerations,
+            self.duration,
+            np.ascontiguousarray(taus, dtype=float),
+            np.ascontiguousarray(path_speeds, dtype=float),
         )
-        return np.abs(np.asarray(path_speeds, dtype=float)) * np.sqrt(np.sum(v * v, axis=1))
 
     def tool_position(self, tau: float) -> np.ndarray:
         """Tool position [m] at path time ``tau`` [s], shape (3,)."""

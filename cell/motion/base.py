@@ -25,6 +25,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from cell.chunk_kernels import piecewise_states
 from cell.errors import CellError
 from safety.validation import check_nonneg, check_positive
 
@@ -219,21 +220,9 @@ class PiecewiseLinear:
         t = np.asarray(ts, dtype=float)
         if not np.all(np.isfinite(t)):
             raise CellError("times hold a non-finite value: expected finite times in seconds")
-        times = self.times
-        i = np.searchsorted(times, t, side="right") - 1
-        last = len(times) - 1
-        inside = (i >= 0) & (i < last)
-        j = np.clip(i, 0, max(last - 1, 0))
-        if last == 0:
-            pos = np.broadcast_to(self.positions[0], (t.size, 2)).copy()
-            return pos, np.zeros((t.size, 2))
-        v = np.where(inside[:, None], self.velocities[j], 0.0)
-        pos = np.where(
-            inside[:, None],
-            self.positions[j] + self.velocities[j] * (t - times[j])[:, None],
-            np.where((i < 0)[:, None], self.positions[0], self.positions[-1]),
-        )
-        return pos, v
+        if self.velocities.shape[0] == 0:  # one knot: standing still there
+            return np.tile(self.positions[0], (t.size, 1)), np.zeros((t.size, 2))
+        return piecewise_states(self.times, self.positions, self.velocities, t)
 
     @property
     def end_time(self) -> float:
