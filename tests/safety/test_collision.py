@@ -1,4 +1,5 @@
-"""Tests of safety.collision: closed-form areas and gaps, python-fcl cross-checks, eqs 9-11."""
+"""Tests of safety.collision: closed-form areas and gaps, python-fcl cross-checks, eqs 9-11 and
+the live horizon check."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import pytest
 
 from safety.collision import (
     FclPair,
+    HorizonCheck,
     Shape,
     assess_collision,
     intersection_areas,
@@ -198,3 +200,44 @@ def test_numpy_path_handles_a_live_horizon_well_under_a_millisecond() -> None:
         assess_collision(t, robot, worker, a, b)
         times.append(time.perf_counter() - t0)
     assert float(np.median(times)) < 1e-3
+
+
+# ---------------------------------------------------------------- the live horizon check
+
+
+def _horizon(worker: Shape | None = None) -> HorizonCheck:
+    return HorizonCheck(Shape.circle(0.15), worker or Shape.circle(0.25))
+
+
+def test_horizon_finds_the_first_tool_overlap() -> None:
+    """A worker closing on a still tool: first overlap where centres are nearer than 0.4 m."""
+    x = np.linspace(2.0, 0.0, 21)  # 0.1 m per sample
+    worker = np.stack([x, np.zeros(21)], axis=1)
+    tool = np.zeros((21, 2))
+    hit = _horizon().first_overlap(tool, None, np.zeros(0), worker)
+    assert hit is not None and hit.part == "tool"
+    assert hit.index == 17  # x = 0.3 < 0.4 (x = 0.4 only touches)
+    assert hit.overlap_ratio == pytest.approx(
+        overlap_ratios(Shape.circle(0.15), tool[17], Shape.circle(0.25), worker[17])[0]
+    )
+
+
+def test_horizon_reports_the_link_hit_and_none_when_clear() -> None:
+    """A link's capsule hit before the tool is reported as that link; far away, no hit."""
+    n = 5
+    tool = np.tile([3.0, 0.0], (n, 1))
+    links = np.tile(np.array([[[0.0, -1.0], [0.0, 1.0]]]), (n, 1, 1, 1))  # one link on the y axis
+    radii = np.array([0.05])
+    worker = np.stack([np.linspace(1.0, 0.2, n), np.zeros(n)], axis=1)  # 0.2 m per sample
+    hit = _horizon().first_overlap(tool, links, radii, worker)
+    assert hit is not None and hit.part == "link0" and hit.index == 4  # x = 0.2 < 0.3
+    assert 0.0 < hit.overlap_ratio <= 1.0
+    assert _horizon().first_overlap(tool, None, radii, worker) is None
+    far = worker + np.array([5.0, 5.0])
+    assert _horizon().first_overlap(tool, links, radii, far) is None
+
+
+def test_a_square_worker_reaches_its_half_diagonal() -> None:
+    """For a square worker area the link test uses the half-diagonal (conservative)."""
+    assert _horizon(Shape.square(0.5)).worker_reach_m == pytest.approx(0.25 * math.sqrt(2.0))
+    assert _horizon().worker_reach_m == 0.25

@@ -1,4 +1,4 @@
-"""Tests of safety.cost: state vector, C = X W Xᵀ, attenuator, override, Gaussian fits, eq 16."""
+"""Tests of safety.cost: state vector, C = X W Xᵀ, attenuator, override, eq 16."""
 
 from __future__ import annotations
 
@@ -9,11 +9,8 @@ import pytest
 
 from safety.cost import (
     CostConfig,
-    GaussianTerm,
-    collision_probability,
     controlled_speed,
     cost,
-    fit_gaussians,
     inverse_attenuation,
     productivity_index,
     speed_override,
@@ -89,50 +86,6 @@ def test_attenuator_and_override_by_hand() -> None:
         inverse_attenuation(np.zeros(3))
     with pytest.raises(SafetyError, match="A="):
         speed_override(1.0, 0.0)
-
-
-def test_gaussian_c_is_sqrt2_sigma() -> None:
-    """a exp(-((t-μ)/c)²) equals a exp(-(t-μ)²/(2σ²)) with σ = c/√2."""
-    g = GaussianTerm(2.0, 1.0, 0.3)
-    t = np.linspace(0, 2, 7)
-    np.testing.assert_allclose(g(t), 2.0 * np.exp(-((t - 1.0) ** 2) / (2 * g.sigma**2)))
-    assert g.sigma == pytest.approx(0.3 / math.sqrt(2))
-
-
-def test_fit_recovers_one_gaussian_from_exact_data() -> None:
-    """Samples of 2 exp(-((t-1)/0.3)²) fit with k = 1 give a = 2, μ = 1, c = 0.3."""
-    t = np.linspace(0.0, 2.0, 15)
-    fit = fit_gaussians(t, GaussianTerm(2.0, 1.0, 0.3)(t), 1)
-    g = fit.terms[0]
-    assert (g.a, g.mu, g.c) == pytest.approx((2.0, 1.0, 0.3), rel=1e-6)
-    assert fit.rmse < 1e-8
-
-
-def test_fit_recovers_two_separated_gaussians() -> None:
-    """Two bells (3 at 1 s, 1 at 3 s) are separated by the k = 2 fit, largest first."""
-    t = np.linspace(0.0, 4.0, 41)
-    y = GaussianTerm(3.0, 1.0, 0.3)(t) + GaussianTerm(1.0, 3.0, 0.5)(t)
-    fit = fit_gaussians(t, y, 2)
-    got = [(g.a, g.mu, g.c) for g in fit.terms]
-    np.testing.assert_allclose(got, [(3.0, 1.0, 0.3), (1.0, 3.0, 0.5)], rtol=1e-5)
-
-
-def test_fit_rejects_bad_k_and_too_few_samples() -> None:
-    """k outside 1..4 and fewer samples than parameters raise SafetyError."""
-    t = np.linspace(0, 1, 5)
-    with pytest.raises(SafetyError, match="k="):
-        fit_gaussians(t, np.ones(5), 5)
-    with pytest.raises(SafetyError, match="samples"):
-        fit_gaussians(t, np.ones(5), 2)
-
-
-def test_collision_probability_is_the_normal_cdf_with_sigma_c_over_sqrt2() -> None:
-    """P(μ) = 0.5, P(μ + σ) = Φ(1); the paper's σ = c reading reaches Φ(1) at μ + c."""
-    g = GaussianTerm(4.0, 2.0, 0.2)
-    phi1 = 0.5 * (1 + math.erf(1 / math.sqrt(2)))
-    assert collision_probability(2.0, g) == pytest.approx(0.5)
-    assert collision_probability(2.0 + g.sigma, g) == pytest.approx(phi1)
-    assert collision_probability(2.2, g, sigma_equals_c=True) == pytest.approx(phi1)
 
 
 def test_productivity_of_a_constant_speed_is_half_the_path_length() -> None:

@@ -1,4 +1,5 @@
-"""Tests of safety.localization: two-circle fix, least-squares fix, surface-range correction."""
+"""Tests of safety.localization: two-circle fix, least-squares fix, surface-range correction and
+the live range localizer."""
 
 from __future__ import annotations
 
@@ -9,10 +10,14 @@ import pytest
 
 from safety.errors import SafetyError
 from safety.localization import (
+    InconsistentFixError,
+    RangeLocalizer,
+    RangeSensorGeometry,
     locate_least_squares,
     locate_two,
     surface_to_centre_ranges,
 )
+from safety.sensing import SensorSpec
 
 
 def test_two_circle_fix_recovers_a_3_4_5_point_on_the_chosen_side() -> None:
@@ -129,3 +134,107 @@ def test_surface_ranges_corrected_by_body_radius_locate_the_centre() -> None:
     np.testing.assert_allclose(locate_two(S[0], r[0], S[1], r[1]), centre, atol=1e-12)
     with pytest.raises(SafetyError, match="body_radius"):
         surface_to_centre_ranges(surface, -0.1)
+
+
+# ---------------------------------------------------------------- live localization
+
+
+def _cone(name: str, xy: tuple[float, float], heading_deg: float, half_deg: float = 15.0):
+    a = np.radians(heading_deg + np.linspace(-half_deg, half_deg, 7))
+    return SensorSpec(
+        name=name,
+        kind="ultrasonic",
+        position_in_world=np.array([xy[0], xy[1], 1.0]),
+        ray_directions_in_world=np.stack([np.cos(a), np.sin(a), np.zeros(7)], axis=1),
+        min_range=0.2,
+        max_range=7.0,
+        rate_hz=20.0,
+        nearest_echo=True,
+    )
+
+
+def _localizer(specs, **kw: float) -> RangeLocalizer:
+    args = {"body_radius_m": 0.15, "fov_margin_deg": 3.0, "max_residual_m": 0.1, **kw}
+    return RangeLocalizer(specs, self_filter_margin_m=None, **args)
+
+
+def _seeing(loc: RangeLocalizer, centre: np.ndarray) -> list[tuple[int, float]]:
+    return [
+        (i, float(np.hypot(*(centre - g.position_xy))) - loc.body_radius_m)
+        for i, g in enumerate(loc.geometry)
+    ]
+
+
+def _robot_at_origin(pts: np.ndarray) -> np.ndarray:
+    return np.hypot(pts[:, 0], pts[:, 1])
+
+
+def test_sensor_geometry_is_the_floor_projection_of_the_beam() -> None:
+    """Boresight = mean ray direction in xy, half-angle = widest ray, position = xy."""
+    g = RangeSensorGeometry.of(_cone("a", (2.0, 1.0), 180.0, half_deg=20.0))
+    np.testing.assert_allclose(g.position_xy, [2.0, 1.0])
+    np.testing.assert_allclose(g.boresight_xy, [-1.0, 0.0], atol=1e-12)
+    assert math.degrees(g.half_angle) == pytest.approx(20.0)
+    assert g.arc_xy.shape == (7, 2)
+
+
+def test_a_vertical_sensor_cannot_locate_in_the_floor_plane() -> None:
+    """A sensor looking straight down is refused with the reason."""
+    down = SensorSpec(
+        name="down",
+        kind="laser",
+        position_in_world=np.array([0.0, 0.0, 2.0]),
+        ray_directions_in_world=np.array([[0.0, 0.0, -1.0]]),
+        min_range=0.05,
+        max_range=4.0,
+        rate_hz=50.0,
+    )
+    with pytest.raises(SafetyError, match="vertically"):
+        RangeSensorGeometry.of(down)
+
+
+def test_locate_picks_the_root_in_view_and_caches_the_fix() -> None:
+    """Two cones facing -x: the fix in front of them, the same readings give the same fix."""
+    loc = _localizer([_cone("a", (4.0, 0.6), 191.3), _cone("b", (4.0, -0.6), 168.7)])
+    centre = np.array([2.0, 0.1])
+    times = {"a": 1.0, "b": 1.02}
+    fix = loc.locate(_seeing(loc, centre), times, _robot_at_origin)
+    assert fix is not None
+    np.testing.assert_allclose(fix.position, centre, atol=1e-9)
+    assert fix.t == pytest.approx(1.01) and fix.sensors == ("a", "b") and fix.residual == 0.0
+    shifted = centre + np.array([0.3, 0.0])
+    assert loc.locate(_seeing(loc, shifted), times, _robot_at_origin) is fix  # cached
+    loc.forget()
+    moved = loc.locate(_seeing(loc, shifted), times, _robot_at_origin)
+    assert moved is not None and moved is not fix
+    np.testing.assert_allclose(moved.position, shifted, atol=1e-9)
+
+
+def test_one_seeing_sensor_gives_no_fix_but_an_echo_arc() -> None:
+    """With one sensor there is no fix; its echo arc is range + body radius along every ray."""
+    spec = _cone("a", (4.0, 0.0), 180.0)
+    loc = _localizer([spec, _cone("b", (4.0, -1.0), 180.0)])
+    assert loc.locate([(0, 2.0)], {"a": 0.0}, _robot_at_origin) is None
+    arc = loc.echo_arc(0, 2.0)
+    np.testing.assert_allclose(np.hypot(*(arc - [4.0, 0.0]).T), 2.15)
+    assert arc.shape == (7, 2)
+
+
+def test_a_fix_outside_a_cone_by_more_than_the_margin_is_inconsistent() -> None:
+    """Circles that meet only where one cone cannot see raise InconsistentFixError."""
+    loc = _localizer([_cone("a", (4.0, 0.6), 191.3), _cone("b", (4.0, -0.6), 168.7)])
+    beside = np.array([4.0, 0.0])  # on the baseline, beside both sensors
+    with pytest.raises(InconsistentFixError, match="field of view"):
+        loc.locate(_seeing(loc, beside), {"a": 0.0, "b": 0.0}, _robot_at_origin)
+
+
+def test_circles_that_do_not_meet_make_an_inconsistent_fix() -> None:
+    """Ranges whose circles miss each other by more than max_residual_m are inconsistent."""
+    loc = _localizer([_cone("a", (4.0, 0.6), 191.3), _cone("b", (4.0, -0.6), 168.7)])
+    with pytest.raises(InconsistentFixError, match="residual"):
+        loc.locate([(0, 0.3), (1, 0.3)], {"a": 0.0, "b": 0.0}, _robot_at_origin)
+    tolerant = _localizer(
+        [_cone("a", (4.0, 0.6), 191.3), _cone("b", (4.0, -0.6), 168.7)], max_residual_m=1.0
+    )
+    with pytest.raises(InconsistentFixError, match="field of view"):
+        tolerant.locate([(0, 0.3), (1, 0.3)], {"a": 0.0, "b": 0.0}, _robot_at_origin)

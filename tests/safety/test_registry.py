@@ -1,109 +1,215 @@
-"""The safeguard registry, make_safeguard and the ``none`` baseline."""
+"""The safeguard registry, make_safeguard, the shared update path and the ``none`` baseline."""
 
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+import math
+import pkgutil
+from dataclasses import dataclass
 
+import numpy as np
 import pytest
 
-from safety.base import (
-    Decision,
-    PlannedPathView,
-    RobotState,
-    Safeguard,
-    SafeguardContext,
-    SensorReading,
+import safety.safeguards
+from safety.base import Safeguard, SafeguardConfig, SafeguardContext
+from safety.decision import Decision
+from safety.errors import SafetyError
+from safety.perception import FAULT_KINDS, Perception
+from safety.registry import (
+    SAFEGUARDS,
+    make_safeguard,
+    register_safeguard,
+    safeguard_names,
+    settings_fields,
+    unregister_safeguard,
 )
-from safety.errors import ScenarioError
-from safety.registry import SAFEGUARDS, NoneSafeguard, make_safeguard, register_safeguard
-from safety.ssm import SsmSafeguard
-from safety.zones import ZonesSafeguard
-from tests.safety.test_perception import (
-    StillPath,
-    background_of,
-    legs,
-    readings_of,
-    scanner_pair,
-    scara_state,
-    stopping,
-)
-from tests.safety.test_zones import FAULTS, _bad_readings
+from safety.safeguards.none import NoneSafeguard
+from safety.safeguards.ssm import SsmConfig, SsmSafeguard
+from safety.safeguards.zones import ZonesSafeguard
+from safety.sensing import SensorReading, SensorSpec
 
 
-def context() -> SafeguardContext:
-    sensors = scanner_pair()
-    return SafeguardContext(sensors, stopping(), background_of(sensors))
+def _ultrasonic(name: str, x: float, y: float) -> SensorSpec:
+    a = math.atan2(-y, 1.0 - x) + np.radians(np.linspace(-15.0, 15.0, 7))
+    return SensorSpec(
+        name=name,
+        kind="ultrasonic",
+        position_in_world=np.array([x, y, 1.0]),
+        ray_directions_in_world=np.stack([np.cos(a), np.sin(a), np.zeros(7)], axis=1),
+        min_range=0.2,
+        max_range=7.0,
+        rate_hz=20.0,
+        nearest_echo=True,
+    )
 
 
-def test_registry_maps_each_name_to_its_class() -> None:
-    """none, zones and ssm are registered under their own names."""
-    assert SAFEGUARDS["none"] is NoneSafeguard
-    assert SAFEGUARDS["zones"] is ZonesSafeguard
-    assert SAFEGUARDS["ssm"] is SsmSafeguard
+@pytest.fixture
+def mixed_context(scanner_pair, stopping, scan_background) -> SafeguardContext:
+    """Scanners and two ultrasonic rangers (nothing in their beams): every built-in can run."""
+    us = [_ultrasonic("us_a", 4.0, 0.6), _ultrasonic("us_b", 4.0, -0.6)]
+    bg = {**scan_background(scanner_pair), "us_a": np.array([np.inf]), "us_b": np.array([np.inf])}
+    return SafeguardContext([*scanner_pair, *us], stopping, bg, envelope_radius_m=0.6)
+
+
+def test_every_module_of_the_safeguards_package_registers_its_safeguard() -> None:
+    """Built-ins are discovered from safety/safeguards/: one registered class per module."""
+    modules = {
+        f"safety.safeguards.{m.name}" for m in pkgutil.iter_modules(safety.safeguards.__path__)
+    }
+    builtin = {name: cls for name, cls in SAFEGUARDS.items() if cls.__module__ in modules}
+    assert {cls.__module__ for cls in builtin.values()} == modules
+    assert {"none", "zones", "ssm", "predictive"} <= set(builtin)
     assert all(cls.name == name for name, cls in SAFEGUARDS.items())
+    assert safeguard_names() == sorted(SAFEGUARDS)
 
 
-def test_make_safeguard_builds_each_with_its_settings() -> None:
-    """Settings go to the config; the safeguard's settings() are JSON-able."""
-    z = make_safeguard("zones", context(), envelope_radius_m=0.6, restart_delay_s=2.0)
-    assert isinstance(z, ZonesSafeguard) and z.cfg.restart_delay_s == 2.0
-    s = make_safeguard("ssm", context(), v_h_mps=2.0, scanners=["scan_a"])
-    assert isinstance(s, SsmSafeguard) and s.cfg.scanners == ("scan_a",)
-    n = make_safeguard("none", context())
-    for g in (z, s, n):
-        json.dumps(g.settings(), allow_nan=False)
+@pytest.mark.parametrize("name", ["none", "zones", "ssm", "predictive"])
+def test_every_built_in_safeguard_runs_full_speed_in_an_empty_cell(
+    name: str, mixed_context, scan_readings, robot_state, planned_path
+) -> None:
+    """Built by name with default settings, each gives s = 1 when nobody is there."""
+    g = make_safeguard(name, mixed_context)
+    readings = scan_readings(0.0)
+    for us in ("us_a", "us_b"):
+        readings[us] = SensorReading(us, 0.0, np.array([np.inf]))
+    d = g.update(0.0, readings, robot_state(0.0), planned_path())
+    assert d.override == 1.0 and not d.is_fault
+    json.dumps(g.settings(), allow_nan=False)
+    assert g.settings()["name"] == name
 
 
-def test_unknown_name_lists_the_valid_choices() -> None:
-    """An unknown safeguard name raises ScenarioError naming it and the choices."""
-    with pytest.raises(ScenarioError, match=r"'fence'.*none, predictive, ssm, zones"):
-        make_safeguard("fence", context())
+def test_make_safeguard_builds_each_with_its_settings(scanner_context) -> None:
+    """Settings go to the frozen config; the safeguard's settings() report them."""
+    z = make_safeguard("zones", scanner_context, envelope_radius_m=0.6, restart_delay_s=2.0)
+    assert isinstance(z, ZonesSafeguard) and z.config.restart_delay_s == 2.0
+    s = make_safeguard("ssm", scanner_context, v_h_mps=2.0, scanners=["scan_a"])
+    assert isinstance(s, SsmSafeguard) and s.config.scanners == ("scan_a",)
+    assert s.filter.sensor_names == ("scan_a",)
+    assert s.settings()["v_h_mps"] == 2.0
+    n = make_safeguard("none", scanner_context)
+    assert isinstance(n, NoneSafeguard)
+    with pytest.raises(AttributeError):
+        s.config.v_h_mps = 1.0  # type: ignore[misc]
 
 
-def test_unknown_or_missing_setting_is_a_scenario_error() -> None:
-    """A misspelt setting lists the valid ones; a missing required one is named."""
-    with pytest.raises(ScenarioError, match=r"unknown setting.*'restart_dealy_s'.*restart_delay_s"):
-        make_safeguard("zones", context(), envelope_radius_m=0.6, restart_dealy_s=1.0)
-    with pytest.raises(ScenarioError, match=r"required setting.*envelope_radius_m"):
-        make_safeguard("zones", context())
+def test_unknown_name_lists_the_valid_choices(scanner_context) -> None:
+    """An unknown safeguard name raises SafetyError naming it and the choices."""
+    with pytest.raises(SafetyError, match=r"'fence'.*none, predictive, ssm, zones"):
+        make_safeguard("fence", scanner_context)
+    with pytest.raises(SafetyError, match="'fence'"):
+        settings_fields("fence")
 
 
-def test_none_is_full_speed_whatever_it_sees() -> None:
+def test_unknown_setting_or_bad_value_is_a_safety_error(scanner_context) -> None:
+    """A misspelt setting lists the valid ones; a value of the wrong type is a SafetyError too."""
+    with pytest.raises(SafetyError, match=r"unknown setting.*'restart_dealy_s'.*restart_delay_s"):
+        make_safeguard("zones", scanner_context, envelope_radius_m=0.6, restart_dealy_s=1.0)
+    with pytest.raises(SafetyError, match="restart_delay_s"):
+        make_safeguard("zones", scanner_context, envelope_radius_m=0.6, restart_delay_s="soon")
+    assert "restart_delay_s" in settings_fields("zones")
+    assert "envelope_radius_m" in settings_fields("zones")
+
+
+def test_a_safeguard_refuses_another_safeguards_config(scanner_context) -> None:
+    """The config's class is checked: zones with an SsmConfig is refused."""
+    with pytest.raises(SafetyError, match=r"'zones' takes a ZonesConfig, got SsmConfig"):
+        ZonesSafeguard(SsmConfig(), scanner_context)  # type: ignore[arg-type]
+
+
+def test_none_is_full_speed_whatever_it_sees(
+    scanner_context, scan_readings, worker_legs, fault_readings, robot_state, planned_path
+) -> None:
     """The baseline ignores sensors: s = 1 with a worker on the arm or with broken readings."""
-    g = make_safeguard("none", context())
-    robot = scara_state(0.0)
-    d = g.update(0.0, readings_of(scanner_pair(), 0.0, legs(0.4, 0.0)), robot, StillPath(robot))
+    g = make_safeguard("none", scanner_context)
+    robot = robot_state(0.0)
+    d = g.update(0.0, scan_readings(0.0, worker_legs(0.4, 0.0)), robot, planned_path())
     assert d.override == 1.0
-    for kind in FAULTS:
-        assert g.update(0.0, _bad_readings(kind, 0.0), robot, StillPath(robot)).override == 1.0
+    for kind in FAULT_KINDS:
+        assert g.update(0.0, fault_readings(kind, 0.0), robot, planned_path()).override == 1.0
+    assert g.update(0.0, {}, robot, planned_path()).override == 1.0
 
 
-def test_register_safeguard_adds_a_name_and_refuses_a_clash() -> None:
-    """A new safeguard becomes buildable by name; a second class under a taken name is refused."""
+@dataclass(frozen=True, kw_only=True)
+class _HalfConfig(SafeguardConfig):
+    """A toy config with a required setting."""
 
-    class Half(Safeguard):
-        name = "half_test"
+    factor: float
 
-        def update(
-            self,
-            t: float,
-            readings: Mapping[str, SensorReading],
-            robot: RobotState,
-            path: PlannedPathView,
-        ) -> Decision:
-            return Decision(0.5, "half")
 
-    class Clash(Half):
+class _Half(Safeguard[_HalfConfig]):
+    """A toy safeguard: s = factor, always."""
+
+    name = "half_test"
+    config_class = _HalfConfig
+
+    def decide(self, t: float, seen: Perception, robot, path) -> Decision:
+        return Decision(self.config.factor, "half", {"factor": self.config.factor})
+
+
+def test_register_safeguard_adds_a_name_and_refuses_a_clash(
+    scanner_context, robot_state, planned_path
+) -> None:
+    """A new safeguard becomes buildable by name; a second class under a taken name is refused;
+    unregistering removes it."""
+
+    class Clash(_Half):
         name = "zones"
 
+    class Nameless(_Half):
+        name = "base"
+
     try:
-        register_safeguard(Half)
-        g = make_safeguard("half_test", context())
-        robot = scara_state(0.0)
-        assert g.update(0.0, {}, robot, StillPath(robot)).override == 0.5
-        with pytest.raises(ScenarioError, match="already registered"):
+        assert register_safeguard(_Half) is _Half
+        assert register_safeguard(_Half) is _Half  # the same class again is fine
+        assert "half_test" in safeguard_names()
+        with pytest.raises(SafetyError, match=r"required setting.*'factor'"):
+            make_safeguard("half_test", scanner_context)
+        g = make_safeguard("half_test", scanner_context, factor=0.5)
+        d = g.update(0.0, {}, robot_state(0.0), planned_path())
+        assert d.override == 0.5 and d.info["factor"] == 0.5
+        with pytest.raises(SafetyError, match="already registered"):
             register_safeguard(Clash)
+        with pytest.raises(SafetyError, match="no name of its own"):
+            register_safeguard(Nameless)
     finally:
-        SAFEGUARDS.pop("half_test", None)
+        unregister_safeguard("half_test")
+    assert "half_test" not in SAFEGUARDS
     assert SAFEGUARDS["zones"] is ZonesSafeguard
+    unregister_safeguard("half_test")  # unregistering twice is harmless
+
+
+def test_update_checks_the_readings_before_decide_sees_them(
+    scanner_context, fault_readings, robot_state, planned_path
+) -> None:
+    """The shared update path: a faulty reading reaches decide() as a Perception fault."""
+    seen: list[Perception] = []
+
+    class Spy(SsmSafeguard):
+        def decide(self, t, perception, robot, path):  # type: ignore[override]
+            seen.append(perception)
+            return super().decide(t, perception, robot, path)
+
+    g = Spy(SsmConfig(), scanner_context)
+    d = g.update(0.0, fault_readings("nan", 0.0), robot_state(0.0), planned_path())
+    assert d.reason == "fault:nan"
+    assert [f.kind for f in seen[0].faults] == ["nan"]
+    assert seen[0].sensor_names == ("scan_a", "scan_b")
+
+
+def test_safeguard_context_is_frozen_and_finds_sensors_by_name(
+    scanner_pair, stopping, scan_background
+) -> None:
+    """The context copies its inputs read-only and names the valid sensors on a miss."""
+    bg = scan_background(scanner_pair)
+    ctx = SafeguardContext(scanner_pair, stopping, bg)
+    assert ctx.sensor("scan_b") is scanner_pair[1]
+    with pytest.raises(SafetyError, match=r"unknown sensor 'x'.*'scan_a', 'scan_b'"):
+        ctx.sensor("x")
+    with pytest.raises(TypeError):
+        ctx.background["scan_a"] = np.zeros(541)  # type: ignore[index]
+    bg["extra"] = np.zeros(1)
+    assert "extra" not in ctx.background
+    with pytest.raises(SafetyError, match="envelope_radius_m"):
+        SafeguardContext(scanner_pair, stopping, envelope_radius_m=0.0)
+    with pytest.raises(SafetyError, match="axis_xy_m"):
+        SafeguardContext(scanner_pair, stopping, axis_xy_m=(0.0, math.nan))

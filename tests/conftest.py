@@ -1,0 +1,362 @@
+"""Shared fixtures: a synthetic scanner cell for the safety tests and a built PyBullet cell.
+
+Test modules never import from each other; everything shared lives here, as fixtures.
+
+The synthetic cell (no simulator): two 541-ray scanners at leg height on opposite corners of the
+robot base, an empty-cell background with a pedestal and two table legs, vertical columns as
+obstacles (ranges cast in closed form), and a SCARA at ~0.9 m (arm 1 0.325 m, arm 2 0.225 m, a
+vertical shaft) whose planned path is a function of its arm angle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Sequence
+
+import numpy as np
+import pytest
+
+from cell import Cell
+from safety.base import SafeguardContext
+from safety.robot import RobotState
+from safety.sensing import SensorReading, SensorSpec
+from safety.stopping import StoppingBehaviour
+
+SCAN_HEIGHT = 0.2
+"""Height of the synthetic scanners' plane [m]."""
+PEDESTAL = (0.0, 0.0, 0.15)
+"""A column under the J1 axis: (x, y, radius) [m]."""
+TABLE_LEGS = [(1.0, -0.6, 0.05), (1.0, 0.6, 0.05)]
+"""Table legs inside the fields, in the empty-cell reference: (x, y, radius) [m]."""
+LINK_RADII = np.array([0.06, 0.05, 0.02])
+"""Capsule radii of the synthetic SCARA's arm 1, arm 2 and shaft [m]."""
+
+Column = tuple[float, float, float]
+
+
+# ---------------------------------------------------------------- synthetic sensing
+
+
+def make_scanner(
+    name: str,
+    position: Sequence[float],
+    heading_rad: float,
+    *,
+    n_rays: int = 541,
+    fov_rad: float = math.radians(270.0),
+    max_range: float = 8.0,
+    noise_std: float = 0.0,
+) -> SensorSpec:
+    """A horizontal 2-D scanner: ``n_rays`` rays over ``fov_rad`` centred on ``heading_rad``."""
+    angles = heading_rad + np.linspace(-fov_rad / 2, fov_rad / 2, n_rays)
+    dirs = np.stack([np.cos(angles), np.sin(angles), np.zeros(n_rays)], axis=1)
+    return SensorSpec(
+        name=name,
+        kind="scanner",
+        position_in_world=np.asarray(position, dtype=float),
+        ray_directions_in_world=dirs,
+        min_range=0.05,
+        max_range=max_range,
+        rate_hz=40.0,
+        noise_std=noise_std,
+    )
+
+
+def scanners(noise_std: float = 0.0) -> list[SensorSpec]:
+    """Two 541-ray scanners at opposite corners of the base; together they see all around."""
+    return [
+        make_scanner("scan_a", (0.3, 0.3, SCAN_HEIGHT), math.radians(45.0), noise_std=noise_std),
+        make_scanner("scan_b", (-0.3, -0.3, SCAN_HEIGHT), math.radians(225.0), noise_std=noise_std),
+    ]
+
+
+def cast(spec: SensorSpec, columns: Sequence[Column]) -> np.ndarray:
+    """Ranges [m] of ``spec``'s rays against vertical columns (x, y, radius); inf = no echo."""
+    o = spec.position_in_world[:2]
+    d = spec.ray_directions_in_world[:, :2]
+    best = np.full(spec.n_rays, np.inf)
+    for cx, cy, r in columns:
+        oc = o - np.array([cx, cy])
+        b = d @ oc
+        disc = b * b - (oc @ oc - r * r)
+        hit = disc >= 0.0
+        t = -b - np.sqrt(np.where(hit, disc, 0.0))
+        ok = hit & (t > 0.0)
+        best = np.where(ok, np.minimum(best, t), best)
+    best[best > spec.max_range] = np.inf
+    return np.where(np.isfinite(best), np.maximum(best, spec.min_range), best)
+
+
+def background_of(sensors: Sequence[SensorSpec]) -> dict[str, np.ndarray]:
+    """Empty-cell references of the synthetic cell: pedestal and table legs."""
+    return {s.name: cast(s, [PEDESTAL, *TABLE_LEGS]) for s in sensors}
+
+
+def readings_of(
+    sensors: Sequence[SensorSpec],
+    t: float,
+    worker: Sequence[Column] = (),
+    rng: np.random.Generator | None = None,
+) -> dict[str, SensorReading]:
+    """Readings at ``t`` with optional worker columns (and Gaussian noise when rng is given)."""
+    out = {}
+    for s in sensors:
+        r = cast(s, [PEDESTAL, *TABLE_LEGS, *worker])
+        if rng is not None and s.noise_std > 0.0:
+            r = r + rng.normal(0.0, s.noise_std, r.shape)
+        out[s.name] = SensorReading(sensor=s.name, t=t, ranges=r)
+    return out
+
+
+def legs(x: float, y: float) -> list[Column]:
+    """A worker seen at leg height: two legs 0.2 m apart, radius 0.07 m, centred on (x, y)."""
+    return [(x, y - 0.1, 0.07), (x, y + 0.1, 0.07)]
+
+
+def faulty_readings(
+    sensors: Sequence[SensorSpec], kind: str, t: float, name: str | None = None
+) -> dict[str, SensorReading]:
+    """Empty-cell readings at ``t`` with sensor ``name``'s (default: the first) broken by
+    ``kind``: one of ``safety.perception.FAULT_KINDS``."""
+    r = readings_of(sensors, t)
+    name = sensors[0].name if name is None else name
+    other = next(s.name for s in sensors if s.name != name)
+    a = r[name]
+    if kind == "missing":
+        del r[name]
+    elif kind == "stale":
+        r[name] = SensorReading(name, t - 0.2, a.ranges)
+    elif kind == "nan":
+        ranges = a.ranges.copy()
+        ranges[len(ranges) // 5] = np.nan
+        r[name] = SensorReading(name, t, ranges)
+    elif kind == "wrong_shape":
+        r[name] = SensorReading(name, t, a.ranges[:-1])
+    elif kind == "inconsistent":
+        r[name] = SensorReading(other, t, a.ranges)
+    else:
+        raise ValueError(f"unknown fault kind {kind!r}")
+    return r
+
+
+# ---------------------------------------------------------------- synthetic robot
+
+
+def scara_geometry(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tool positions (n, 3) and link segments (n, 3, 2, 3) of the test SCARA at arm angles."""
+    ang = np.atleast_1d(np.asarray(angle, dtype=float))
+    c, s = np.cos(ang), np.sin(ang)
+    z = np.full_like(ang, 0.9)
+    base = np.stack([np.zeros_like(ang), np.zeros_like(ang), z], axis=1)
+    elbow = np.stack([0.325 * c, 0.325 * s, z], axis=1)
+    tip = np.stack([0.55 * c, 0.55 * s, z], axis=1)
+    down, up = np.array([0.0, 0.0, 0.3]), np.array([0.0, 0.0, 0.1])
+    segs = np.stack(
+        [
+            np.stack([base, elbow], 1),
+            np.stack([elbow, tip], 1),
+            np.stack([tip - down, tip + up], 1),
+        ],
+        axis=1,
+    )
+    return tip - down, segs
+
+
+def scara_state(
+    t: float = 0.0,
+    *,
+    angle_rad: float = 0.0,
+    path_speed: float = 1.0,
+    link_speeds: Sequence[float] = (0.5, 1.0, 1.0),
+    tool_position: Sequence[float] | None = None,
+    link_segments: np.ndarray | None = None,
+) -> RobotState:
+    """The test SCARA pointing at ``angle_rad``; ``tool_position`` / ``link_segments`` replace
+    the computed geometry (to build malformed states)."""
+    tool, segs = scara_geometry(np.array([angle_rad]))
+    return RobotState(
+        t=t,
+        q=np.zeros(4),
+        qd=np.zeros(4),
+        path_speed=path_speed,
+        tool_position_in_world=tool[0] if tool_position is None else np.asarray(tool_position),
+        tool_speed=float(link_speeds[-1]),
+        link_segments_in_world=segs[0] if link_segments is None else np.asarray(link_segments),
+        link_radii=LINK_RADII.copy(),
+        link_speeds=np.asarray(link_speeds, dtype=float),
+    )
+
+
+class ScaraPath:
+    """Planned path of the test SCARA: arm angle ``angle_of(tau)``, path time ``tau`` now.
+
+    Honours ``path_speed`` like the cell's view (default: the current path speed) and records
+    the path speeds it was asked for in ``asked``.
+    """
+
+    def __init__(
+        self,
+        angle_of: Callable[[np.ndarray], np.ndarray] | float = 0.0,
+        tau: float = 0.0,
+        path_speed: float = 1.0,
+    ) -> None:
+        if not callable(angle_of):
+            angle = float(angle_of)
+
+            def angle_of(tau: np.ndarray) -> np.ndarray:
+                return np.full_like(np.asarray(tau, dtype=float), angle)
+
+        self.angle_of, self.tau, self.path_speed = angle_of, tau, path_speed
+        self.asked: list[float | None] = []
+
+    def _angles(self, dt: np.ndarray, path_speed: float | None) -> np.ndarray:
+        self.asked.append(path_speed)
+        s = self.path_speed if path_speed is None else path_speed
+        return self.angle_of(self.tau + s * np.asarray(dt, dtype=float))
+
+    def tool_positions(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
+        return scara_geometry(self._angles(dt, path_speed))[0]
+
+    def link_segments(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
+        return scara_geometry(self._angles(dt, path_speed))[1]
+
+
+def stopping_behaviour() -> StoppingBehaviour:
+    """a = 4 /s, j = 40 /s^2: knee at path speed 0.4, 0.35 s to stop from full speed."""
+    return StoppingBehaviour(
+        stop_time_full_speed=0.35,
+        max_path_acceleration=4.0,
+        max_path_jerk=40.0,
+        max_tool_speed=1.5,
+    )
+
+
+# ---------------------------------------------------------------- fixtures: synthetic cell
+
+
+@pytest.fixture(scope="session")
+def scan_height() -> float:
+    """Height of the synthetic scanners' plane [m]."""
+    return SCAN_HEIGHT
+
+
+@pytest.fixture(scope="session")
+def scanner_pair() -> list[SensorSpec]:
+    """The two noise-free synthetic scanners (``scan_a``, ``scan_b``)."""
+    return scanners()
+
+
+@pytest.fixture(scope="session")
+def make_scanners() -> Callable[..., list[SensorSpec]]:
+    """``make_scanners(noise_std=0.0)``: the scanner pair with range noise."""
+    return scanners
+
+
+@pytest.fixture(scope="session")
+def single_scanner() -> Callable[..., SensorSpec]:
+    """``single_scanner(name, position, heading_rad, *, n_rays, fov_rad, max_range, noise_std)``."""
+    return make_scanner
+
+
+@pytest.fixture(scope="session")
+def stopping() -> StoppingBehaviour:
+    """a = 4 /s, j = 40 /s^2 (knee at path speed 0.4), 0.35 s from full speed, V = 1.5 m/s."""
+    return stopping_behaviour()
+
+
+@pytest.fixture(scope="session")
+def scan_background() -> Callable[[Sequence[SensorSpec]], dict[str, np.ndarray]]:
+    """``scan_background(sensors)``: the synthetic cell's empty-cell references."""
+    return background_of
+
+
+@pytest.fixture(scope="session")
+def scanner_context(
+    scanner_pair: list[SensorSpec], stopping: StoppingBehaviour
+) -> SafeguardContext:
+    """The synthetic scanner cell as a safeguard is told it (frozen, so shared)."""
+    return SafeguardContext(scanner_pair, stopping, background_of(scanner_pair))
+
+
+@pytest.fixture(scope="session")
+def ray_cast() -> Callable[[SensorSpec, Sequence[Column]], np.ndarray]:
+    """``ray_cast(spec, columns)``: exact per-ray ranges against vertical columns (x, y, r)."""
+    return cast
+
+
+@pytest.fixture(scope="session")
+def scan_readings(scanner_pair: list[SensorSpec]) -> Callable[..., dict[str, SensorReading]]:
+    """``scan_readings(t, worker=(), rng=None, sensors=scanner_pair)``: synthetic readings."""
+
+    def build(
+        t: float,
+        worker: Sequence[Column] = (),
+        rng: np.random.Generator | None = None,
+        sensors: Sequence[SensorSpec] | None = None,
+    ) -> dict[str, SensorReading]:
+        return readings_of(scanner_pair if sensors is None else sensors, t, worker, rng)
+
+    return build
+
+
+@pytest.fixture(scope="session")
+def worker_legs() -> Callable[[float, float], list[Column]]:
+    """``worker_legs(x, y)``: two leg columns 0.2 m apart (radius 0.07 m) centred on (x, y)."""
+    return legs
+
+
+@pytest.fixture(scope="session")
+def fault_readings(scanner_pair: list[SensorSpec]) -> Callable[..., dict[str, SensorReading]]:
+    """``fault_readings(kind, t)``: empty-cell scanner readings with ``scan_a`` broken by
+    ``kind`` (missing, stale, nan, wrong_shape, inconsistent)."""
+
+    def build(kind: str, t: float) -> dict[str, SensorReading]:
+        return faulty_readings(scanner_pair, kind, t)
+
+    return build
+
+
+@pytest.fixture(scope="session")
+def robot_state() -> Callable[..., RobotState]:
+    """``robot_state(t, *, angle_rad, path_speed, link_speeds, tool_position, link_segments)``:
+    the synthetic SCARA."""
+    return scara_state
+
+
+@pytest.fixture(scope="session")
+def planned_path() -> type[ScaraPath]:
+    """``planned_path(angle_of=0.0, tau=0.0, path_speed=1.0)``: the synthetic SCARA's planned
+    path (``angle_of`` a constant angle [rad] or a function of path time)."""
+    return ScaraPath
+
+
+@pytest.fixture(scope="session")
+def robot_geometry_at() -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """``robot_geometry_at(angles)``: tool positions (n, 3), link segments (n, 3, 2, 3)."""
+    return scara_geometry
+
+
+# ---------------------------------------------------------------- fixtures: the PyBullet cell
+
+
+@pytest.fixture(scope="session")
+def cell() -> Iterator[Cell]:
+    """The default cell, built once per test process (about 0.5 s).
+
+    Shared: a test may read it and measure with it, and must put back anything it moves (the
+    worker, the robot's joints); tests that step it or change it build their own.
+    """
+    with Cell(rng=np.random.default_rng(0)) as c:
+        yield c
+
+
+@pytest.fixture(scope="session")
+def cell_background(cell: Cell) -> dict[str, np.ndarray]:
+    """The shared cell's empty-cell references (3 sweeps)."""
+    return cell.record_background(n_sweeps=3)
+
+
+@pytest.fixture(scope="session")
+def cell_context(cell: Cell, cell_background: dict[str, np.ndarray]) -> SafeguardContext:
+    """What a safeguard is told about the shared cell."""
+    return cell.safeguard_context(cell_background)
