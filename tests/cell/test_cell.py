@@ -1,23 +1,22 @@
-"""The assembled cell: program from the part frames, sensor layout, stopping behaviour."""
+"""The assembled cell: program from the part frames, sensor layout, stopping behaviour, and the
+control cycle (step, observe, close)."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
-from cell.cell import STATIONS, Cell
-from cell.sensors import fan_directions
-from safety.errors import CellError
+from cell import Cell, CellConfig, CellError, StepResult
+from cell.assets import FIXTURES_URDF, asset_path
+from cell.planned import PathView
+from cell.program import STATIONS
+from cell.timer import PathTimer
+from safety.robot import robot_geometry
 
 
-@pytest.fixture(scope="module")
-def cell():
-    c = Cell(rng=np.random.default_rng(0))
-    yield c
-    c.close()
-
-
-def test_program_grasps_exactly_at_the_part_frames(cell):
+def test_program_grasps_exactly_at_the_part_frames(cell: Cell) -> None:
     """Every grasp/release waypoint puts the tool tip on its part frame (1e-9 m)."""
     grasps = cell.path.waypoints[cell.grasp_waypoints]
     assert len(grasps) == len(STATIONS)
@@ -27,63 +26,87 @@ def test_program_grasps_exactly_at_the_part_frames(cell):
         )
 
 
-def test_the_arm_never_dips_below_the_part_height_on_the_path(cell):
+def test_the_arm_never_dips_below_the_part_height_on_the_path(cell: Cell) -> None:
     """Along the whole timed cycle the tool stays at or above the grasp height (no table hit)."""
     taus = np.linspace(0.0, cell.path.duration, 2000)
     z = cell.geometry.tool_at(taus)[:, 2]
     assert z.min() >= cell.frames["place_table"][2, 3] - 1e-6
 
 
-def test_every_direction_around_the_robot_has_range_sensors_and_scanners(cell):
-    """Two scanners and four ultrasonic pairs are built from the mounts in the fixtures URDF."""
-    kinds = [s.kind for s in cell.sensor_specs]
-    assert kinds.count("scanner") == 2
-    assert kinds.count("ultrasonic") == 8
+def test_a_sensor_stands_on_every_mount_frame_looking_along_its_x_axis(cell: Cell) -> None:
+    """Each mount_<name> frame of the fixtures carries sensor <name> at its origin; scanners sweep
+    the frame's x-y plane, ultrasonic beams are centred on its x axis."""
+    mounts = {k.removeprefix("mount_"): T for k, T in cell.frames.items() if k.startswith("mount_")}
+    assert sorted(s.name for s in cell.sensor_specs) == sorted(mounts)
+    for spec in cell.sensor_specs:
+        T = mounts[spec.name]
+        np.testing.assert_allclose(spec.position_in_world, T[:3, 3], atol=1e-12)
+        bore = spec.ray_directions_in_world.mean(axis=0)
+        if spec.kind == "scanner":
+            np.testing.assert_allclose(spec.ray_directions_in_world @ T[:3, 2], 0.0, atol=1e-12)
+        else:
+            assert spec.kind == "ultrasonic" and spec.nearest_echo
+            assert bore @ T[:3, 0] / np.linalg.norm(bore) > math.cos(math.radians(1.0))
+    assert {s.kind for s in cell.sensor_specs} == {"scanner", "ultrasonic"}
+
+
+def test_the_stopping_behaviour_is_the_timers_and_the_paths(cell: Cell) -> None:
+    """Stop time from full speed is the path timer's Ruckig stop (0.25 s); the max tool speed
+    is the largest tool speed on the nominal path."""
+    assert cell.stopping.stop_time_full_speed == pytest.approx(
+        PathTimer(cell.timer_config).stop_time_from(1.0), abs=1e-12
+    )
     assert cell.stopping.stop_time_full_speed == pytest.approx(0.25, abs=1e-6)
-    assert 0.5 < cell.max_tool_speed < 3.0
+    taus = np.linspace(0.0, cell.path.duration, 20001)
+    q, dq, _ = cell.path.sample_many(taus)
+    speeds = [cell.tool_speed(a, b) for a, b in zip(q[::5], dq[::5], strict=True)]
+    assert cell.stopping.max_tool_speed == pytest.approx(max(speeds), rel=2e-3)
+    assert cell.stopping.max_tool_speed >= max(speeds) - 1e-9
 
 
-def test_the_empty_cell_background_is_finite_where_fixtures_are_seen(cell):
+def test_the_safeguard_context_describes_the_cell(cell: Cell, cell_background) -> None:
+    """Sensors, stopping, background and the envelope (reach + largest link radius) on J1."""
+    ctx = cell.safeguard_context(cell_background)
+    assert [s.name for s in ctx.sensors] == [s.name for s in cell.sensor_specs]
+    assert ctx.stopping == cell.stopping
+    assert ctx.envelope_radius_m == pytest.approx(
+        cell.spec.reach + float(np.max(cell.kinematics.link_radii))
+    )
+    assert ctx.axis_xy_m == (0.0, 0.0)
+    assert set(ctx.background) == {s.name for s in cell.sensor_specs}
+
+
+def test_the_empty_cell_background_is_finite_where_fixtures_are_seen(cell_background) -> None:
     """The empty-cell reference of each range sensor sees the pedestal/feeders (finite, < 3 m)."""
-    bg = cell.record_background(n_sweeps=3)
-    for name, ref in bg.items():
+    for name, ref in cell_background.items():
         if name.startswith("us_"):
             assert ref.shape == (1,)
             assert 0.5 < float(ref[0]) < 3.0
 
 
-def test_fan_beam_spans_its_angles():
-    """A 60 x 8 deg fan has unit rays reaching +-30 deg across and +-4 deg up and down."""
-    d = fan_directions(60.0, 8.0, 27)
-    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0)
-    az = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
-    el = np.degrees(np.arcsin(d[:, 2]))
-    assert az.min() == pytest.approx(-30.0) and az.max() == pytest.approx(30.0)
-    assert el.min() == pytest.approx(-4.0) and el.max() == pytest.approx(4.0)
-    with pytest.raises(CellError, match="vertical_fov_deg"):
-        fan_directions(60.0, 0.0, 27)
-
-
-def test_two_cells_live_in_one_process_independently():
-    """Each cell owns its BulletClient: moving one world's robot leaves the other's alone."""
+def test_two_cells_live_in_one_process_independently() -> None:
+    """Each cell owns its world: moving one cell's robot or adding a body leaves the other alone."""
     a, b = Cell(rng=np.random.default_rng(1)), Cell(rng=np.random.default_rng(1))
     try:
-        assert a.world.client._client != b.world.client._client
         link = a.spec.tool_frame
         before = b.robot.link_frame_position(link)
+        bodies = b.world.client.getNumBodies()
         q = np.array([0.5, -0.5, 0.1, 0.3])
         a.robot.set_joint_state(q, np.zeros(4))
+        a.world.load_urdf(asset_path(FIXTURES_URDF))
         a.world.client.performCollisionDetection()
         np.testing.assert_allclose(b.robot.link_frame_position(link), before, atol=1e-12)
         np.testing.assert_allclose(
             a.robot.link_frame_position(link), a.kinematics.tool_position(q), atol=1e-6
         )
+        assert a.world.client.getNumBodies() == bodies + 1
+        assert b.world.client.getNumBodies() == bodies
     finally:
         a.close()
         b.close()
 
 
-def test_the_real_program_respects_the_urdf_limits(cell):
+def test_the_real_program_respects_the_urdf_limits(cell: Cell) -> None:
     """Sampled along the timed cycle, joints stay within the URDF position and velocity limits
     and within the documented acceleration and jerk limits (1e-6 relative slack)."""
     taus = np.linspace(0.0, cell.path.duration, 20001)
@@ -97,23 +120,40 @@ def test_the_real_program_respects_the_urdf_limits(cell):
     assert np.all(np.abs(jerk) <= lim.max_jerk * (1 + 1e-3))
 
 
-def test_oracle_sensors_see_only_the_worker():
+def test_the_planned_path_view_is_where_the_robot_goes_at_constant_speed(cell: Cell) -> None:
+    """The look-ahead at constant τ̇ equals the tool and links the timer then commands (within
+    the 5 ms table's interpolation)."""
+    tau0, speed = 0.3, 0.6
+    timer = PathTimer(cell.timer_config, tau=tau0, path_speed=speed, override=speed)
+    view = PathView(cell.geometry, tau0, speed)
+    n = 800
+    dts = cell.timer_config.dt * np.arange(1, n + 1)
+    taus = np.array([timer.step()[0] for _ in range(n)])
+    np.testing.assert_allclose(taus, tau0 + speed * dts, atol=1e-9)
+    q = cell.path.sample_many(taus)[0]
+    tool = np.array([cell.kinematics.tool_position(qi) for qi in q])
+    links = np.array([cell.kinematics.link_segments(qi) for qi in q])
+    np.testing.assert_allclose(view.tool_positions(dts), tool, atol=2e-3)
+    np.testing.assert_allclose(view.link_segments(dts), links, atol=2e-3)
+    nominal = PathView(cell.geometry, tau0, 0.0).tool_positions(dts, path_speed=speed)
+    np.testing.assert_allclose(nominal, view.tool_positions(dts), atol=1e-12)
+
+
+def test_oracle_sensors_see_only_the_worker() -> None:
     """Ablation: with oracle sensing the empty cell gives no echo at all, the worker does."""
-    c = Cell(rng=np.random.default_rng(0), oracle=True)
-    try:
+    with Cell(CellConfig(oracle=True), rng=np.random.default_rng(0)) as c:
         bg = c.record_background(n_sweeps=2)
         assert all(np.all(np.isinf(v)) for v in bg.values())
+        assert all(s.noise_std == 0.0 for s in c.sensor_specs)
         c.worker.set_state(np.array([-1.2, 0.0]), np.zeros(2))
         c.world.client.performCollisionDetection()
         r = {s.name: s.measure(0.0).ranges for s in c.sensors}
         assert np.isfinite(r["us_2"][0]) and np.isfinite(r["us_3"][0])
         # Line of sight and beam width still limit what an oracle sensor sees.
         assert any(np.isinf(v[0]) for k, v in r.items() if k.startswith("us_"))
-    finally:
-        c.close()
 
 
-def test_collision_detection_only_steps_report_contacts_like_full_steps():
+def test_collision_detection_only_steps_report_contacts_like_full_steps() -> None:
     """A kinematic world stepped by collision detection alone reports the same contacts."""
     worlds = [Cell(rng=np.random.default_rng(0)) for _ in range(2)]
     try:
@@ -131,3 +171,101 @@ def test_collision_detection_only_steps_report_contacts_like_full_steps():
     finally:
         for c in worlds:
             c.close()
+
+
+def test_the_cell_config_is_validated() -> None:
+    """A time step outside (0, 0.1] s is refused."""
+    for bad in (0.0, 0.5, math.nan):
+        with pytest.raises(CellError, match="time_step_s"):
+            CellConfig(time_step_s=bad)
+
+
+# ---------------------------------------------------------------- the control cycle
+
+
+RUN_S = 0.4
+"""Length of the recorded run at override 1, then the same again with a NaN override [s]."""
+
+
+@pytest.fixture(scope="module")
+def stepped():
+    """A fresh cell stepped for RUN_S at override 1 then RUN_S at NaN, with every step result,
+    the observation after the first phase and the nominal productivity over the first phase."""
+    with Cell(rng=np.random.default_rng(5)) as c:
+        with pytest.raises(CellError, match="before the first step"):
+            c.observe()
+        n = round(RUN_S / c.world.time_step)
+        first = [c.step(1.0) for _ in range(n)]
+        seen = c.observe()
+        second = [c.step(math.nan) for _ in range(n)]
+        nominal = c.nominal_productivity(RUN_S)
+        expected_robot = c.robot_state(first[-1].t, first[-1].q, first[-1].qd, first[-1].path_speed)
+        yield {
+            "cell": c,
+            "first": first,
+            "second": second,
+            "seen": seen,
+            "nominal": nominal,
+            "robot": expected_robot,
+        }
+    assert not c.world.client.isConnected()  # the context manager closed the world
+
+
+def test_steps_advance_time_and_path_monotonically(stepped) -> None:
+    """Each step is one time step later; path time never runs backwards; τ̇ stays in [0, 1]."""
+    steps: list[StepResult] = stepped["first"] + stepped["second"]
+    dt = stepped["cell"].world.time_step
+    t = np.array([s.t for s in steps])
+    np.testing.assert_allclose(t, dt * np.arange(1, len(steps) + 1), atol=1e-12)
+    tau = np.array([s.tau for s in steps])
+    assert np.all(np.diff(tau) >= 0.0)
+    assert all(0.0 <= s.path_speed <= 1.0 for s in steps)
+
+
+def test_a_nan_override_stops_the_robot_within_the_stopping_time(stepped) -> None:
+    """After NaN overrides the path speed is 0 within the stated stop time from its speed."""
+    c = stepped["cell"]
+    v0 = stepped["first"][-1].path_speed
+    stop = c.stopping.stop_time(v0)
+    dt = c.world.time_step
+    after = [s for s in stepped["second"] if s.t >= stepped["first"][-1].t + stop + 2 * dt]
+    assert after and all(s.path_speed == 0.0 and s.tool_speed < 1e-9 for s in after)
+
+
+def test_observe_gives_the_newest_readings_and_the_commanded_robot(stepped) -> None:
+    """observe(): the newest reading of every sensor, the robot state from the commanded joints
+    and the planned path from the current path time."""
+    seen, last = stepped["seen"], stepped["first"][-1]
+    c = stepped["cell"]
+    assert seen.t == last.t
+    assert set(seen.readings) == {s.name for s in c.sensor_specs}
+    for spec in c.sensor_specs:
+        r = seen.readings[spec.name]
+        assert r.ranges.shape == (spec.n_ranges,)
+        assert last.t - r.t < 1.0 / spec.rate_hz + 1e-9
+    robot = stepped["robot"]
+    np.testing.assert_array_equal(seen.robot.q, last.q)
+    np.testing.assert_array_equal(seen.robot.link_segments_in_world, robot.link_segments_in_world)
+    assert seen.robot.path_acceleration == last.path_acceleration
+    assert robot_geometry(seen.robot) is not None
+    np.testing.assert_allclose(
+        seen.path.tool_positions(np.array([0.0]))[0], seen.robot.tool_position_in_world, atol=2e-3
+    )
+    with pytest.raises(TypeError):
+        seen.readings["x"] = None  # type: ignore[index]
+
+
+def test_nominal_productivity_is_the_run_at_full_speed(stepped) -> None:
+    """Eq 16 with nobody in the cell equals ½ Σ tool speed dt of the steps at override 1."""
+    dt = stepped["cell"].world.time_step
+    run = 0.5 * dt * sum(s.tool_speed for s in stepped["first"])
+    assert stepped["nominal"] == pytest.approx(run, rel=1e-12)
+    assert run > 0.0
+
+
+def test_the_worker_is_where_its_motion_model_says(stepped) -> None:
+    """Without a worker model the body is parked far away and never touches the robot."""
+    steps = stepped["first"]
+    assert all(not s.in_contact for s in steps)
+    assert all(s.separation_m > 10.0 - 1e-9 for s in steps)
+    np.testing.assert_allclose(steps[-1].worker_position_xy, [50.0, 50.0])

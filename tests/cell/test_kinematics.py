@@ -9,12 +9,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from cell.assets import ROBOT_URDF, asset_path
+from cell.errors import CellError
 from cell.kinematics import SEGMENT_NAMES, Kinematics
 from cell.model import RobotSpec
-from cell.world import URDF_DIR, World
-from safety.errors import CellError
+from cell.world import World
 
-SCARA = URDF_DIR / "scara_rh6fhd.urdf"
+SCARA = asset_path(ROBOT_URDF)
 N_CONFIGS = 40
 
 

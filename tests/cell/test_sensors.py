@@ -1,4 +1,5 @@
-"""Simulated range sensors: geometry, no-echo, noise, dropout, schedule, reproducibility."""
+"""Sensor kinds (cell.sensor_kinds), the layout from the fixture frames (cell.layout) and the
+simulated range sensors (cell.sensor_sim): geometry, no-echo, noise, dropout, schedule, seeds."""
 
 from __future__ import annotations
 
@@ -9,20 +10,22 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from cell.sensors import (
-    RangeSensorSim,
+from cell.errors import CellError
+from cell.layout import sensors_from_frames
+from cell.sensor_kinds import (
+    SENSOR_KINDS,
     cone_directions,
+    fan_directions,
     laser_distance_sensor,
-    n_ranges,
-    record_background,
+    register_sensor_kind,
     safety_laser_scanner,
-    sense_many,
+    scanner_angles,
     sensor_pose,
     ultrasonic_sensor,
 )
+from cell.sensor_sim import OracleSensorSim, RangeSensorSim, record_background, sense_many
 from cell.world import World
-from safety.base import SensorSpec
-from safety.errors import CellError
+from safety.sensing import SensorSpec
 
 
 @pytest.fixture
@@ -109,7 +112,7 @@ def test_ultrasonic_reports_the_nearest_echo_over_its_cone(world: World) -> None
     spec = ultrasonic_sensor("us", sensor_pose((0.0, 0.0, 1.0)), fov_deg=30.0, noise_std=0.0)
     r = sim(spec, world).measure(0.0).ranges
     exact = expected_ranges(spec, [wall, post])
-    assert r.shape == (1,) and n_ranges(spec) == 1
+    assert r.shape == (1,) and spec.n_ranges == 1 and spec.nearest_echo
     assert r[0] == pytest.approx(exact.min(), abs=1e-3)
     assert r[0] < 3.0 - 0.5  # the post, not the wall, answered
 
@@ -335,3 +338,88 @@ def test_sim_requires_a_generator(world: World) -> None:
     spec = laser_distance_sensor("l", np.eye(4))
     with pytest.raises(CellError, match=re.escape("numpy.random.Generator")):
         RangeSensorSim(spec, world, 3)  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------------- kinds and layout
+
+
+def test_fan_beam_spans_its_angles() -> None:
+    """A 60 x 8 deg fan has unit rays reaching +-30 deg across and +-4 deg up and down."""
+    d = fan_directions(60.0, 8.0, 27)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0)
+    az = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
+    el = np.degrees(np.arcsin(d[:, 2]))
+    assert az.min() == pytest.approx(-30.0) and az.max() == pytest.approx(30.0)
+    assert el.min() == pytest.approx(-4.0) and el.max() == pytest.approx(4.0)
+    assert d.shape == (27, 3)
+    with pytest.raises(CellError, match="vertical_fov_deg"):
+        fan_directions(60.0, 0.0, 27)
+
+
+def test_a_full_circle_scanner_does_not_cast_a_beam_twice() -> None:
+    """360 deg at 1 deg gives 360 distinct beams; 270 deg at 0.5 deg gives 541 inclusive."""
+    full = scanner_angles(360.0, 1.0)
+    assert full.shape == (360,)
+    assert np.degrees(full[-1] - full[0]) == pytest.approx(359.0)
+    assert scanner_angles(270.0, 0.5).shape == (541,)
+
+
+def test_each_kind_sets_what_its_reading_looks_like() -> None:
+    """Scanners and lasers report one range per ray; an ultrasonic ranger one nearest echo."""
+    pose = sensor_pose((0.0, 0.0, 0.5))
+    assert not safety_laser_scanner("s", pose).nearest_echo
+    assert laser_distance_sensor("l", pose).n_ranges == 1
+    us = ultrasonic_sensor("u", pose, n_rays=19)
+    assert us.nearest_echo and us.n_rays == 19 and us.n_ranges == 1
+    assert {"scanner", "ultrasonic", "laser"} <= set(SENSOR_KINDS)
+
+
+def test_the_layout_mounts_a_sensor_of_the_registered_kind_on_each_mount_frame() -> None:
+    """Frames mount_<prefix><id> carry a sensor <prefix><id> with the kind's cell defaults;
+    other frames are ignored; noise_free builds them without noise."""
+    frames = {
+        "mount_scanner_0": sensor_pose((0.3, 0.3, 0.2)),
+        "mount_us_7": sensor_pose((2.0, 0.0, 0.5), yaw=math.pi),
+        "pick_left": sensor_pose((0.4, 0.4, 0.8)),
+        "mount_sonar_0": sensor_pose((1.0, 1.0, 0.5)),  # no kind with that prefix
+    }
+    specs = sensors_from_frames(frames)
+    assert [(s.name, s.kind) for s in specs] == [("scanner_0", "scanner"), ("us_7", "ultrasonic")]
+    us = specs[1]
+    assert us.rate_hz == SENSOR_KINDS["ultrasonic"].defaults["rate_hz"]
+    np.testing.assert_allclose(us.position_in_world, [2.0, 0.0, 0.5])
+    assert us.noise_std > 0.0
+    assert all(s.noise_std == 0.0 for s in sensors_from_frames(frames, noise_free=True))
+
+
+def test_a_new_sensor_kind_is_one_registration() -> None:
+    """A registered kind is mounted by its prefix; a clashing name or prefix is refused."""
+    with pytest.raises(CellError, match="clashes with 'ultrasonic'"):
+        register_sensor_kind("sonar", "us_", ultrasonic_sensor)
+    with pytest.raises(CellError, match="clashes with 'laser'"):
+        register_sensor_kind("laser", "lidar_", laser_distance_sensor)
+    try:
+        register_sensor_kind("sonar", "sonar_", ultrasonic_sensor, fov_deg=20.0, rate_hz=10.0)
+        specs = sensors_from_frames({"mount_sonar_0": sensor_pose((1.0, 1.0, 0.5))})
+        assert [(s.name, s.rate_hz) for s in specs] == [("sonar_0", 10.0)]
+    finally:
+        SENSOR_KINDS.pop("sonar", None)  # there is no unregister_sensor_kind
+    assert "sonar" not in SENSOR_KINDS
+
+
+def test_an_oracle_sensor_sees_only_the_worker_body(world: World) -> None:
+    """The oracle ablation's sensor ignores every body but the worker's."""
+    add_box(world, (1.0, 0.0, 0.5), (0.1, 1.0, 0.5))  # a wall in front
+    c = world.client
+    shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[0.1, 0.1, 0.5])
+    worker = c.createMultiBody(
+        baseMass=0.0, baseCollisionShapeIndex=shape, basePosition=[3.0, 0, 0.5]
+    )
+    world.step()
+    spec = laser_distance_sensor("l", sensor_pose((0.0, 0.0, 0.5)), noise_std=0.0)
+    assert sim(spec, world).measure(0.0).ranges[0] == pytest.approx(0.9, abs=1e-3)
+    oracle = OracleSensorSim(spec, world, np.random.default_rng(0), worker)
+    assert oracle.measure(0.0).ranges[0] == math.inf  # the wall blocks the ray: no worker echo
+    c.resetBasePositionAndOrientation(worker, [0.5, 0.0, 0.5], [0, 0, 0, 1])
+    world.step()
+    assert oracle.measure(0.0).ranges[0] == pytest.approx(0.4, abs=1e-3)

@@ -13,14 +13,16 @@ import pytest
 import yourdfpy
 from lxml import etree
 
+from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
+from cell.errors import CellError
 from cell.kinematics import Kinematics
-from cell.model import RobotSpec, read_frames
-from cell.world import URDF_DIR, World
-from safety.errors import CellError
+from cell.model import CollisionShape, RobotSpec
+from cell.urdf import read_frames
+from cell.world import World
 
-SCARA = URDF_DIR / "scara_rh6fhd.urdf"
-WORKER = URDF_DIR / "worker.urdf"
-FIXTURES = URDF_DIR / "cell_fixtures.urdf"
+SCARA = asset_path(ROBOT_URDF)
+WORKER = asset_path(WORKER_URDF)
+FIXTURES = asset_path(FIXTURES_URDF)
 ALL_URDFS = [SCARA, WORKER, FIXTURES]
 MOVING_LINKS = ("arm1", "arm2", "quill", "flange", "eoat", "tool")
 PART_FRAMES = ("pick_left", "place_table", "pick_right")
@@ -504,3 +506,36 @@ def test_part_positions_sit_on_their_stations(world: World, frames: dict[str, np
         assert hit[0] == body
         assert hit[1] == links[station]
         assert hit[3][2] == pytest.approx(p[2] - 0.02, abs=1e-4)
+
+
+# ------------------------------------------------------------------------ package data
+
+
+def test_the_urdfs_ship_inside_the_cell_package() -> None:
+    """asset_path finds each URDF inside cell/assets; an unknown name is a CellError."""
+    for name in (ROBOT_URDF, FIXTURES_URDF, WORKER_URDF):
+        p = asset_path(name)
+        assert p.is_file() and p.parent.name == "assets" and p.parent.parent.name == "cell"
+    with pytest.raises(CellError, match=r"'nothing\.urdf' is not installed"):
+        asset_path("nothing.urdf")
+
+
+def test_spec_and_collision_arrays_are_read_only(spec: RobotSpec) -> None:
+    """The spec's limits and its collision shapes' arrays cannot be changed in place."""
+    with pytest.raises(ValueError, match="read-only"):
+        spec.upper[0] = 10.0
+    shape = next(s for shapes in spec.collision_shapes.values() for s in shapes)
+    with pytest.raises(ValueError, match="read-only"):
+        shape.size[0] = 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        shape.transform_shape_to_link[0, 3] = 1.0
+
+
+def test_a_collision_shape_is_validated() -> None:
+    """Unknown kinds, wrong size counts and non-positive sizes are refused naming the link."""
+    with pytest.raises(CellError, match=r"link 'x'.*'cone'"):
+        CollisionShape("x", "cone", np.eye(4), np.ones(1))
+    with pytest.raises(CellError, match=r"link 'x'.*expected 3"):
+        CollisionShape("x", "box", np.eye(4), np.ones(2))
+    with pytest.raises(CellError, match="expected all > 0"):
+        CollisionShape("x", "sphere", np.eye(4), np.zeros(1))

@@ -11,9 +11,9 @@ import pytest
 
 from experiments import cli
 from experiments import paper_case as pc
+from experiments.errors import ScenarioError
 from safety.collision import Shape, overlap_mask
 from safety.cost import CostConfig, cost, inverse_attenuation, state_vector
-from safety.errors import ScenarioError
 
 REQUIRED_KEYS = {
     "true_impacts",

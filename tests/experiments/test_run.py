@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+import experiments
 from experiments.cli import main
 from experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
 from experiments.scenarios import load_scenario
@@ -22,6 +23,7 @@ REQUIRED_KEYS = {
     "productivity_index", "nominal_productivity_index", "contacts", "contacts_moving",
     "min_separation_m", "time_stopped_s", "protective_stops",
 }  # fmt: skip
+EXAMPLES = Path(experiments.__file__).resolve().parent / "examples"
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +36,7 @@ def default_none(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
     return summary, out
 
 
+@pytest.mark.integration
 def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none):
     """With --safeguard none the robot ignores the worker and its moving arm touches them."""
     summary, _ = default_none
@@ -45,6 +48,7 @@ def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none):
     assert summary["productivity_index"] == pytest.approx(summary["nominal_productivity_index"])
 
 
+@pytest.mark.integration
 def test_summary_has_every_documented_key_and_a_trace(default_none):
     """summary.json holds the issue's keys; trace.csv has time, joints, tool, worker, ranges."""
     summary, out = default_none
@@ -52,6 +56,7 @@ def test_summary_has_every_documented_key_and_a_trace(default_none):
     assert set(on_disk) >= REQUIRED_KEYS
     assert set(SUMMARY_KEYS) >= REQUIRED_KEYS  # what `fenceless run` prints
     assert on_disk == summary
+    assert on_disk["decision_info"] == {}  # the none safeguard reports no diagnostics
     with (out / "trace.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == round(9.0 * 50)
@@ -62,6 +67,7 @@ def test_summary_has_every_documented_key_and_a_trace(default_none):
     assert summary["cycles_completed"] == 1
 
 
+@pytest.mark.integration
 def test_worker_outside_the_envelope_gives_no_contact_and_nominal_productivity():
     """A worker who never enters the envelope is never touched; productivity equals nominal."""
     summary = run_episode(
@@ -74,6 +80,7 @@ def test_worker_outside_the_envelope_gives_no_contact_and_nominal_productivity()
     assert summary["productivity_index"] > 0.5
 
 
+@pytest.mark.integration
 def test_same_seed_gives_the_same_episode():
     """Two runs with the same seed agree on every scored number."""
     cfg = EpisodeConfig(scenario=load_scenario("random_walk"), duration_s=2.0, seed=7, trace=False)
@@ -82,6 +89,7 @@ def test_same_seed_gives_the_same_episode():
         assert a[key] == b[key]
 
 
+@pytest.mark.integration
 def test_worker_csv_replays_a_recorded_track(tmp_path: Path):
     """--worker-csv moves the worker along the recorded t,x,y track (held after its end)."""
     track = tmp_path / "track.csv"
@@ -146,6 +154,7 @@ def test_malformed_csv_and_scenario_files_name_the_problem(tmp_path: Path, capsy
     assert "speed" in err
 
 
+@pytest.mark.integration
 def test_stdout_is_clean_json_in_a_subprocess(tmp_path: Path):
     """The console command prints only JSON on stdout (pybullet's chatter is kept off it)."""
     proc = subprocess.run(
@@ -170,6 +179,7 @@ def test_stdout_is_clean_json_in_a_subprocess(tmp_path: Path):
     assert math.isclose(data["duration_s"], 0.5)
 
 
+@pytest.mark.integration
 def test_monitor_only_records_the_safeguard_without_acting():
     """Shadow mode: predictive asks to stop, the robot does not, and max C is reported as A."""
     s = run_episode(
@@ -188,6 +198,7 @@ def test_monitor_only_records_the_safeguard_without_acting():
     assert all(r.startswith("monitor:") for r in s["decision_reasons"])
 
 
+@pytest.mark.integration
 def test_bench_prints_a_figure_for_every_piece(capsys):
     """`fenceless bench` prints the median cost of each piece of the control cycle."""
     assert main(["bench", "--repeat", "10"]) == 0
@@ -196,6 +207,7 @@ def test_bench_prints_a_figure_for_every_piece(capsys):
         assert piece in out
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("safeguard", ["none", "zones", "ssm", "predictive"])
 def test_every_safeguard_runs_on_a_replayed_track(safeguard, tmp_path: Path):
     """`--worker-csv` works with every safeguard; a far-away track leaves full speed."""
@@ -211,9 +223,10 @@ def test_every_safeguard_runs_on_a_replayed_track(safeguard, tmp_path: Path):
         assert s["productivity_index"] == pytest.approx(s["nominal_productivity_index"], rel=1e-9)
 
 
+@pytest.mark.integration
 def test_the_shipped_examples_run_as_documented(tmp_path: Path):
     """examples/late_visitor.toml gives a moving contact under none; examples/track.csv runs."""
-    root = Path(__file__).resolve().parents[2] / "examples"
+    root = EXAMPLES
     sc = load_scenario(str(root / "late_visitor.toml"))
     assert sc.name == "late_visitor" and sc.source.endswith("late_visitor.toml")
     s = run_episode(EpisodeConfig(scenario=sc, duration_s=14.0, trace=False))
@@ -223,6 +236,7 @@ def test_the_shipped_examples_run_as_documented(tmp_path: Path):
     assert main(args) == 0
 
 
+@pytest.mark.integration
 def test_plot_reads_only_the_saved_run(default_none, tmp_path: Path, capsys):
     """`fenceless plot RUN_DIR` draws a PNG from trace.csv; a folder without one is refused."""
     _, out = default_none

@@ -5,15 +5,13 @@ from __future__ import annotations
 import functools
 import math
 
-import numpy as np
 import pytest
 
-from cell.cell import Cell
 from cell.planned import PathView
 from experiments.episode import EpisodeConfig, run_episode
 from experiments.scenarios import load_scenario
-from safety.base import SafeguardContext, SensorReading
 from safety.registry import make_safeguard
+from safety.sensing import SensorReading
 
 
 @functools.cache
@@ -33,6 +31,7 @@ def episode(scenario: str, safeguard: str, duration_s: float) -> dict:
 DEFAULT_S = 9.0
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("safeguard", ["zones", "ssm", "predictive"])
 def test_a_worker_walking_into_the_sweep_is_never_hit_by_a_moving_arm(safeguard):
     """Under zones, ssm and predictive the arm never touches the worker while it moves."""
@@ -42,6 +41,7 @@ def test_a_worker_walking_into_the_sweep_is_never_hit_by_a_moving_arm(safeguard)
     assert none["contacts_moving"] >= 1  # the same seeded scenario is dangerous without one
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("safeguard", ["ssm", "predictive"])
 def test_a_worker_outside_the_envelope_leaves_full_speed(safeguard):
     """ssm and predictive keep the override at 1: productivity equals nominal within 1 %."""
@@ -50,16 +50,21 @@ def test_a_worker_outside_the_envelope_leaves_full_speed(safeguard):
     assert s["protective_stops"] == 0
 
 
+@pytest.mark.integration
 def test_zones_stop_for_a_worker_crossing_the_protective_field_far_from_the_arm():
     """zones stop the robot for a worker in the static protective field, however far the arm."""
     s = episode("crossing_far", "zones", 6.0)
     assert s["protective_stops"] >= 1
     assert s["time_stopped_s"] > 1.0
     assert s["min_separation_m"] > 0.5  # the worker never came near the arm
-    info = s["safeguard_settings"]
-    assert "fields" in info
+    fields = s["safeguard_settings"]["fields"]
+    assert s["decision_reasons"]["protective_field"] > 0
+    # the stops came from the worker's distance to the J1 axis, inside the protective radius
+    assert s["decision_info"]["distance_m"]["min"] <= fields["protective_radius_m"]
+    assert fields["protective_radius_m"] > fields["envelope_radius_m"] + 0.5
 
 
+@pytest.mark.integration
 def test_predictive_does_not_stop_when_the_predicted_paths_do_not_meet():
     """The same crossing leaves predictive running: no stop, productivity near nominal."""
     s = episode("crossing_far", "predictive", 6.0)
@@ -68,57 +73,54 @@ def test_predictive_does_not_stop_when_the_predicted_paths_do_not_meet():
     assert s["productivity_ratio"] > 0.9
 
 
+@pytest.mark.integration
 def test_ssm_reports_its_margin_and_stays_continuous():
     """ssm records min(separation - S_p) and slows (0 < s < 1) rather than only switching."""
     s = episode("default", "ssm", DEFAULT_S)
     assert s["min_ssm_margin_m"] is not None
+    assert s["min_ssm_margin_m"] == pytest.approx(s["decision_info"]["margin_m"]["min"], abs=1e-6)
     assert s["time_slowed_s"] > 0.0
+    assert s["decision_reasons"]["reduced_speed"] > 0
 
 
 @pytest.mark.parametrize("safeguard", ["zones", "ssm", "predictive"])
 @pytest.mark.parametrize("fault", ["missing", "stale", "nan"])
-def test_a_failed_sensor_in_the_cell_stops_the_robot_within_one_cycle(safeguard, fault):
+def test_a_failed_sensor_in_the_cell_stops_the_robot_within_one_cycle(
+    safeguard, fault, cell, cell_context
+):
     """With real cell readings, a missing, stale or NaN reading gives s = 0 in that cycle."""
-    cell = Cell(rng=np.random.default_rng(3))
-    try:
-        background = cell.record_background(n_sweeps=3)
-        context = SafeguardContext(cell.sensor_specs, cell.stopping, background)
-        settings = {"envelope_radius_m": cell.envelope_radius} if safeguard == "zones" else {}
-        sg = make_safeguard(safeguard, context, **settings)
-        t = 1.0
-        readings = {s.name: s.measure(t) for s in cell.sensors}
-        q, dq, _ = cell.path.sample(0.5)
-        state = cell.robot_state(t, q, dq, 1.0)
-        view = PathView(cell.geometry, 0.5, 1.0)
-        assert sg.update(t, readings, state, view).override == 1.0  # empty cell: full speed
-        used = next(
-            s.name
-            for s in cell.sensor_specs
-            if (s.kind == "scanner") == (safeguard != "predictive")
-        )
-        bad = dict(readings)
-        t2 = t + 0.01
-        if fault == "missing":
-            del bad[used]
-        elif fault == "stale":
-            bad[used] = SensorReading(used, t2 - 1.0, readings[used].ranges)
-        else:
-            ranges = readings[used].ranges.copy()
-            ranges[:] = math.nan
-            bad[used] = SensorReading(used, t2, ranges)
-        for name in bad:
-            if name != used or fault != "stale":
-                bad[name] = SensorReading(name, t2, bad[name].ranges)
-        d = sg.update(t2, bad, cell.robot_state(t2, q, dq, 1.0), view)
-        assert d.override == 0.0
-    finally:
-        cell.close()
+    sg = make_safeguard(safeguard, cell_context)
+    t = 1.0
+    readings = {s.name: s.measure(t) for s in cell.sensors}
+    q, dq, _ = cell.path.sample(0.5)
+    state = cell.robot_state(t, q, dq, 1.0)
+    view = PathView(cell.geometry, 0.5, 1.0)
+    assert sg.update(t, readings, state, view).override == 1.0  # empty cell: full speed
+    used = next(
+        s.name for s in cell.sensor_specs if (s.kind == "scanner") == (safeguard != "predictive")
+    )
+    bad = dict(readings)
+    t2 = t + 0.01
+    if fault == "missing":
+        del bad[used]
+    elif fault == "stale":
+        bad[used] = SensorReading(used, t2 - 1.0, readings[used].ranges)
+    else:
+        ranges = readings[used].ranges.copy()
+        ranges[:] = math.nan
+        bad[used] = SensorReading(used, t2, ranges)
+    for name in bad:
+        if name != used or fault != "stale":
+            bad[name] = SensorReading(name, t2, bad[name].ranges)
+    d = sg.update(t2, bad, cell.robot_state(t2, q, dq, 1.0), view)
+    assert d.override == 0.0 and d.reason == f"fault:{fault}"
 
 
 SMALL = [(1, 10.0)]
 LARGE = [(seed, 30.0) for seed in range(1, 6)]
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("safeguard", ["zones", "ssm", "predictive"])
 @pytest.mark.parametrize(
     ("seed", "duration_s"),
@@ -140,6 +142,7 @@ def test_a_random_walker_is_never_hit_by_a_moving_arm(safeguard, seed, duration_
     assert s["contacts_moving"] == 0, s["contact_events"]
 
 
+@pytest.mark.integration
 @pytest.mark.slow
 @pytest.mark.parametrize("safeguard", ["zones", "ssm", "predictive"])
 @pytest.mark.parametrize("seed", [2, 3, 4, 5])

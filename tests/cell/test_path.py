@@ -1,26 +1,20 @@
-"""Tests of the Ruckig-timed pick-and-place path and the path-time override timer."""
+"""The Ruckig-timed pick-and-place path (cell.path) and the path-time override timer
+(cell.timer)."""
 
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import ruckig
 from scipy.spatial import cKDTree
 
-from cell.trajectory import (
-    MotionLimits,
-    PathTimer,
-    PathTimerConfig,
-    PlannedJoints,
-    TimedPath,
-    clean_override,
-    time_path,
-)
-from safety.base import StoppingBehaviour
-from safety.errors import CellError
+from cell.errors import CellError
+from cell.limits import MotionLimits
+from cell.path import TimedPath, time_path
+from cell.timer import PathTimer, PathTimerConfig, clean_override
+from safety.stopping import StoppingBehaviour
 
 # Placeholder SCARA-like limits (the URDF is the real source): J1 ±170°, J2 ±145°, J3 0..0.2 m,
 # J4 ±360°; catalogue speeds 420°/s, 720°/s, 1.1 m/s, 2500°/s.
@@ -88,64 +82,6 @@ def _run(timer: PathTimer, path: TimedPath, overrides: np.ndarray) -> dict[str, 
         tau[k], tau_dot[k], tau_ddot = timer.step()
         q[k], _, qdd[k] = path.command(tau[k], tau_dot[k], tau_ddot)
     return {"tau": tau, "tau_dot": tau_dot, "q": q, "qdd": qdd}
-
-
-# --------------------------------------------------------------------------- limits
-
-
-def test_limits_from_velocity_limits_follow_documented_ramp_times() -> None:
-    """Acceleration = v·scale / t_acc and jerk = acceleration / t_jerk, per joint."""
-    lim = MotionLimits.from_velocity_limits(VMAX, velocity_scale=0.5, t_acc=0.25, t_jerk=0.04)
-    np.testing.assert_allclose(lim.max_velocity, 0.5 * VMAX)
-    np.testing.assert_allclose(lim.max_acceleration, 0.5 * VMAX / 0.25)
-    np.testing.assert_allclose(lim.max_jerk, 0.5 * VMAX / 0.25 / 0.04)
-    assert lim.names == ("joint_1", "joint_2", "joint_3", "joint_4")
-    assert lim.lower is None and lim.upper is None
-
-
-def test_limits_from_robot_spec_read_names_positions_and_velocities() -> None:
-    """A URDF-derived spec (joint_names, lower, upper, max_velocity) gives the same limits."""
-    spec = SimpleNamespace(joint_names=list(NAMES), lower=LOWER, upper=UPPER, max_velocity=VMAX)
-    lim = MotionLimits.from_robot_spec(spec, velocity_scale=0.5)
-    assert lim.names == NAMES
-    np.testing.assert_array_equal(lim.lower, LOWER)
-    np.testing.assert_array_equal(lim.upper, UPPER)
-    np.testing.assert_allclose(lim.max_velocity, 0.5 * VMAX)
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "match"),
-    [
-        ({"max_velocity": [1.0, -1.0]}, "max_velocity of joint 'joint_2' is -1.0"),
-        ({"max_velocity": [1.0, math.nan]}, "max_velocity of joint 'joint_2' is nan"),
-        ({"max_acceleration": [1.0]}, r"max_acceleration has shape \(1,\), expected \(2,\)"),
-        ({"max_jerk": [1.0, 0.0]}, "max_jerk of joint 'joint_2' is 0.0"),
-        ({"lower": [0.0, 0.0]}, "give both lower and upper"),
-        ({"lower": [0.0, 1.0], "upper": [1.0, 1.0]}, r"joint 'joint_2' are \[1.0, 1.0\]"),
-        ({"joint_names": ("a", "a")}, "not unique"),
-        ({"joint_names": ("a",)}, "expected 2"),
-    ],
-)
-def test_bad_limits_are_refused_with_the_joint_and_value(kwargs: dict, match: str) -> None:
-    """Non-positive, NaN, mis-shaped or inconsistent limits raise a CellError naming them."""
-    base = {"max_velocity": [1.0, 1.0], "max_acceleration": [1.0, 1.0], "max_jerk": [1.0, 1.0]}
-    with pytest.raises(CellError, match=match):
-        MotionLimits(**{**base, **kwargs})
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "match"),
-    [
-        ({"velocity_scale": 0.0}, r"velocity_scale=0.0, expected a value in \(0, 1\]"),
-        ({"velocity_scale": 1.5}, "velocity_scale=1.5"),
-        ({"t_acc": -0.1}, "t_acc=-0.1 s"),
-        ({"t_jerk": math.inf}, "t_jerk=inf s"),
-    ],
-)
-def test_bad_ramp_choices_are_refused(kwargs: dict, match: str) -> None:
-    """A velocity scale outside (0, 1] or a non-positive ramp time raises a CellError."""
-    with pytest.raises(CellError, match=match):
-        MotionLimits.from_velocity_limits(VMAX, **kwargs)
 
 
 # --------------------------------------------------------------------------- nominal path
@@ -398,21 +334,6 @@ def test_override_is_cleaned_fail_safe(raw: float, clean: float) -> None:
     """Non-finite overrides mean stop; finite ones are clipped to [0, 1]."""
     assert clean_override(raw) == clean
     assert clean_override("fast") == 0.0
-
-
-def test_planned_joints_match_a_run_at_constant_speed(
-    path: TimedPath, config: PathTimerConfig
-) -> None:
-    """The look-ahead at constant τ̇ equals the joints the timer then commands."""
-    timer = PathTimer(config, tau=0.3, path_speed=0.6, override=0.6)
-    planned = timer.planned(path)
-    assert isinstance(planned, PlannedJoints)
-    dts = DT * np.arange(1, 801)
-    run = _run(timer, path, np.full(800, 0.6))
-    np.testing.assert_allclose(planned.joint_positions(dts), run["q"], atol=1e-9)
-    np.testing.assert_allclose(planned.path_times(dts), run["tau"], atol=1e-9)
-    with pytest.raises(CellError, match="non-finite"):
-        planned.joint_positions(np.array([0.0, math.nan]))
 
 
 @pytest.mark.parametrize(

@@ -1,41 +1,31 @@
-"""Worker motion models and the kinematic worker body."""
+"""Worker motion models (cell.motion): scripted tracks, random walks, CSV replay, the registry."""
 
 from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from cell.worker import (
+from cell.errors import CellError
+from cell.motion import (
+    CSV_HEADER,
+    MOTION_MODELS,
+    PARAM_KINDS,
+    PARKED_XY,
     ApproachRetreat,
+    BuildContext,
     CsvTrack,
+    Param,
+    Parked,
     RandomWalk,
     ScriptedWaypoints,
     StraightCrossing,
-    WorkerBody,
+    build_motion,
+    register_motion,
 )
-from cell.world import URDF_DIR, World
-from safety.errors import CellError
-
-BOX_WORKER_URDF = """<?xml version="1.0"?>
-<robot name="box_worker">
-  <link name="body">
-    <inertial>
-      <origin xyz="0 0 0.9"/>
-      <mass value="75"/>
-      <inertia ixx="5" iyy="5" izz="1" ixy="0" ixz="0" iyz="0"/>
-    </inertial>
-    <collision>
-      <origin xyz="0 0 0.875"/>
-      <geometry><box size="0.3 0.45 1.75"/></geometry>
-    </collision>
-  </link>
-</robot>
-"""
 
 
 def _state(model: object, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -282,114 +272,6 @@ def test_missing_csv_gives_clear_cell_error(tmp_path: Path) -> None:
         CsvTrack.from_csv(f)
 
 
-# ---------------------------------------------------------------------- body in the world
-
-
-@pytest.fixture
-def world() -> Iterator[World]:
-    w = World()
-    yield w
-    w.close()
-
-
-@pytest.fixture
-def box_urdf(tmp_path: Path) -> Path:
-    return _write(tmp_path / "box_worker.urdf", BOX_WORKER_URDF)
-
-
-def _yaw(quat_xyzw: np.ndarray) -> float:
-    x, y, z, w = quat_xyzw
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-def test_worker_body_follows_set_state(world: World, box_urdf: Path) -> None:
-    """The feet frame and velocity in Bullet are the ones set; heading follows the velocity."""
-    body = WorkerBody(world, box_urdf)
-    body.set_state(np.array([1.0, 2.0]), np.array([0.5, 0.5]))
-    pos, quat = body.pose()
-    np.testing.assert_allclose(pos, [1.0, 2.0, 0.0], atol=1e-6)
-    assert _yaw(quat) == pytest.approx(math.pi / 4, abs=1e-6)
-    np.testing.assert_allclose(body.velocity(), [0.5, 0.5, 0.0], atol=1e-9)
-    body.set_state(np.array([-1.0, 0.0]), np.zeros(2))  # standing: heading is held
-    pos, quat = body.pose()
-    np.testing.assert_allclose(pos, [-1.0, 0.0, 0.0], atol=1e-6)
-    assert _yaw(quat) == pytest.approx(math.pi / 4, abs=1e-6)
-    np.testing.assert_allclose(body.velocity(), [0.0, 0.0, 0.0], atol=1e-9)
-
-
-def test_worker_body_fixed_heading_ignores_velocity(world: World, box_urdf: Path) -> None:
-    """In fixed heading mode the body keeps its initial heading."""
-    body = WorkerBody(world, box_urdf, heading_mode="fixed", initial_heading=math.pi / 2)
-    body.set_state(np.array([0.0, 1.0]), np.array([1.0, 0.0]))
-    assert _yaw(body.pose()[1]) == pytest.approx(math.pi / 2, abs=1e-6)
-
-
-def test_worker_body_ignores_gravity_and_coasts_at_its_velocity(
-    world: World, box_urdf: Path
-) -> None:
-    """Between resets gravity does not move the body; it coasts at the velocity set."""
-    body = WorkerBody(world, box_urdf)
-    body.set_state(np.array([1.0, 0.0]), np.zeros(2))
-    for _ in range(300):
-        world.step()
-    np.testing.assert_allclose(body.pose()[0], [1.0, 0.0, 0.0], atol=1e-6)
-    body.set_state(np.array([1.0, 0.0]), np.array([0.0, 1.0]))
-    for _ in range(100):
-        world.step()
-    np.testing.assert_allclose(body.pose()[0], [1.0, 0.1, 0.0], atol=1e-6)
-
-
-def test_worker_body_geometry_is_where_the_feet_frame_says(world: World, box_urdf: Path) -> None:
-    """A ray sees the body's front face where its feet frame puts it (inertial offset handled)."""
-    body = WorkerBody(world, box_urdf)
-    body.set_state(np.array([2.0, 0.0]), np.zeros(2))
-    world.step()
-    hits = world.client.rayTestBatch([[0.0, 0.0, 1.7]], [[5.0, 0.0, 1.7]])
-    assert hits[0][0] == body.body_id
-    assert hits[0][2] * 5.0 == pytest.approx(2.0 - 0.15, abs=1e-6)
-    miss = world.client.rayTestBatch([[0.0, 0.0, 1.8]], [[5.0, 0.0, 1.8]])  # above the head
-    assert miss[0][0] == -1
-
-
-def test_worker_body_follows_a_motion_model(world: World, box_urdf: Path) -> None:
-    """follow() puts the body where the model says at that time."""
-    body = WorkerBody(world, box_urdf)
-    m = StraightCrossing(np.array([-2.0, 1.0]), np.array([2.0, 1.0]), speed=1.0)
-    p, v = body.follow(m, 1.5)
-    np.testing.assert_allclose(body.pose()[0], [-0.5, 1.0, 0.0], atol=1e-6)
-    np.testing.assert_allclose(body.velocity(), [1.0, 0.0, 0.0], atol=1e-9)
-    np.testing.assert_allclose(body.position_xy, p)
-    np.testing.assert_allclose(body.velocity_xy, v)
-
-
-def test_worker_body_rejects_bad_heading_mode(world: World, box_urdf: Path) -> None:
-    """An unknown heading mode is refused with the valid choices."""
-    with pytest.raises(CellError, match="'velocity', 'fixed'"):
-        WorkerBody(world, box_urdf, heading_mode="sideways")
-
-
-def test_worker_body_missing_urdf_is_a_cell_error(world: World, tmp_path: Path) -> None:
-    """A missing worker URDF raises a CellError naming the file."""
-    with pytest.raises(CellError, match=re.escape("missing.urdf")):
-        WorkerBody(world, tmp_path / "missing.urdf")
-
-
-@pytest.mark.skipif(
-    not (URDF_DIR / "worker.urdf").is_file(), reason="urdf/worker.urdf not written yet"
-)
-def test_project_worker_urdf_stands_on_the_floor(world: World) -> None:
-    """The project's worker URDF loads; its feet are on the floor where set and gravity is off."""
-    body = WorkerBody(world, URDF_DIR / "worker.urdf")
-    body.set_state(np.array([1.5, -0.5]), np.zeros(2))
-    for _ in range(200):
-        world.step()
-    np.testing.assert_allclose(body.pose()[0], [1.5, -0.5, 0.0], atol=1e-6)
-    c = world.client
-    boxes = [c.getAABB(body.body_id, link) for link in range(-1, c.getNumJoints(body.body_id))]
-    assert min(lo[2] for lo, _ in boxes) == pytest.approx(0.0, abs=0.05)  # reaches the floor
-    assert max(hi[2] for _, hi in boxes) == pytest.approx(1.75, abs=0.1)  # a person's height
-
-
 def test_random_walk_never_enters_its_keep_out_discs():
     """A walker with keep-out discs (fixtures) stays outside them, within its speed cap."""
     discs = np.array([[0.0, 0.0, 0.5], [1.0, 1.0, 0.3]])
@@ -429,3 +311,86 @@ def test_random_walk_refuses_bad_keep_out():
             keep_out=np.array([[0.0, 0.0, 0.5]]),
             **kw,
         )
+
+
+# ---------------------------------------------------------------------- the registry
+
+
+def test_every_built_in_model_is_registered_by_its_scenario_name() -> None:
+    """The scenario names map to the models' builders; each builds from its defaults filled in."""
+    assert set(MOTION_MODELS) >= {
+        "absent",
+        "waypoints",
+        "crossing",
+        "approach_retreat",
+        "random_walk",
+        "csv",
+    }
+    for model in MOTION_MODELS.values():
+        assert all(p.kind in PARAM_KINDS for p in model.params.values())
+    ctx = BuildContext(np.random.default_rng(0), 10.0)
+    m = build_motion(
+        "crossing", {"start": (0.0, 0.0), "end": (2.0, 0.0), "speed": 1.0, "start_time": 0.0}, ctx
+    )
+    assert isinstance(m, StraightCrossing)
+    _assert_state(m, 1.0, (1.0, 0.0), (1.0, 0.0))
+    parked = build_motion("absent", {}, ctx)
+    assert isinstance(parked, Parked)
+    _assert_state(parked, 3.0, PARKED_XY, (0.0, 0.0))
+
+
+def test_an_unknown_model_lists_the_valid_ones() -> None:
+    """build_motion with an unknown name raises a CellError with the choices."""
+    with pytest.raises(CellError, match=r"unknown worker model 'teleport'.*'crossing'"):
+        build_motion("teleport", {}, BuildContext(np.random.default_rng(0), 1.0))
+
+
+def test_a_random_walk_built_by_name_draws_from_the_context_generator() -> None:
+    """The same seed gives the same walk through the registry; the duration bounds the track."""
+    params = {
+        "start": (0.0, 0.0),
+        "bounds_min": (-1.0, -1.0),
+        "bounds_max": (1.0, 1.0),
+        "max_speed": 1.6,
+        "speed_std": 0.8,
+        "start_time": 0.0,
+        "keep_out": (),
+    }
+    a = build_motion("random_walk", params, BuildContext(np.random.default_rng(4), 5.0))
+    b = build_motion("random_walk", params, BuildContext(np.random.default_rng(4), 5.0))
+    np.testing.assert_array_equal(a.grid_positions, b.grid_positions)  # type: ignore[attr-defined]
+    assert a.end_time == pytest.approx(5.0, abs=0.1)  # type: ignore[attr-defined]
+
+
+def test_a_new_model_is_one_decorated_class_and_a_name_clash_is_refused() -> None:
+    """register_motion adds a model by name; another class under a taken name is refused."""
+
+    @register_motion("standing_test", {"at": Param("xy")})
+    class Standing:
+        def __init__(self, at: np.ndarray) -> None:
+            self.at = np.asarray(at, dtype=float)
+
+        def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+            return self.at.copy(), np.zeros(2)
+
+        @classmethod
+        def from_params(cls, p, context):
+            return cls(p["at"])
+
+    try:
+        m = build_motion("standing_test", {"at": (1.0, 2.0)}, BuildContext(None, 1.0))  # type: ignore[arg-type]
+        _assert_state(m, 5.0, (1.0, 2.0), (0.0, 0.0))
+        with pytest.raises(CellError, match="'crossing' is already registered"):
+            register_motion("crossing", {})(Standing)
+    finally:
+        MOTION_MODELS.pop("standing_test", None)  # there is no unregister_motion
+    with pytest.raises(CellError, match="parameter kind 'colour'"):
+        Param("colour")
+    assert Param("float").required and not Param("float", 0.0).required
+
+
+def test_the_csv_header_is_t_x_y(tmp_path: Path) -> None:
+    """CsvTrack writes the documented header."""
+    CsvTrack(np.array([0.0, 1.0]), np.zeros((2, 2))).to_csv(tmp_path / "t.csv")
+    first = (tmp_path / "t.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert first == ",".join(CSV_HEADER) == "t,x,y"
