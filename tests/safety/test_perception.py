@@ -250,9 +250,13 @@ def test_bad_layout_is_refused_with_the_valid_choices(single_scanner) -> None:
         )
     with pytest.raises(SafetyError, match="max_nan_run"):
         ForegroundFilter(
-            [spec], {"s": np.ones(5)}, names=["s"], margin_m=0.05, stale_after_s=0.05,
+            [spec],
+            {"s": np.ones(5)},
+            names=["s"],
+            margin_m=0.05,
+            stale_after_s=0.05,
             max_nan_run=-1,
-        )  # fmt: skip
+        )
 
 
 def test_a_ray_without_reference_sees_every_echo_as_foreground(single_scanner) -> None:
