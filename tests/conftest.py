@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from cell import Cell
+from cell.world import World
 from safety.base import SafeguardContext
 from safety.robot import RobotState
 from safety.sensing import SensorReading, SensorSpec
@@ -360,3 +361,10 @@ def cell_background(cell: Cell) -> dict[str, np.ndarray]:
 def cell_context(cell: Cell, cell_background: dict[str, np.ndarray]) -> SafeguardContext:
     """What a safeguard is told about the shared cell."""
     return cell.safeguard_context(cell_background)
+
+
+@pytest.fixture
+def world() -> Iterator[World]:
+    """A fresh, empty headless PyBullet world (closed after the test)."""
+    with World() as w:
+        yield w

@@ -21,11 +21,13 @@ N_CONFIGS = 40
 
 @pytest.fixture(scope="module")
 def spec() -> RobotSpec:
+    """The SCARA read from its URDF."""
     return RobotSpec.from_urdf(SCARA)
 
 
 @pytest.fixture(scope="module")
 def kin(spec: RobotSpec) -> Kinematics:
+    """The SCARA's Pinocchio kinematics."""
     return Kinematics(spec)
 
 
@@ -65,6 +67,7 @@ class _Bullet:
 
 @pytest.fixture
 def bullet(spec: RobotSpec) -> Iterator[_Bullet]:
+    """The SCARA alone in a fresh PyBullet world."""
     b = _Bullet(spec)
     yield b
     b.world.close()

@@ -41,6 +41,7 @@ DT = 1e-3
 
 @pytest.fixture(scope="module")
 def limits() -> MotionLimits:
+    """SCARA-like limits at half the catalogue speed."""
     return MotionLimits.from_velocity_limits(
         VMAX, lower=LOWER, upper=UPPER, joint_names=NAMES, velocity_scale=0.5
     )
@@ -48,11 +49,13 @@ def limits() -> MotionLimits:
 
 @pytest.fixture(scope="module")
 def path(limits: MotionLimits) -> TimedPath:
+    """The test cycle timed by Ruckig."""
     return time_path(WAYPOINTS, limits, dwell_s=DWELL)
 
 
 @pytest.fixture(scope="module")
 def config(limits: MotionLimits) -> PathTimerConfig:
+    """The path timer's bounds for the test limits at 1 kHz."""
     return PathTimerConfig.for_limits(limits, dt=DT)
 
 

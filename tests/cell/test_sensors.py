@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -26,13 +25,6 @@ from cell.sensor_kinds import (
 from cell.sensor_sim import OracleSensorSim, RangeSensorSim, record_background, sense_many
 from cell.world import World
 from safety.sensing import SensorSpec
-
-
-@pytest.fixture
-def world() -> Iterator[World]:
-    w = World()
-    yield w
-    w.close()
 
 
 def add_box(world: World, center: tuple[float, float, float], half: tuple[float, float, float]):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -28,25 +28,21 @@ MOVING_LINKS = ("arm1", "arm2", "quill", "flange", "eoat", "tool")
 PART_FRAMES = ("pick_left", "place_table", "pick_right")
 
 
-@pytest.fixture
-def world() -> Iterator[World]:
-    w = World()
-    yield w
-    w.close()
-
-
 @pytest.fixture(scope="module")
 def spec() -> RobotSpec:
+    """The SCARA read from its URDF."""
     return RobotSpec.from_urdf(SCARA)
 
 
 @pytest.fixture(scope="module")
 def kin(spec: RobotSpec) -> Kinematics:
+    """The SCARA's Pinocchio kinematics."""
     return Kinematics(spec)
 
 
 @pytest.fixture(scope="module")
 def frames() -> dict[str, np.ndarray]:
+    """The fixtures' frames (part positions, sensor mounts) in the world."""
     return read_frames(FIXTURES)
 
 

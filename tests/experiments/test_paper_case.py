@@ -28,6 +28,7 @@ REQUIRED_KEYS = {
 
 @pytest.fixture(scope="module")
 def res() -> pc.PaperCaseResult:
+    """The paper's case study, reproduced once."""
     return pc.run()
 
 

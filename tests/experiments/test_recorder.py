@@ -97,13 +97,14 @@ def test_step_metrics_follow_the_definitions() -> None:
     for k in range(50):
         rec.step(_step(0.15 + k * DT, path_speed=0.5, tool_speed=1.0, separation_m=0.8), 0.5)
     rec.step(_step(0.2, path_speed=0.999 * STOPPED_PATH_SPEED, separation_m=0.05), 0.0)
-    m = rec.metrics(nominal_productivity=0.5)
+    rec.step(_step(0.201, path_speed=STOPPED_PATH_SPEED, tool_speed=0.0, separation_m=0.7), 0.0)
+    m = rec.metrics(nominal_productivity=0.5)  # the last step, exactly at the threshold, moves
     assert m["productivity_index"] == pytest.approx(0.5 * (100 * 2.0 + 50 * 1.0 + 1.0) * DT)
     assert m["productivity_ratio"] == pytest.approx(m["productivity_index"] / 0.5, abs=1e-6)
     assert m["time_stopped_s"] == pytest.approx(51 * DT)
     assert m["time_slowed_s"] == pytest.approx(50 * DT)
-    assert m["min_separation_moving_m"] == pytest.approx(0.8)
-    assert m["mean_override"] == pytest.approx((100 + 25) / 201, abs=1e-6)
+    assert m["min_separation_moving_m"] == pytest.approx(0.7)
+    assert m["mean_override"] == pytest.approx((100 + 25) / 202, abs=1e-6)
 
 
 def test_metrics_of_an_empty_recorder_are_none_not_nan() -> None:

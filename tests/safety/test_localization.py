@@ -210,6 +210,26 @@ def test_locate_picks_the_root_in_view_and_caches_the_fix() -> None:
     np.testing.assert_allclose(moved.position, shifted, atol=1e-9)
 
 
+def test_when_both_roots_are_in_view_the_one_nearer_the_robot_is_taken() -> None:
+    """Sensors facing each other across the worker cannot tell the mirror roots apart: the fix
+    is the root nearer to the robot (conservative)."""
+    loc = _localizer([_cone("a", (0.0, -2.0), 90.0, 60.0), _cone("b", (0.0, 2.0), -90.0, 60.0)])
+    centre = np.array([0.8, 0.3])
+    mirror = np.array([-0.8, 0.3])
+    assert max(loc.fov_excess(i, mirror)[1] for i in (0, 1)) < 0.0  # both roots in view
+
+    def near_robot_at(x: float):
+        return lambda pts: np.hypot(pts[:, 0] - x, pts[:, 1])
+
+    fix = loc.locate(_seeing(loc, centre), {"a": 0.0, "b": 0.0}, near_robot_at(1.0))
+    assert fix is not None
+    np.testing.assert_allclose(fix.position, centre, atol=1e-9)
+    loc.forget()
+    fix = loc.locate(_seeing(loc, centre), {"a": 0.0, "b": 0.0}, near_robot_at(-1.0))
+    assert fix is not None
+    np.testing.assert_allclose(fix.position, mirror, atol=1e-9)
+
+
 def test_one_seeing_sensor_gives_no_fix_but_an_echo_arc() -> None:
     """With one sensor there is no fix; its echo arc is range + body radius along every ray."""
     spec = _cone("a", (4.0, 0.0), 180.0)

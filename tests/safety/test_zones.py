@@ -186,6 +186,17 @@ def test_a_point_on_a_field_boundary_is_inside_that_field(make_zones, arm) -> No
     assert z.decide(0.04, _point_at(0.04, -(r_w + 1e-9)), *arm).reason == "clear"
 
 
+def test_a_point_on_the_restart_boundary_keeps_the_robot_stopped(make_zones, step, arm) -> None:
+    """Restart needs the fields clear: a point exactly on R_s (restart_clear_of = 'slow') is
+    inside, so even with no delay the robot stays stopped."""
+    z = make_zones(restart_delay_s=0.0, restart_clear_of="slow")
+    step(z, 0.0, x_at_radius(z.radii_m["protective"] - 0.3))
+    d = z.decide(0.01, _point_at(0.01, -z.radii_m["slow"]), *arm)
+    assert d.override == 0.0 and d.reason == "stopped_field_occupied"
+    d = z.decide(0.02, _point_at(0.02, -(z.radii_m["slow"] + 1e-9)), *arm)
+    assert d.reason == "warning_field" and d.override == 1.0
+
+
 def test_slow_field_gives_the_tool_speed_override_and_warning_leaves_full_speed(
     make_zones, step
 ) -> None:
