@@ -12,12 +12,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cell import Cell
 from cell.world import World
+from experiments.episode import EpisodeConfig, run_episode
+from experiments.scenarios import load_scenario
 from safety.base import SafeguardContext
 from safety.robot import RobotState
 from safety.sensing import SensorReading, SensorSpec
@@ -368,3 +371,20 @@ def world() -> Iterator[World]:
     """A fresh, empty headless PyBullet world (closed after the test)."""
     with World() as w:
         yield w
+
+
+# ---------------------------------------------------------------- fixtures: episodes
+
+DEFAULT_EPISODE_S = 9.0
+"""Long enough for the default scenario's worker to reach the arm's sweep (about 7.5 s)."""
+
+
+@pytest.fixture(scope="session")
+def default_none_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
+    """The default scenario for 9 s without a safeguard (summary and the folder with its trace):
+    shared by every test that needs the unprotected reference run."""
+    out = tmp_path_factory.mktemp("default_none")
+    cfg = EpisodeConfig(
+        scenario=load_scenario("default"), safeguard="none", duration_s=DEFAULT_EPISODE_S
+    )
+    return run_episode(cfg, out), out

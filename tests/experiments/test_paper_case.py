@@ -121,7 +121,7 @@ def test_table_lists_every_printed_number(res: pc.PaperCaseResult) -> None:
         assert any(n.startswith(key) for n in names)
 
 
-def test_config_validation() -> None:
+def test_a_zero_time_step_or_a_reversed_interval_is_refused() -> None:
     """A zero time step or a reversed interval is rejected with ScenarioError."""
     with pytest.raises(ScenarioError, match="dt"):
         pc.PaperCaseConfig(dt=0.0)

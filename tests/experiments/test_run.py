@@ -26,20 +26,10 @@ REQUIRED_KEYS = {
 EXAMPLES = Path(experiments.__file__).resolve().parent / "examples"
 
 
-@pytest.fixture(scope="module")
-def default_none(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
-    """The default scenario without a safeguard, long enough for the arm to reach the worker."""
-    out = tmp_path_factory.mktemp("default_none")
-    summary = run_episode(
-        EpisodeConfig(scenario=load_scenario("default"), safeguard="none", duration_s=9.0), out
-    )
-    return summary, out
-
-
 @pytest.mark.integration
-def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none):
+def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none_run):
     """With --safeguard none the robot ignores the worker and its moving arm touches them."""
-    summary, _ = default_none
+    summary, _ = default_none_run
     assert summary["contacts_moving"] >= 1
     assert summary["contacts"] >= summary["contacts_moving"]
     assert summary["min_separation_m"] == 0.0
@@ -49,9 +39,9 @@ def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none):
 
 
 @pytest.mark.integration
-def test_summary_has_every_documented_key_and_a_trace(default_none):
+def test_summary_has_every_documented_key_and_a_trace(default_none_run):
     """summary.json holds the issue's keys; trace.csv has time, joints, tool, worker, ranges."""
-    summary, out = default_none
+    summary, out = default_none_run
     on_disk = json.loads((out / "summary.json").read_text())
     assert set(on_disk) >= REQUIRED_KEYS
     assert set(SUMMARY_KEYS) >= REQUIRED_KEYS  # what `fenceless run` prints
@@ -237,9 +227,9 @@ def test_the_shipped_examples_run_as_documented(tmp_path: Path):
 
 
 @pytest.mark.integration
-def test_plot_reads_only_the_saved_run(default_none, tmp_path: Path, capsys):
+def test_plot_reads_only_the_saved_run(default_none_run, tmp_path: Path, capsys):
     """`fenceless plot RUN_DIR` draws a PNG from trace.csv; a folder without one is refused."""
-    _, out = default_none
+    _, out = default_none_run
     png = tmp_path / "ep.png"
     assert main(["plot", str(out), "--out", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -33,11 +33,12 @@ DEFAULT_S = 9.0
 
 @pytest.mark.integration
 @pytest.mark.parametrize("safeguard", ["zones", "ssm", "predictive"])
-def test_a_worker_walking_into_the_sweep_is_never_hit_by_a_moving_arm(safeguard):
+def test_a_worker_walking_into_the_sweep_is_never_hit_by_a_moving_arm(safeguard, default_none_run):
     """Under zones, ssm and predictive the arm never touches the worker while it moves."""
     s = episode("default", safeguard, DEFAULT_S)
     assert s["contacts_moving"] == 0
-    none = episode("default", "none", DEFAULT_S)
+    none, _ = default_none_run
+    assert none["duration_s"] == DEFAULT_S and none["seed"] == 1
     assert none["contacts_moving"] >= 1  # the same seeded scenario is dangerous without one
 
 

@@ -403,7 +403,7 @@ def test_segment_distances_give_the_nearest_point_and_treat_a_point_segment_as_a
     np.testing.assert_allclose(segment_distances(pts, per_point)[0], d)
 
 
-def test_distance_to_axis_and_self_filter() -> None:
+def test_distance_to_the_axis_is_radial_and_the_self_filter_is_three_dimensional() -> None:
     """Radial distance from the J1 axis; 3-D self-filter keeps points off the capsules."""
     pts = np.array([[3.0, 4.0, 0.2], [0.3, 0.0, 0.9], [0.3, 0.0, 0.2]])
     assert np.allclose(horizontal_distances_to_axis(pts, (0.0, 0.0)), [5.0, 0.3, 0.3])

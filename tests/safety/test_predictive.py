@@ -186,8 +186,8 @@ def test_two_sensors_recover_a_known_position_and_pick_the_root_in_front(rig: Ri
         assert sg.last_fix is not None
         assert np.allclose(sg.last_fix.position, true, atol=5e-3)
         assert sg.last_fix.sensors == ("us_a", "us_b")
-        assert sg.last_fix.t == 0.0
-    # the mirror root across the baseline (x = 4) lies behind the sensors
+        assert sg.last_fix.t == 0.0  # the mirror root (x > 4) lies behind the sensors
+    # by default every nearest-echo range sensor is used
     assert sg.settings()["derived"]["sensors"] == ["us_a", "us_b"]  # type: ignore[index]
 
 

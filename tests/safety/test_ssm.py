@@ -368,7 +368,7 @@ def test_a_malformed_or_non_finite_robot_state_stops(
 # ---------------------------------------------------------------- config
 
 
-def test_config_validation_and_settings(make_ssm) -> None:
+def test_bad_settings_are_refused_and_settings_report_the_derived_c_and_v(make_ssm) -> None:
     """Bad settings raise SafetyError; settings() is JSON and reports the derived C and V."""
     with pytest.raises(SafetyError, match="human_speed='guess'"):
         SsmConfig(human_speed="guess")
