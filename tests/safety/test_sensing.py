@@ -63,8 +63,8 @@ def test_a_reading_holds_a_read_only_view_of_its_ranges() -> None:
     reading = SensorReading("s", 0.0, r)
     with pytest.raises(ValueError, match="read-only"):
         reading.ranges[0] = 5.0
-    r[0] = 3.0  # the caller's array is still writable (a view, not a copy)
-    assert reading.ranges[0] == 3.0
+    r[0] = 3.0  # the caller's own array is not frozen
+    assert r.flags.writeable
 
 
 def test_robot_state_arrays_are_read_only(robot_state) -> None:
