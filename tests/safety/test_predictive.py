@@ -635,11 +635,11 @@ def test_invalid_robot_state_or_path_stops(rig: Rig, robot_state) -> None:
     d = sg.update(0.0, readings, bad, rig.planned_path())
     assert d.override == 0.0 and d.reason == "fault:invalid_robot_state"
 
-    class NanPath(type(rig.planned_path())):  # type: ignore[misc]
+    class NanPath(rig.planned_path):  # type: ignore[misc, name-defined]
         def tool_positions(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
             return np.full((len(dt), 3), np.nan)
 
-    class ShortPath(type(rig.planned_path())):  # type: ignore[misc]
+    class ShortPath(rig.planned_path):  # type: ignore[misc, name-defined]
         def link_segments(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
             return super().link_segments(dt, path_speed)[:, :2]
 
