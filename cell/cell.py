@@ -18,29 +18,43 @@ robot state (from the commanded = encoder joints) and a view of the planned path
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
 
 from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
+from cell.beam_geometry import OrientedBoxes
+from cell.broadphase import RobotBounds, Slack
 from cell.errors import CellError
+from cell.faults import FaultInjector, FaultSpec
 from cell.ground_truth import GroundTruth
 from cell.kinematics import Kinematics
-from cell.layout import sensors_from_frames
+from cell.layout import Layout
 from cell.limits import MotionLimits
 from cell.model import RobotSpec
 from cell.motion import PARKED_XY, Parked, WorkerMotion
 from cell.path import TimedPath, time_path
+from cell.path_kinematics import PathKinematics
 from cell.planned import PathGeometry, PathView
 from cell.program import GRIPPER_DWELL_S, VELOCITY_SCALE, program_waypoints
+from cell.reach import ReachSchedule
 from cell.robot import Robot
-from cell.sensor_sim import OracleSensorSim, RangeSensorSim, record_background, sense_many
+from cell.sensor_sim import (
+    AnalyticSensorSim,
+    OracleSensorSim,
+    RangeSensorSim,
+    record_background,
+    sense_many,
+    static_ranges,
+)
 from cell.timer import PathTimer, PathTimerConfig
 from cell.urdf import read_frames
 from cell.worker_body import WorkerBody
+from cell.worker_geometry import WorkerGeometry
 from cell.world import World
 from safety.base import SafeguardContext
 from safety.robot import RobotState
@@ -55,16 +69,41 @@ class CellConfig:
     Attributes:
         time_step_s: physics time step [s], in (0, 0.1].
         gui: open PyBullet's GUI (needs a display).
-        oracle: ablation: sensors see only the worker, with no noise or dropout.
+        oracle: ablation: sensors see only the workers, with no noise or dropout.
+        layout: the sensor layout (:data:`cell.layout.LAYOUTS` has the named ones).
+        velocity_scale: share of the catalogue joint speeds the program runs at, in (0, 1].
+        sensor_model: ``"analytic"`` (workers from their geometry, fixtures from a static ray
+            background: :class:`cell.sensor_sim.AnalyticSensorSim`) or ``"rays"`` (every
+            update casts the spec's PyBullet rays: the sparse model, kept for comparison).
     """
 
     time_step_s: float = 1e-3
     gui: bool = False
     oracle: bool = False
+    layout: Layout = field(default_factory=Layout)
+    velocity_scale: float = VELOCITY_SCALE
+    sensor_model: str = "analytic"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.time_step_s) and 0.0 < self.time_step_s <= 0.1):
             raise CellError(f"time_step_s={self.time_step_s} s, expected in (0, 0.1]")
+        if not (math.isfinite(self.velocity_scale) and 0.0 < self.velocity_scale <= 1.0):
+            raise CellError(f"velocity_scale={self.velocity_scale}, expected in (0, 1]")
+        if self.sensor_model not in SENSOR_MODELS:
+            raise CellError(f"sensor_model={self.sensor_model!r}, expected one of {SENSOR_MODELS}")
+
+
+@dataclass(frozen=True)
+class Worker:
+    """One person in the cell.
+
+    Attributes:
+        motion: where the body goes (a :mod:`cell.motion` model).
+        reaches: what the arms do (none: they hang).
+    """
+
+    motion: WorkerMotion
+    reaches: ReachSchedule = field(default_factory=ReachSchedule)
 
 
 @dataclass(frozen=True)
@@ -76,10 +115,13 @@ class StepResult:
         tau: path time [s]; path_speed: τ̇ [-]; path_acceleration: τ̈ [1/s].
         q: commanded joint positions, shape (n,); qd: their velocities, shape (n,).
         tool_speed: commanded tool speed [m/s].
-        worker_position_xy: the worker's floor position [m], shape (2,).
+        worker_position_xy: the first worker's floor position [m], shape (2,).
         worker_velocity_xy: its velocity [m/s], shape (2,).
-        in_contact: the worker touches the robot (ground truth).
-        separation_m: ground-truth distance worker-robot [m] (see :class:`GroundTruth`).
+        in_contact: a worker touches the robot (ground truth).
+        separation_m: ground-truth distance robot - nearest worker [m] (:class:`GroundTruth`).
+        separation_moving_m: the same, to the robot points moving faster than 0.01 m/s [m].
+        workers_xy: every worker's floor position [m], shape (k, 2).
+        workers_velocity_xy: their velocities [m/s], shape (k, 2).
         readings: the readings of the sensors that fired in this step.
     """
 
@@ -94,7 +136,10 @@ class StepResult:
     worker_velocity_xy: np.ndarray
     in_contact: bool
     separation_m: float
+    separation_moving_m: float = math.inf
     readings: Mapping[str, SensorReading] = field(default_factory=dict)
+    workers_xy: np.ndarray | None = None
+    workers_velocity_xy: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -119,8 +164,14 @@ class Cell:
 
     Args:
         config: how to build it.
-        worker: the worker's motion model (None: nobody in the cell).
+        worker: one worker's motion model (a shorthand for ``workers=[Worker(worker,
+            reaches)]``; None with no ``workers``: nobody in the cell).
         rng: seeded generator for sensor noise and dropout (each sensor gets its own child).
+        reaches: that worker's reaches.
+        workers: the people in the cell (each gets a body; at least one body is always
+            built, parked far away when nobody is there).
+        faults: sensor faults to inject (:mod:`cell.faults`).
+        fault_rng: the injector's seeded generator.
     """
 
     def __init__(
@@ -128,10 +179,23 @@ class Cell:
         config: CellConfig | None = None,
         worker: WorkerMotion | None = None,
         rng: np.random.Generator | None = None,
+        reaches: ReachSchedule | None = None,
+        workers: Sequence[Worker] | None = None,
+        faults: Sequence[FaultSpec] = (),
+        fault_rng: np.random.Generator | None = None,
     ) -> None:
+        self._fault_specs = tuple(faults)
+        self._fault_rng = fault_rng if fault_rng is not None else np.random.default_rng(0)
         self.config = config or CellConfig()
         rng = np.random.default_rng(0) if rng is None else rng
-        self.motion: WorkerMotion = Parked() if worker is None else worker
+        if workers is not None and worker is not None:
+            raise CellError("give worker= or workers=, not both")
+        if workers is None:
+            motion = Parked() if worker is None else worker
+            workers = [Worker(motion, reaches or ReachSchedule())]
+        if not workers:
+            workers = [Worker(Parked())]
+        self.people: tuple[Worker, ...] = tuple(workers)
         # Every body is moved kinematically (the ideal position-controlled arm, the worker),
         # so a physics step is collision detection only.
         self.world = World(time_step=self.config.time_step_s, gui=self.config.gui, dynamics=False)
@@ -148,11 +212,24 @@ class Cell:
         self.fixtures = self.world.load_urdf(fixtures_urdf, fixed_base=True)
         self.frames = read_frames(fixtures_urdf)
         self.kinematics = Kinematics(self.spec)
-        self.worker = WorkerBody(self.world, asset_path(WORKER_URDF))
-        self.worker.set_state(np.array(PARKED_XY), np.zeros(2))
-        self.truth = GroundTruth(self.robot, self.worker.body_id, self.kinematics)
+        self.bodies = [WorkerBody(self.world, asset_path(WORKER_URDF)) for _ in self.people]
+        self.worker_geometry = _worker_geometry()
+        n_people = len(self.people)
+        self._xy = np.array([_parked(k) for k in range(n_people)])
+        self._vel = np.zeros((n_people, 2))
+        self._heading = np.zeros(n_people)
+        self._arms: list[np.ndarray | None] = [None] * n_people
+        self._arms_at = -1
+        self._fixed_arms: list[np.ndarray | None] = [None] * n_people
+        for k, b in enumerate(self.bodies):
+            b.set_state(_parked(k), np.zeros(2))
+        self.worker = self.bodies[0]
+        """The first worker's body."""
+        self.truth = GroundTruth(self.robot, [b.body_id for b in self.bodies], self.kinematics)
 
-        self.limits = MotionLimits.from_robot_spec(self.spec, velocity_scale=VELOCITY_SCALE)
+        self.limits = MotionLimits.from_robot_spec(
+            self.spec, velocity_scale=self.config.velocity_scale
+        )
         waypoints, grasps = program_waypoints(self.kinematics, self.frames)
         dwell = np.where(grasps, GRIPPER_DWELL_S, 0.0)
         self.path: TimedPath = time_path(waypoints, self.limits, dwell_s=dwell)
@@ -160,61 +237,202 @@ class Cell:
         """Indices of the waypoints where the tool is on a part frame."""
         self.timer_config = PathTimerConfig.for_limits(self.limits, dt=self.world.time_step)
         self.geometry = PathGeometry(self.path, self.kinematics)
-        self.max_tool_speed = self._max_tool_speed()
+        self.max_tool_speed, self.max_point_speed = self._max_speeds()
         self.stopping: StoppingBehaviour = PathTimer(self.timer_config).stopping_behaviour(
-            self.max_tool_speed
+            self.max_tool_speed, self.max_point_speed
         )
         self.link_radii = self.kinematics.link_radii
         self.envelope_radius = float(self.spec.reach + np.max(self.link_radii))
         """Radius of the robot's envelope around the J1 axis [m] (reach + largest link radius)."""
 
-        self.sensor_specs: list[SensorSpec] = sensors_from_frames(
+        self.sensor_specs: list[SensorSpec] = self.config.layout.sensors(
             self.frames, noise_free=self.config.oracle
         )
-        self.sensors = self._make_sensor_sims(rng)
         q0 = self.path.sample(0.0)[0]
         self.robot.set_joint_state(q0, np.zeros_like(q0))
         self.world.client.performCollisionDetection()
+        self._boxes_key: tuple[int, int] | None = None
+        self._boxes: OrientedBoxes | None = None
+        self._pose_version = 0
+        self.sensors = self._make_sensor_sims(rng)
+        self.active_sensors = list(self.sensors)
+        self.faults = FaultInjector(self._fault_specs, self.sensor_specs, self._fault_rng)
+        self._faults_on = False  # not while the empty-cell reference is recorded
+        if self.config.sensor_model == "rays" and any(
+            f.kind == "occluder" for f in self._fault_specs
+        ):
+            raise CellError("an occluder fault needs sensor_model='analytic'")
 
         self.timer = PathTimer(self.timer_config)
         self.latest: dict[str, SensorReading] = {}
         self._last: StepResult | None = None
+        self._steps = 0
+        self.path_kinematics = _path_kinematics(self.path, self.kinematics)
+        self.bounds = RobotBounds(self.geometry, self.kinematics)
+        self._slack = Slack()
+        self._reach_windows = [_reach_window(p.reaches) for p in self.people]
+        self._reaching = [False] * len(self.people)
+        self._lb = (math.inf, math.inf)
 
     def _make_sensor_sims(self, rng: np.random.Generator) -> list[RangeSensorSim]:
         children = rng.spawn(len(self.sensor_specs))
         sims: list[RangeSensorSim] = []
         for spec, r in zip(self.sensor_specs, children, strict=True):
-            if self.config.oracle:
-                sims.append(OracleSensorSim(spec, self.world, r, self.worker.body_id))
+            if self.config.sensor_model == "analytic":
+                static = (
+                    np.full(spec.n_ranges, math.inf)
+                    if self.config.oracle
+                    else _static_background(self.world, spec)
+                )
+                sims.append(AnalyticSensorSim(spec, self.world, r, static, self.worker_boxes))
+            elif self.config.oracle:
+                ids = [b.body_id for b in self.bodies]
+                sims.append(OracleSensorSim(spec, self.world, r, ids))
             else:
                 sims.append(RangeSensorSim(spec, self.world, r))
         return sims
 
-    def _max_tool_speed(self) -> float:
+    def place_worker(
+        self,
+        k: int,
+        position_xy: np.ndarray,
+        heading_rad: float | None = None,
+        arm_angles: np.ndarray | None = None,
+    ) -> None:
+        """Put worker ``k``'s body at ``position_xy`` [m] (standing still), facing
+        ``heading_rad`` [rad] if given, arms at ``arm_angles`` [rad] (6,) if given (else
+        hanging), outside the step sequence (for coverage maps and tests); the next
+        measurement sees it."""
+        body = self.bodies[k]
+        if heading_rad is not None:
+            self._heading[k] = float(heading_rad)
+        self._xy[k] = np.asarray(position_xy, dtype=float)
+        self._vel[k] = 0.0
+        self._fixed_arms[k] = None if arm_angles is None else np.asarray(arm_angles, float)
+        body.set_pose(self._xy[k], self._vel[k], float(self._heading[k]))
+        body.set_arms(self._fixed_arms[k])
+        self._pose_version += 1
+        self._slack.invalidate()
+        self.world.client.performCollisionDetection()
+
+    def sense(self, t: float, names: Sequence[str] | None = None) -> dict[str, SensorReading]:
+        """Measure the named sensors (default: all) now, off schedule, stamped ``t`` [s]."""
+        wanted = None if names is None else set(names)
+        return {s.name: s.measure(t) for s in self.sensors if wanted is None or s.name in wanted}
+
+    def sensor_layout(self) -> list[dict[str, object]]:
+        """Every sensor's pose and beam as plain JSON-able values (for saved results)."""
+        out: list[dict[str, object]] = []
+        for spec in self.sensor_specs:
+            R = spec.R_world_sensor
+            bore = spec.ray_directions_in_world.mean(axis=0) if R is None else R[:, 0]
+            spread = np.arctan2(
+                spec.ray_directions_in_world[:, 1], spec.ray_directions_in_world[:, 0]
+            ) - math.atan2(bore[1], bore[0])
+            spread = (spread + math.pi) % (2 * math.pi) - math.pi
+            out.append(
+                {
+                    "name": spec.name,
+                    "kind": spec.kind,
+                    "position_m": [round(float(v), 6) for v in spec.position_in_world],
+                    "yaw_deg": round(math.degrees(math.atan2(bore[1], bore[0])), 4),
+                    "fov_deg": round(math.degrees(float(spread.max() - spread.min())), 4),
+                    "max_range_m": spec.max_range,
+                    "rate_hz": spec.rate_hz,
+                    "nearest_echo": spec.nearest_echo,
+                }
+            )
+        return out
+
+    def worker_boxes(self) -> OrientedBoxes | None:
+        """Every worker's collision boxes now (cached until a body moves), from the body poses
+        and arm angles (:class:`cell.worker_geometry.WorkerGeometry`: no simulator query)."""
+        key = (self._steps, self._pose_version)
+        if key != self._boxes_key:
+            g = self.worker_geometry
+            parts = [
+                g.boxes(self._xy[k], float(self._heading[k]), self._arm_angles(k))
+                for k in range(len(self.people))
+            ]
+            occ = self.faults.occluders(self.t) if self._faults_on else None
+            if occ is not None:
+                parts.append((occ.centers, occ.rotations, occ.half_extents))
+            self._boxes = OrientedBoxes(
+                np.concatenate([p[0] for p in parts]),
+                np.concatenate([p[1] for p in parts]),
+                np.concatenate([p[2] for p in parts]),
+            )
+            self._boxes_key = key
+        return self._boxes
+
+    def _arm_angles(self, k: int) -> np.ndarray | None:
+        """Worker ``k``'s six arm angles now [rad] (None: hanging); reach poses are computed
+        once per step, when something needs them."""
+        if self._fixed_arms[k] is not None:
+            return self._fixed_arms[k]
+        if not self._reaching[k]:
+            return None
+        if self._arms_at != self._steps:
+            self._arms = [None] * len(self.people)
+            self._arm_rates: list[np.ndarray | None] = [None] * len(self.people)
+            self._arms_at = self._steps
+        if self._arms[k] is None:
+            pose = self.people[k].reaches.pose(
+                self._steps * self.world.time_step,
+                self._xy[k],
+                float(self._heading[k]),
+                self._vel[k],
+            )
+            if pose is None:
+                self._arms[k] = np.zeros(6)
+                self._arm_rates[k] = np.zeros(6)
+            else:
+                self._arms[k], self._arm_rates[k] = pose
+        return self._arms[k]
+
+    def _max_speeds(self) -> tuple[float, float]:
+        """Largest tool speed and largest speed of any robot point [m/s] on the nominal path
+        (τ̇ = 1; 4001 samples per cycle; a link's point-speed bound covers its whole capsule)."""
         taus = np.linspace(0.0, self.path.duration, 4001)
         q, dq, _ = self.path.sample_many(taus)
-        return float(max(self.tool_speed(qi, dqi) for qi, dqi in zip(q, dq, strict=True)))
+        tool = 0.0
+        point = 0.0
+        for qi, dqi in zip(q, dq, strict=True):
+            ks = self.kinematics.evaluate(qi, dqi)
+            tool = max(tool, ks.tool_speed)
+            point = max(point, float(ks.link_speeds.max()), ks.tool_speed)
+        return tool, point
 
     # ------------------------------------------------------------------ before the episode
 
     def record_background(self, n_sweeps: int = 10) -> dict[str, np.ndarray]:
-        """Empty-cell reference: the worker parked far away, the robot where it stands now."""
-        saved = self.worker.position_xy.copy(), self.worker.velocity_xy.copy()
-        self.worker.set_state(np.array(PARKED_XY), np.zeros(2))
+        """Empty-cell reference: the workers parked far away, the robot where it stands now."""
+        saved = self._xy.copy(), self._vel.copy(), self._heading.copy()
+        for k, b in enumerate(self.bodies):
+            self._xy[k], self._vel[k] = _parked(k), 0.0
+            b.set_pose(self._xy[k], self._vel[k], float(self._heading[k]))
         self.world.client.performCollisionDetection()
+        self._pose_version += 1
         ref = record_background(self.sensors, n_sweeps=n_sweeps)
-        self.worker.set_state(*saved)
+        self._xy, self._vel, self._heading = saved
+        self._sync_bodies()
+        self._pose_version += 1
+        self._slack.invalidate()
         self.world.client.performCollisionDetection()
         return ref
 
-    def safeguard_context(self, background: Mapping[str, np.ndarray]) -> SafeguardContext:
-        """What a safeguard is told about this cell (sensors, stopping, background, envelope)."""
+    def safeguard_context(
+        self, background: Mapping[str, np.ndarray], cycle_time_s: float | None = None
+    ) -> SafeguardContext:
+        """What a safeguard is told about this cell (sensors, stopping, background, envelope)
+        and the period [s] at which it will be updated."""
         return SafeguardContext(
             sensors=self.sensor_specs,
             stopping=self.stopping,
             background=background,
             envelope_radius_m=self.envelope_radius,
             axis_xy_m=(0.0, 0.0),
+            cycle_time_s=cycle_time_s,
         )
 
     # ------------------------------------------------------------------ the control cycle
@@ -222,27 +440,65 @@ class Cell:
     @property
     def t(self) -> float:
         """Time [s] (0 before the first step)."""
-        return self.world.t
+        return self._steps * self.world.time_step
+
+    def use_sensors(self, names: Sequence[str] | None) -> None:
+        """Simulate only the named sensors from now on (None: all); the others do not fire.
+
+        An episode simulates the sensors some consumer reads (the safeguard; the trace when it
+        asks for all): a sensor nobody reads costs time and changes nothing.
+
+        Raises:
+            CellError: an unknown name.
+        """
+        if names is None:
+            self.active_sensors = list(self.sensors)
+            return
+        known = {s.name for s in self.sensors}
+        unknown = sorted(set(names) - known)
+        if unknown:
+            raise CellError(f"unknown sensors {unknown}; valid: {sorted(known)}")
+        self.active_sensors = [s for s in self.sensors if s.name in set(names)]
 
     def step(self, override: float) -> StepResult:
         """Advance one physics step with speed override ``override`` (cleaned: NaN -> 0)."""
         self.timer.set_override(override)
-        t = (self.world.steps + 1) * self.world.time_step
-        p_w, v_w = self.motion.state(t)
-        self.worker.set_state(p_w, v_w)
+        self._steps += 1
+        dt = self.world.time_step
+        t = self._steps * dt
+        reach_changed = False
+        worker_speed = 0.0
+        for k, person in enumerate(self.people):
+            p_k, v_k = person.motion.state(t)
+            self._xy[k] = p_k
+            self._vel[k] = v_k
+            self._heading[k] = self.bodies[k].next_heading(float(self._heading[k]), v_k)
+            worker_speed = max(worker_speed, math.hypot(float(v_k[0]), float(v_k[1])))
+            window = self._reach_windows[k]
+            reaching = window is not None and window[0] <= t <= window[1]
+            if reaching != self._reaching[k]:
+                self._reaching[k] = reaching
+                reach_changed = True
         tau, tau_dot, tau_ddot = self.timer.step()
         q, dq, _ = self.path.sample(tau)
         qd = dq * tau_dot
-        self.robot.set_joint_state(q, qd)
-        self.world.step()  # contact detection at the commanded pose
-        if self.world.dynamics:
-            # An ideal position-controlled arm: undo what gravity or a contact impulse did
-            # during the step, so separation and sensors see the commanded pose.
-            self.robot.set_joint_state(q, qd)
-        tool_speed = self.tool_speed(q, qd)
-        in_contact = self.truth.update_contacts(t, q, qd, tool_speed)
-        separation = self.truth.separation()
-        fired = sense_many(self.sensors, t)
+        tool_speed = self.path_kinematics.tool_speed(tau, tau_dot)
+        lb, lb_moving = self._lower_bounds(tau, tau_dot, worker_speed, reach_changed, dt)
+        if self.config.gui:
+            self._sync(q, qd)
+            sync = None
+        else:
+
+            def sync() -> None:
+                self._sync(q, qd)
+
+        in_contact, separation, separation_moving = self.truth.measure(
+            t, q, qd, tool_speed, lower_bound=lb, lower_bound_moving=lb_moving, sync=sync
+        )
+        self._faults_on = True
+        fired = sense_many(self.active_sensors, t)
+        if not self.faults.empty:
+            fired = self.faults.apply(t, fired)
         self.latest.update(fired)
         self._last = StepResult(
             t=t,
@@ -252,13 +508,53 @@ class Cell:
             q=q,
             qd=qd,
             tool_speed=tool_speed,
-            worker_position_xy=p_w,
-            worker_velocity_xy=v_w,
+            worker_position_xy=self._xy[0].copy(),
+            worker_velocity_xy=self._vel[0].copy(),
             in_contact=in_contact,
             separation_m=separation,
+            separation_moving_m=separation_moving,
             readings=fired,
+            workers_xy=self._xy.copy(),
+            workers_velocity_xy=self._vel.copy(),
         )
         return self._last
+
+    def _lower_bounds(
+        self, tau: float, tau_dot: float, worker_speed: float, reach_changed: bool, dt: float
+    ) -> tuple[float, float]:
+        """The broad phase (:mod:`cell.broadphase`): re-evaluated only when the motion since
+        the last evaluation could have brought the parts within the near threshold."""
+        closing = (self.stopping.max_point_speed * tau_dot + worker_speed) * dt
+        if reach_changed:
+            self._slack.invalidate()
+        if self._slack.spend(closing):
+            lb, lbm = self._lb
+            return lb - self._slack.spent, lbm - self._slack.spent
+        g = self.worker_geometry
+        lb = lbm = math.inf
+        for k in range(len(self.people)):
+            radius = g.reaching_radius_m if self._reaching[k] else g.hanging_radius_m
+            a, m = self.bounds.distance(tau, self._xy[k], radius, g.height_m)
+            lb, lbm = min(lb, a), min(lbm, m)
+        self._lb = (lb, lbm)
+        self._slack.reset(lb, self.truth.near_distance)
+        return lb, lbm
+
+    def _sync(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """Bring the simulator's bodies to the current poses and detect collisions there."""
+        self.robot.set_joint_state(q, qd)
+        self._sync_bodies()
+        self.world.step()
+
+    def _sync_bodies(self) -> None:
+        for k, body in enumerate(self.bodies):
+            body.set_pose(self._xy[k], self._vel[k], float(self._heading[k]))
+            if self._reaching[k] or self._fixed_arms[k] is not None:
+                angles = self._arm_angles(k)
+                rates = None if self._fixed_arms[k] is not None else self._arm_rates[k]
+                body.set_arms(angles, rates)
+            else:
+                body.set_arms(None)
 
     def observe(self) -> Observation:
         """What a safeguard may see after the last step.
@@ -279,6 +575,16 @@ class Cell:
         )
 
     # ------------------------------------------------------------------ kinematics helpers
+
+    def hand_positions(self) -> np.ndarray:
+        """Every worker's fingertips (left, right) in the world now [m], shape (k, 2, 3)."""
+        g = self.worker_geometry
+        return np.array(
+            [
+                g.hands(self._xy[k], float(self._heading[k]), self._arm_angles(k))
+                for k in range(len(self.people))
+            ]
+        )
 
     def tool_speed(self, q: np.ndarray, qd: np.ndarray) -> float:
         """Tool speed [m/s] at joints ``q`` moving at ``qd`` (Pinocchio)."""
@@ -311,19 +617,26 @@ class Cell:
         """Eq 16 for the same path with nobody in the cell: override 1 throughout [m].
 
         Uses a fresh path timer and the same tool-speed computation as :meth:`step`, so an
-        episode whose override stays 1 gives exactly this value.
+        episode whose override stays 1 gives exactly this value; computed once per process for
+        each path, time step and duration.
         """
-        timer = PathTimer(self.timer_config)
         dt = self.world.time_step
         n = round(duration_s / dt)
-        total = 0.0
-        for _ in range(n):
-            tau, tau_dot, _ = timer.step()
-            q, dq, _ = self.path.sample(tau)
-            total += self.tool_speed(q, dq * tau_dot) * dt
-        return 0.5 * total
+        key = (id(self.path_kinematics), self.timer_config, n)
+        if key not in _NOMINAL:
+            timer = PathTimer(self.timer_config)
+            total = 0.0
+            for _ in range(n):
+                tau, tau_dot, _ = timer.step()
+                total += self.path_kinematics.tool_speed(tau, tau_dot) * dt
+            _NOMINAL[key] = 0.5 * total
+        return _NOMINAL[key]
 
     # ------------------------------------------------------------------ lifetime
+
+    def parked_xy(self, k: int) -> np.ndarray:
+        """Where worker ``k``'s body is parked while nobody is there [m], shape (2,)."""
+        return _parked(k)
 
     def close(self) -> None:
         """Release the world (safe to call twice)."""
@@ -334,3 +647,61 @@ class Cell:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _parked(k: int) -> np.ndarray:
+    """Parking spot of worker ``k`` [m]: far outside the cell and every sensor's range, 5 m
+    apart so parked bodies never touch."""
+    return np.array(PARKED_XY) + np.array([5.0 * k, 0.0])
+
+
+SENSOR_MODELS = ("analytic", "rays")
+
+_STATIC: dict[tuple[object, ...], np.ndarray] = {}
+
+
+def _static_background(world: World, spec: SensorSpec) -> np.ndarray:
+    """The sensor's static ranges (fixtures, robot at its start pose), cached per process: every
+    cell built from the same URDFs has the same static scene."""
+    key = (
+        spec.name,
+        spec.kind,
+        spec.position_in_world.tobytes(),
+        spec.ray_directions_in_world.tobytes(),
+        spec.max_range,
+        spec.beam_half_angles_rad,
+        None if spec.R_world_sensor is None else spec.R_world_sensor.tobytes(),
+    )
+    if key not in _STATIC:
+        ranges = static_ranges(world, spec)
+        ranges.setflags(write=False)
+        _STATIC[key] = ranges
+    return _STATIC[key]
+
+
+_NOMINAL: dict[tuple[object, ...], float] = {}
+_PATH_KINEMATICS: dict[tuple[object, ...], PathKinematics] = {}
+
+
+def _path_kinematics(path: TimedPath, kinematics: Kinematics) -> PathKinematics:
+    """The path's tool table, built once per process for each robot and path."""
+    key = (str(kinematics.spec.urdf_path), path.duration, path.times.size, path.q_table.tobytes())
+    if key not in _PATH_KINEMATICS:
+        _PATH_KINEMATICS[key] = PathKinematics(path, kinematics)
+    return _PATH_KINEMATICS[key]
+
+
+@functools.cache
+def _worker_geometry() -> WorkerGeometry:
+    return WorkerGeometry()
+
+
+def _reach_window(schedule: ReachSchedule) -> tuple[float, float] | None:
+    """A time span [s] that holds every reach of the schedule, hand out and back (None: no
+    reach): from the first start to the last end plus the time the hand takes to come back
+    from its farthest reach at its speed, plus a margin."""
+    if not schedule.reaches:
+        return None
+    start = min(r.start_s for r in schedule.reaches)
+    back = max(r.end_s + 2.0 / r.hand_speed_mps for r in schedule.reaches)
+    return start, back + 0.1

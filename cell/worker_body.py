@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cell.bullet import DynamicsInfo
+from cell.arm import ARM_JOINT_ORDER
+from cell.bullet import CollisionShapeData, DynamicsInfo, JointInfo, LinkState
 from cell.errors import CellError
 from cell.motion.base import WorkerMotion, as_xy, nonneg
 from cell.world import World
@@ -70,16 +71,44 @@ class WorkerBody:
         )
         self._position_xy = np.zeros(2)
         self._velocity_xy = np.zeros(2)
+        by_name = {}
+        for j in range(c.getNumJoints(self.body_id)):
+            info = c.getJointInfo(self.body_id, j)
+            by_name[info[JointInfo.NAME].decode()] = j
+        missing = [n for n in ARM_JOINT_ORDER if n not in by_name]
+        if missing:
+            raise CellError(f"worker URDF {str(urdf_path)!r}: arm joints {missing} not found")
+        self._arm_joints = [by_name[n] for n in ARM_JOINT_ORDER]
+        links = {}
+        for j in range(c.getNumJoints(self.body_id)):
+            links[c.getJointInfo(self.body_id, j)[JointInfo.CHILD_LINK_NAME].decode()] = j
+        self._hand_links = [links["hand_left"], links["hand_right"]]
+        self._init_boxes()
+        self._arms_hanging = True
         self.set_state(np.zeros(2), np.zeros(2))
 
-    def set_state(self, position_xy: np.ndarray, velocity_xy: np.ndarray) -> None:
-        """Put the feet at ``position_xy`` [m], shape (2,), moving at ``velocity_xy`` [m/s]."""
-        p = as_xy(position_xy, "position_xy")
-        v = as_xy(velocity_xy, "velocity_xy")
-        if self.heading_mode == "velocity" and float(np.hypot(v[0], v[1])) > max(
+    def next_heading(self, heading: float, velocity_xy: np.ndarray) -> float:
+        """The heading [rad] after a step at ``velocity_xy`` [m/s] from ``heading``: along the
+        velocity when faster than ``min_heading_speed`` (``"velocity"`` mode), else kept."""
+        vx, vy = float(velocity_xy[0]), float(velocity_xy[1])
+        if self.heading_mode == "velocity" and math.hypot(vx, vy) > max(
             self.min_heading_speed, _EPS
         ):
-            self.heading = math.atan2(float(v[1]), float(v[0]))
+            return math.atan2(vy, vx)
+        return heading
+
+    def set_state(self, position_xy: np.ndarray, velocity_xy: np.ndarray) -> None:
+        """Put the feet at ``position_xy`` [m], shape (2,), moving at ``velocity_xy`` [m/s]
+        (the heading follows the velocity, see :meth:`next_heading`)."""
+        v = as_xy(velocity_xy, "velocity_xy")
+        self.set_pose(position_xy, v, self.next_heading(self.heading, v))
+
+    def set_pose(self, position_xy: np.ndarray, velocity_xy: np.ndarray, heading: float) -> None:
+        """Put the feet at ``position_xy`` [m], moving at ``velocity_xy`` [m/s], facing
+        ``heading`` [rad]."""
+        p = as_xy(position_xy, "position_xy")
+        v = as_xy(velocity_xy, "velocity_xy")
+        self.heading = float(heading)
         c = self.world.client
         quat_world_base = c.getQuaternionFromEuler((0.0, 0.0, self.heading))
         pos_com, quat_com = c.multiplyTransforms(
@@ -92,6 +121,71 @@ class WorkerBody:
         c.resetBaseVelocity(self.body_id, (float(v[0]), float(v[1]), 0.0), (0.0, 0.0, 0.0))
         self._position_xy = p.copy()
         self._velocity_xy = v.copy()
+
+    def set_arms(self, angles: np.ndarray | None, rates: np.ndarray | None = None) -> None:
+        """Set the six arm joints [rad] and rates [rad/s] (order ``cell.arm.ARM_JOINT_ORDER``);
+        None: both arms hang (zero)."""
+        if angles is None:
+            if self._arms_hanging:
+                return
+            angles = np.zeros(len(self._arm_joints))
+            rates = None
+        r = np.zeros(len(self._arm_joints)) if rates is None else rates
+        c = self.world.client
+        for k, j in enumerate(self._arm_joints):
+            c.resetJointState(self.body_id, j, float(angles[k]), float(r[k]))
+        self._arms_hanging = not np.any(angles)
+
+    def _init_boxes(self) -> None:
+        """The collision boxes of every link, in the link's inertial frame (PyBullet's)."""
+        c = self.world.client
+        links: list[int] = []
+        pos: list[tuple[float, ...]] = []
+        quat: list[tuple[float, ...]] = []
+        half: list[np.ndarray] = []
+        for link in range(-1, c.getNumJoints(self.body_id)):
+            for d in c.getCollisionShapeData(self.body_id, link):
+                if d[CollisionShapeData.GEOMETRY_TYPE] != c.GEOM_BOX:
+                    raise CellError(
+                        f"worker link {link}: collision geometry type "
+                        f"{d[CollisionShapeData.GEOMETRY_TYPE]}, expected boxes only"
+                    )
+                links.append(link)
+                half.append(0.5 * np.asarray(d[CollisionShapeData.DIMENSIONS], dtype=float))
+                pos.append(tuple(d[CollisionShapeData.LOCAL_POSITION]))
+                quat.append(tuple(d[CollisionShapeData.LOCAL_ORIENTATION]))
+        self._box_links = links
+        self._box_half = np.array(half)
+        self._box_local_R = _rotations(np.array(quat))
+        self._box_local_p = np.array(pos)
+        self._box_half.setflags(write=False)
+        self._moving_links = sorted({k for k in links if k >= 0})
+
+    def collision_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every collision box in the world now: centres [m] (k, 3), rotations
+        ``R_world_box`` (k, 3, 3), half extents [m] (k, 3) (from PyBullet's link states)."""
+        c = self.world.client
+        frames = {-1: c.getBasePositionAndOrientation(self.body_id)}
+        states = c.getLinkStates(self.body_id, self._moving_links, computeForwardKinematics=True)
+        for link, st in zip(self._moving_links, states, strict=True):
+            frames[link] = (st[LinkState.COM_POSITION], st[LinkState.COM_ORIENTATION])
+        p_link = np.array([frames[k][0] for k in self._box_links])
+        R_link = _rotations(np.array([frames[k][1] for k in self._box_links]))
+        centers = p_link + np.einsum("kij,kj->ki", R_link, self._box_local_p)
+        return centers, R_link @ self._box_local_R, self._box_half
+
+    def hand_positions(self) -> np.ndarray:
+        """The fingertips (left, right) in the world [m], shape (2, 3) (the hand link frames)."""
+        c = self.world.client
+        return np.array(
+            [
+                c.getLinkState(self.body_id, j, computeForwardKinematics=True)[
+                    LinkState.LINK_FRAME_POSITION
+                ]
+                for j in self._hand_links
+            ],
+            dtype=float,
+        )
 
     def follow(self, motion: WorkerMotion, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Set the body to ``motion.state(t)`` and return that state."""
@@ -121,3 +215,16 @@ class WorkerBody:
     def velocity_xy(self) -> np.ndarray:
         """The velocity last set [m/s], shape (2,)."""
         return self._velocity_xy.copy()
+
+
+def _rotations(quat_xyzw: np.ndarray) -> np.ndarray:
+    """Rotation matrices, shape (k, 3, 3), from unit quaternions (x, y, z, w), shape (k, 4)."""
+    x, y, z, w = quat_xyzw.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=1,
+    )

@@ -1,0 +1,288 @@
+"""The Python API of comparisons, for users' scripts and pytest checks.
+
+>>> from experiments import run_grid, load_results
+>>> df = run_grid(["default"], ["ssm", "predictive"], seeds=3, duration_s=10.0,
+...               sweeps={"predictive": {"alpha": [10.0, 100.0]}}, out_dir="runs/mine")
+>>> df[df.safeguard == "ssm"].contacts_moving.sum()
+
+- :func:`run_one`: one episode, its summary (what ``fenceless run`` does).
+- :func:`run_grid`: a batch (what ``fenceless compare`` does): resumes in ``out_dir``, writes
+  ``results.parquet``/``results.csv``, the first seed's animations (``episode.gif``) and
+  ``report.md``, returns the results table.
+- :func:`load_results`: the results table of a batch folder.
+
+Every episode runs with ``seed = n`` exactly, so a row of a grid and :func:`run_one` with the
+same scenario, safeguard, settings, seed and duration give the same summary (apart from the
+wall-clock fields ``wall_time_s`` and ``cost_per_step_us``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from experiments.errors import ScenarioError
+from experiments.grid import Grid
+from experiments.report import write_report
+from experiments.results import load_results, results_table, write_results
+from experiments.runner import BatchResult, run_batch
+from experiments.scenarios import BUILTIN, Scenario, load_scenario
+from experiments.settings import check_settings, check_value
+from safety.registry import safeguard_names
+
+__all__ = ["CompareResult", "build_grid", "compare", "load_results", "run_grid", "run_one"]
+
+
+def _scenario(s: str | Scenario) -> Scenario:
+    return s if isinstance(s, Scenario) else load_scenario(str(s))
+
+
+def _seeds(seeds: int | Sequence[int]) -> tuple[int, ...]:
+    if isinstance(seeds, bool):
+        raise ScenarioError(f"seeds = {seeds!r}, expected a count N >= 1 or a list of seeds")
+    if isinstance(seeds, int):
+        if seeds < 1:
+            raise ScenarioError(f"seeds = {seeds}, expected a count N >= 1 (seeds 0..N-1)")
+        return tuple(range(seeds))
+    return tuple(seeds)
+
+
+def build_grid(
+    scenarios: Sequence[str | Scenario] | None = None,
+    safeguards: Sequence[str] | None = None,
+    seeds: int | Sequence[int] = 3,
+    *,
+    duration_s: float | None = None,
+    sweeps: Mapping[str, Mapping[str, Sequence[Any]]] | None = None,
+    oracle: bool = False,
+) -> Grid:
+    """The grid of a comparison (validated: unknown names, bad settings are refused).
+
+    Args:
+        scenarios: built-in names, TOML paths or :class:`Scenario` objects (None: every
+            built-in scenario).
+        safeguards: safeguard names (None: every registered safeguard).
+        seeds: N (seeds 0..N-1) or the seeds.
+        duration_s: episode length [s] (None: each scenario's).
+        sweeps: per safeguard, per setting, the values to sweep (text is parsed by the field's
+            type, like ``--set``), e.g. ``{"predictive": {"alpha": [10.0, 100.0]}}``.
+        oracle: the oracle ablation for every episode.
+
+    Raises:
+        ScenarioError: anything invalid, in one line.
+    """
+    scs = tuple(_scenario(s) for s in (list(BUILTIN) if scenarios is None else scenarios))
+    gs = tuple(safeguard_names() if safeguards is None else safeguards)
+    typed: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {}
+    for g, kv in (sweeps or {}).items():
+        typed[g] = tuple((k, tuple(check_value(g, k, v) for v in vs)) for k, vs in kv.items())
+    return Grid(scs, gs, _seeds(seeds), duration_s, typed, oracle)
+
+
+def run_one(
+    scenario: str | Scenario,
+    safeguard: str,
+    seed: int = 0,
+    duration_s: float | None = None,
+    settings: Mapping[str, Any] | None = None,
+    out_dir: str | Path | None = None,
+    *,
+    oracle: bool = False,
+) -> dict[str, Any]:
+    """Run one episode and return its summary (the contents of ``summary.json``).
+
+    Args:
+        scenario: a built-in name, a TOML path or a :class:`Scenario`.
+        safeguard: a registered safeguard name.
+        seed: seed of every random draw (``SeedSequence(seed)``).
+        duration_s: episode length [s] (None: the scenario's).
+        settings: safeguard settings (values or text, checked against the config's types).
+        out_dir: write ``summary.json`` and ``trace.csv`` there (None: write nothing).
+        oracle: the oracle ablation.
+
+    Raises:
+        ScenarioError: bad arguments (one line); errors of the episode itself propagate.
+    """
+    from cell.world import quiet_stdout
+    from experiments.episode import EpisodeConfig, run_episode
+
+    sc = _scenario(scenario)
+    typed = {k: check_value(safeguard, k, v) for k, v in (settings or {}).items()}
+    check_settings(safeguard, typed)
+    cfg = EpisodeConfig(
+        scenario=sc,
+        safeguard=safeguard,
+        duration_s=sc.duration_s if duration_s is None else float(duration_s),
+        seed=seed,
+        oracle=oracle,
+        safeguard_settings=typed,
+        trace=out_dir is not None,
+    )
+    with quiet_stdout():
+        summary = run_episode(cfg, None if out_dir is None else Path(out_dir))
+    return dict(json.loads(json.dumps(summary)))  # exactly what summary.json holds
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """A finished comparison: what ran, the results table, where the report is.
+
+    Attributes:
+        batch: what the batch did.
+        table: the results table.
+        report: ``report.md``'s path.
+        rendered: the episodes whose ``episode.gif`` was made by this call.
+        render_failed: episode id -> the one-line error of a GIF that could not be made.
+        render_time_s: wall-clock time spent on the GIFs [s].
+    """
+
+    batch: BatchResult
+    table: pd.DataFrame
+    report: Path
+    rendered: tuple[str, ...] = ()
+    render_failed: dict[str, str] = field(default_factory=dict)
+    render_time_s: float = 0.0
+
+
+def render_first_seeds(
+    out_dir: str | Path,
+    records: Sequence[Mapping[str, Any]],
+    workers: int | None = None,
+    log: Callable[[str], Any] | None = None,
+) -> tuple[tuple[str, ...], dict[str, str]]:
+    """Make ``episode.gif`` for every completed first-seed episode of a batch that has a trace
+    and no up-to-date GIF (:func:`experiments.render.stale`), in up to ``workers`` local
+    processes (None: the number of cores); ``log`` is told how many before they are made.
+
+    Returns:
+        the episodes rendered and, per failed one, its one-line error.
+    """
+    from experiments.render import render_folders, stale
+
+    out = Path(out_dir)
+    ids = [
+        str(r["id"])
+        for r in records
+        if r.get("status") == "ok" and r.get("seed_index") == 0 and stale(out / str(r["id"]))
+    ]
+    if ids and log is not None:
+        log(f"animating {len(ids)} first-seed episode(s) ...")
+    n = (os.cpu_count() or 1) if workers is None else workers
+    failed = render_folders([out / i for i in ids], n)
+    errors = {i: failed[out / i] for i in ids if out / i in failed}
+    return tuple(i for i in ids if i not in errors), errors
+
+
+def compare(
+    grid: Grid,
+    out_dir: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    trace: str = "first",
+    progress: bool = False,
+    render: bool = True,
+) -> CompareResult:
+    """Run ``grid`` into ``out_dir`` (resuming), then write the results table and the report.
+
+    ``progress`` shows a tqdm bar on stderr (when it is a terminal) and prints each failure.
+    ``render`` makes the first seed's animations (``<episode>/episode.gif``, linked by the
+    report) from the traces, in local processes (``workers``; all cores with a scheduler); a GIF
+    that fails is reported in the result, not raised.
+    """
+    out = Path(out_dir)
+    bar: Any = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc="episodes", unit="ep", file=sys.stderr, disable=None, dynamic_ncols=True)
+
+    def start(done: int, total: int) -> None:
+        if bar is not None:
+            bar.reset(total=total)
+            bar.update(done)
+
+    def ended(record: dict[str, Any]) -> None:
+        if bar is None:
+            return
+        bar.update(1)
+        if record["status"] != "ok":
+            bar.write(
+                f"failed: {record['id']}: {record['error_type']}: {record['error']}",
+                file=sys.stderr,
+            )
+
+    try:
+        batch = run_batch(
+            grid,
+            out,
+            workers=workers,
+            scheduler=scheduler,
+            trace=trace,
+            progress=start,
+            on_episode=ended,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    table = results_table(out, batch.records)
+    write_results(out, table)
+    rendered: tuple[str, ...] = ()
+    render_failed: dict[str, str] = {}
+    t0 = time.perf_counter()
+    if render:  # after the results are safe, before the report that links the GIFs
+
+        def log(text: str) -> None:
+            print(text, file=sys.stderr)
+
+        rendered, render_failed = render_first_seeds(
+            out, batch.records, workers if scheduler is None else None, log if progress else None
+        )
+        if progress:
+            for i, error in render_failed.items():
+                log(f"animation failed: {i}: {error}")
+    render_time = time.perf_counter() - t0
+    report = write_report(out, table)
+    return CompareResult(batch, table, report, rendered, render_failed, render_time)
+
+
+def run_grid(
+    scenarios: Sequence[str | Scenario] | None,
+    safeguards: Sequence[str] | None,
+    seeds: int | Sequence[int],
+    *,
+    duration_s: float | None = None,
+    sweeps: Mapping[str, Mapping[str, Sequence[Any]]] | None = None,
+    out_dir: str | Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    trace: str = "first",
+    oracle: bool = False,
+    render: bool = True,
+) -> pd.DataFrame:
+    """Run scenarios x safeguards (x sweeps) x seeds and return the results table.
+
+    Completed episodes already in ``out_dir`` are kept (resume); ``out_dir`` gets the episodes'
+    folders, ``grid.json``, ``results.parquet``, ``results.csv`` and ``report.md``. Arguments as
+    :func:`build_grid`, plus ``workers`` (local processes, None = ``os.cpu_count()``),
+    ``scheduler`` (a Dask scheduler address instead; needs ``fenceless[dask]``) and ``trace``
+    (``"first"``: traces of the first seed, ``"all"``, ``"none"``) and ``render`` (the first
+    seed's animations, ``<episode>/episode.gif``, from their traces).
+
+    Returns:
+        one row per episode (see :mod:`experiments.results`); ``status`` says ok/failed.
+    """
+    grid = build_grid(
+        scenarios, safeguards, seeds, duration_s=duration_s, sweeps=sweeps, oracle=oracle
+    )
+    return compare(
+        grid, out_dir, workers=workers, scheduler=scheduler, trace=trace, render=render
+    ).table
