@@ -32,11 +32,15 @@ def _time(fn: Callable[[], object], n: int) -> tuple[float, float]:
     return 1e6 * statistics.median(samples), 1e6 * samples[int(0.9 * (len(samples) - 1))]
 
 
+BENCH_CYCLE_S = 0.01
+"""Safety-cycle period the benchmarked safeguards are built for (the scenarios' 100 Hz)."""
+
+
 def bench_rows(n: int = 2000) -> list[tuple[str, float, float]]:
     """(piece, median µs, p90 µs) for every piece of the control cycle."""
     with Cell(rng=np.random.default_rng(0)) as cell:
         background = cell.record_background(n_sweeps=3)
-        cell.worker.set_state(np.array([0.15, 0.62]), np.zeros(2))
+        cell.place_worker(0, np.array([0.15, 0.62]))
         timer = PathTimer(cell.timer_config)
         tau = 0.8
         q, dq, _ = cell.path.sample(tau)
@@ -59,7 +63,7 @@ def bench_rows(n: int = 2000) -> list[tuple[str, float, float]]:
         readings = {s.name: s.measure(1.0) for s in cell.sensors}
         state = cell.robot_state(1.0, q, dq, 1.0)
         view = PathView(cell.geometry, tau, 1.0)
-        context = cell.safeguard_context(background)
+        context = cell.safeguard_context(background, cycle_time_s=BENCH_CYCLE_S)
         for name in safeguard_names():
             sg = make_safeguard(name, context)
             add(f"safeguard update: {name}", partial(sg.update, 1.0, readings, state, view), 500)
