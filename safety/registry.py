@@ -112,7 +112,7 @@ def build_config(
         raise SafetyError(
             f"safeguard {where!r}: unknown setting(s) {unknown}; valid settings: {sorted(fields)}"
         )
-    for head in list(flat) + list(nested):
+    for head in dict.fromkeys([*flat, *nested]):  # a layer given both ways: once
         sub_class = hints.get(head)
         is_config = isinstance(sub_class, type) and issubclass(sub_class, SafeguardConfig)
         if head in nested and not is_config:
