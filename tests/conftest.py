@@ -32,6 +32,8 @@ PEDESTAL = (0.0, 0.0, 0.15)
 """A column under the J1 axis: (x, y, radius) [m]."""
 TABLE_LEGS = [(1.0, -0.6, 0.05), (1.0, 0.6, 0.05)]
 """Table legs inside the fields, in the empty-cell reference: (x, y, radius) [m]."""
+SAFETY_CYCLE_S = 0.01
+"""The synthetic cell's safety-cycle period (the cell's default 100 Hz) [s]."""
 LINK_RADII = np.array([0.06, 0.05, 0.02])
 """Capsule radii of the synthetic SCARA's arm 1, arm 2 and shaft [m]."""
 
@@ -121,7 +123,8 @@ def faulty_readings(
     sensors: Sequence[SensorSpec], kind: str, t: float, name: str | None = None
 ) -> dict[str, SensorReading]:
     """Empty-cell readings at ``t`` with sensor ``name``'s (default: the first) broken by
-    ``kind``: one of ``safety.perception.FAULT_KINDS``."""
+    ``kind``: one of ``safety.perception.FAULT_KINDS`` (``contour``: no echo on the first ray
+    whose reference has one)."""
     r = readings_of(sensors, t)
     name = sensors[0].name if name is None else name
     other = next(s.name for s in sensors if s.name != name)
@@ -138,6 +141,11 @@ def faulty_readings(
         r[name] = SensorReading(name, t, a.ranges[:-1])
     elif kind == "inconsistent":
         r[name] = SensorReading(other, t, a.ranges)
+    elif kind == "contour":
+        # No echo on a ray whose empty-cell reference has one (blinded or masked).
+        ranges = a.ranges.copy()
+        ranges[int(np.flatnonzero(np.isfinite(ranges))[0])] = np.inf
+        r[name] = SensorReading(name, t, ranges)
     else:
         raise ValueError(f"unknown fault kind {kind!r}")
     return r
@@ -171,6 +179,7 @@ def scara_state(
     *,
     angle_rad: float = 0.0,
     path_speed: float = 1.0,
+    path_acceleration: float = 0.0,
     link_speeds: Sequence[float] = (0.5, 1.0, 1.0),
     tool_position: Sequence[float] | None = None,
     link_segments: np.ndarray | None = None,
@@ -183,6 +192,7 @@ def scara_state(
         q=np.zeros(4),
         qd=np.zeros(4),
         path_speed=path_speed,
+        path_acceleration=path_acceleration,
         tool_position_in_world=tool[0] if tool_position is None else np.asarray(tool_position),
         tool_speed=float(link_speeds[-1]),
         link_segments_in_world=segs[0] if link_segments is None else np.asarray(link_segments),
@@ -228,7 +238,6 @@ class ScaraPath:
 def stopping_behaviour() -> StoppingBehaviour:
     """a = 4 /s, j = 40 /s^2: knee at path speed 0.4, 0.35 s to stop from full speed."""
     return StoppingBehaviour(
-        stop_time_full_speed=0.35,
         max_path_acceleration=4.0,
         max_path_jerk=40.0,
         max_tool_speed=1.5,
@@ -278,8 +287,11 @@ def scan_background() -> Callable[[Sequence[SensorSpec]], dict[str, np.ndarray]]
 def scanner_context(
     scanner_pair: list[SensorSpec], stopping: StoppingBehaviour
 ) -> SafeguardContext:
-    """The synthetic scanner cell as a safeguard is told it (frozen, so shared)."""
-    return SafeguardContext(scanner_pair, stopping, background_of(scanner_pair))
+    """The synthetic scanner cell as a safeguard is told it (frozen, so shared), with the
+    cell's default 100 Hz safety cycle."""
+    return SafeguardContext(
+        scanner_pair, stopping, background_of(scanner_pair), cycle_time_s=SAFETY_CYCLE_S
+    )
 
 
 @pytest.fixture(scope="session")
@@ -322,8 +334,8 @@ def fault_readings(scanner_pair: list[SensorSpec]) -> Callable[..., dict[str, Se
 
 @pytest.fixture(scope="session")
 def robot_state() -> Callable[..., RobotState]:
-    """``robot_state(t, *, angle_rad, path_speed, link_speeds, tool_position, link_segments)``:
-    the synthetic SCARA."""
+    """``robot_state(t, *, angle_rad, path_speed, path_acceleration, link_speeds, tool_position,
+    link_segments)``: the synthetic SCARA."""
     return scara_state
 
 
@@ -362,8 +374,8 @@ def cell_background(cell: Cell) -> dict[str, np.ndarray]:
 
 @pytest.fixture(scope="session")
 def cell_context(cell: Cell, cell_background: dict[str, np.ndarray]) -> SafeguardContext:
-    """What a safeguard is told about the shared cell."""
-    return cell.safeguard_context(cell_background)
+    """What a safeguard is told about the shared cell, updated at the default 100 Hz."""
+    return cell.safeguard_context(cell_background, cycle_time_s=SAFETY_CYCLE_S)
 
 
 @pytest.fixture

@@ -12,6 +12,7 @@ import pytest
 from safety.collision import (
     FclPair,
     HorizonCheck,
+    HorizonHit,
     Shape,
     assess_collision,
     intersection_areas,
@@ -205,21 +206,25 @@ def test_numpy_path_handles_a_live_horizon_well_under_a_millisecond() -> None:
 # ---------------------------------------------------------------- the live horizon check
 
 
-def _horizon(worker: Shape | None = None) -> HorizonCheck:
-    return HorizonCheck(Shape.circle(0.15), worker or Shape.circle(0.25))
+def _horizon(worker: Shape | None = None, backend: str = "sampled") -> HorizonCheck:
+    return HorizonCheck(Shape.circle(0.15), worker or Shape.circle(0.25), backend=backend)
 
 
 def test_horizon_finds_the_first_tool_overlap() -> None:
-    """A worker closing on a still tool: first overlap where centres are nearer than 0.4 m."""
+    """A worker closing on a still tool: the first sample where centres are nearer than 0.4 m;
+    the default (swept) backend reports the interval before it, with that sample's ratio."""
     x = np.linspace(2.0, 0.0, 21)  # 0.1 m per sample
     worker = np.stack([x, np.zeros(21)], axis=1)
     tool = np.zeros((21, 2))
     hit = _horizon().first_overlap(tool, None, np.zeros(0), worker)
     assert hit is not None and hit.part == "tool"
     assert hit.index == 17  # x = 0.3 < 0.4 (x = 0.4 only touches)
-    assert hit.overlap_ratio == pytest.approx(
-        overlap_ratios(Shape.circle(0.15), tool[17], Shape.circle(0.25), worker[17])[0]
+    ratio = overlap_ratios(Shape.circle(0.15), tool[17], Shape.circle(0.25), worker[17])[0]
+    assert hit.overlap_ratio == pytest.approx(ratio)
+    swept = HorizonCheck(Shape.circle(0.15), Shape.circle(0.25)).first_overlap(
+        tool, None, np.zeros(0), worker
     )
+    assert swept == HorizonHit(16, "tool", hit.overlap_ratio)  # interval [x = 0.4, x = 0.3]
 
 
 def test_horizon_reports_the_link_hit_and_none_when_clear() -> None:
@@ -229,12 +234,13 @@ def test_horizon_reports_the_link_hit_and_none_when_clear() -> None:
     links = np.tile(np.array([[[0.0, -1.0], [0.0, 1.0]]]), (n, 1, 1, 1))  # one link on the y axis
     radii = np.array([0.05])
     worker = np.stack([np.linspace(1.0, 0.2, n), np.zeros(n)], axis=1)  # 0.2 m per sample
-    hit = _horizon().first_overlap(tool, links, radii, worker)
-    assert hit is not None and hit.part == "link0" and hit.index == 4  # x = 0.2 < 0.3
-    assert 0.0 < hit.overlap_ratio <= 1.0
-    assert _horizon().first_overlap(tool, None, radii, worker) is None
-    far = worker + np.array([5.0, 5.0])
-    assert _horizon().first_overlap(tool, links, radii, far) is None
+    for backend, index in (("sampled", 4), ("swept", 3)):  # x = 0.2 < 0.3; interval [0.4, 0.2]
+        hit = _horizon(backend=backend).first_overlap(tool, links, radii, worker)
+        assert hit is not None and hit.part == "link0" and hit.index == index, backend
+        assert 0.0 < hit.overlap_ratio <= 1.0
+        assert _horizon(backend=backend).first_overlap(tool, None, radii, worker) is None
+        far = worker + np.array([5.0, 5.0])
+        assert _horizon(backend=backend).first_overlap(tool, links, radii, far) is None
 
 
 def test_a_square_worker_reaches_its_half_diagonal() -> None:

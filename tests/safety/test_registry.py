@@ -14,7 +14,7 @@ import safety.safeguards
 from safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from safety.decision import Decision
 from safety.errors import SafetyError
-from safety.perception import FAULT_KINDS, Perception
+from safety.perception import FAULT_KINDS, Perception, column_points, oracle_perception
 from safety.registry import (
     SAFEGUARDS,
     make_safeguard,
@@ -24,6 +24,7 @@ from safety.registry import (
     unregister_safeguard,
 )
 from safety.safeguards.none import NoneSafeguard
+from safety.safeguards.predictive_zones import PredictiveZonesSafeguard
 from safety.safeguards.ssm import SsmConfig, SsmSafeguard
 from safety.safeguards.zones import ZonesSafeguard
 from safety.sensing import SensorReading, SensorSpec
@@ -48,7 +49,9 @@ def mixed_context(scanner_pair, stopping, scan_background) -> SafeguardContext:
     """Scanners and two ultrasonic rangers (nothing in their beams): every built-in can run."""
     us = [_ultrasonic("us_a", 4.0, 0.6), _ultrasonic("us_b", 4.0, -0.6)]
     bg = {**scan_background(scanner_pair), "us_a": np.array([np.inf]), "us_b": np.array([np.inf])}
-    return SafeguardContext([*scanner_pair, *us], stopping, bg, envelope_radius_m=0.6)
+    return SafeguardContext(
+        [*scanner_pair, *us], stopping, bg, envelope_radius_m=0.6, cycle_time_s=0.01
+    )
 
 
 def test_every_module_of_the_safeguards_package_registers_its_safeguard() -> None:
@@ -58,12 +61,12 @@ def test_every_module_of_the_safeguards_package_registers_its_safeguard() -> Non
     }
     builtin = {name: cls for name, cls in SAFEGUARDS.items() if cls.__module__ in modules}
     assert {cls.__module__ for cls in builtin.values()} == modules
-    assert {"none", "zones", "ssm", "predictive"} <= set(builtin)
+    assert {"none", "zones", "ssm", "predictive", "predictive_zones"} <= set(builtin)
     assert all(cls.name == name for name, cls in SAFEGUARDS.items())
     assert safeguard_names() == sorted(SAFEGUARDS)
 
 
-@pytest.mark.parametrize("name", ["none", "zones", "ssm", "predictive"])
+@pytest.mark.parametrize("name", ["none", "zones", "ssm", "predictive", "predictive_zones"])
 def test_every_built_in_safeguard_runs_full_speed_in_an_empty_cell(
     name: str, mixed_context, scan_readings, robot_state, planned_path
 ) -> None:
@@ -94,7 +97,9 @@ def test_make_safeguard_builds_each_with_its_settings(scanner_context) -> None:
 
 def test_unknown_name_lists_the_valid_choices(scanner_context) -> None:
     """An unknown safeguard name raises SafetyError naming it and the choices."""
-    with pytest.raises(SafetyError, match=r"'fence'.*none, predictive, ssm, zones"):
+    with pytest.raises(
+        SafetyError, match=r"'fence'.*none, predictive, predictive_zones, ssm, zones"
+    ):
         make_safeguard("fence", scanner_context)
     with pytest.raises(SafetyError, match="'fence'"):
         settings_fields("fence")
@@ -203,6 +208,7 @@ def test_safeguard_context_is_frozen_and_finds_sensors_by_name(
     bg = scan_background(scanner_pair)
     ctx = SafeguardContext(scanner_pair, stopping, bg)
     assert ctx.sensor("scan_b") is scanner_pair[1]
+    assert ctx.cycle_time_s is None  # unknown unless the cell gives it
     with pytest.raises(SafetyError, match=r"unknown sensor 'x'.*'scan_a', 'scan_b'"):
         ctx.sensor("x")
     with pytest.raises(TypeError):
@@ -213,3 +219,48 @@ def test_safeguard_context_is_frozen_and_finds_sensors_by_name(
         SafeguardContext(scanner_pair, stopping, envelope_radius_m=0.0)
     with pytest.raises(SafetyError, match="axis_xy_m"):
         SafeguardContext(scanner_pair, stopping, axis_xy_m=(0.0, math.nan))
+    for bad in (0.0, -0.01, math.nan, math.inf):
+        with pytest.raises(SafetyError, match="cycle_time_s"):
+            SafeguardContext(scanner_pair, stopping, cycle_time_s=bad)
+
+
+def test_layered_settings_take_a_mapping_or_dotted_keys(mixed_context) -> None:
+    """A setting that is itself a config (a layer) takes a mapping or dotted keys, both merged;
+    an unknown sub-setting or sub-settings of a plain setting are refused by name."""
+    g = make_safeguard(
+        "predictive_zones",
+        mixed_context,
+        predictive={"alpha": 10.0},
+        **{"zones.restart_delay_s": 2.0, "predictive.horizon_s": 1.5},
+    )
+    assert isinstance(g, PredictiveZonesSafeguard)
+    assert g.config.predictive.alpha == 10.0 and g.config.predictive.horizon_s == 1.5
+    assert g.zones.config.restart_delay_s == 2.0 and g.predictive.config.alpha == 10.0
+    with pytest.raises(SafetyError, match=r"'predictive_zones.zones'.*unknown setting.*'nope'"):
+        make_safeguard("predictive_zones", mixed_context, **{"zones.nope": 1})
+    with pytest.raises(SafetyError, match=r"setting 'use_slow_field' has no sub-settings"):
+        make_safeguard("predictive_zones", mixed_context, **{"use_slow_field.x": 1})
+
+
+def test_the_layered_safeguard_lets_the_protective_field_stop_win(
+    mixed_context, robot_state, planned_path
+) -> None:
+    """predictive_zones applies min(predictive, zones stopped ? 0 : 1): a worker in the
+    protective field far from the arm stops the robot (zones' reason, both reasons in info); a
+    worker beyond every field leaves the predictive layer's override."""
+    g = make_safeguard("predictive_zones", mixed_context)
+    assert set(g.sensor_names()) == {"scan_a", "scan_b", "us_a", "us_b"}
+    robot, path = robot_state(0.0), planned_path()
+    r_p = g.zones.radii_m["protective"]
+    inside = oracle_perception(0.0, column_points((-(r_p - 0.2), 0.0), 0.15, 1.0))
+    d = g.decide(0.0, inside, robot, path)
+    assert d.override == 0.0 and d.reason == "protective_field"
+    assert d.info["zones_reason"] == "protective_field" and "predictive_reason" in d.info
+    assert any(k.startswith("predictive.") for k in d.info)
+    g = make_safeguard("predictive_zones", mixed_context)
+    far = oracle_perception(
+        0.0, column_points((-(g.zones.radii_m["warning"] + 1.0), 0.0), 0.15, 1.0)
+    )
+    d = g.decide(0.0, far, robot, path)
+    p = make_safeguard("predictive", mixed_context).decide(0.0, far, robot, path)
+    assert d.override == p.override and d.reason == p.reason == d.info["predictive_reason"]

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
 import numpy as np
 import pytest
 
-from safety import standards
+from safety import stopping as stopping_module
 from safety.base import SafeguardContext
 from safety.decision import Decision
 from safety.errors import SafetyError
@@ -22,8 +23,12 @@ from safety.standards import (
     separation_at_override,
 )
 
-C_H02 = 1.2 - 0.4 * 0.2  # ISO 13855 C for the 0.2 m scan plane [m]
+C_H02 = 1.2 - 0.4 * 0.2  # ISO 13855:2010 C for the 0.2 m scan plane [m]
 PARAMS = SsmParameters(v_h=1.6, robot_speed_bound=1.5, t_r=0.1, c=C_H02, z_d=0.05, z_r=0.01)
+GRID_STEP = 1.0 / 2000  # the stopping table's speed grid [-]
+T_WORST = 1 / 4 + 2 * 4 / 40  # a = 4, j = 40: the longest stop (at the corner (0.8, 4)) [s]
+D_WORST = 1 / 8 + 3 * 4 / 80 - 4**3 / (6 * 40**2)  # its path distance [s]
+T_R_DEFAULT = 2 / 40 + 0.01  # two 40 Hz scan periods + the 10 ms safety cycle [s]
 
 
 @pytest.fixture
@@ -90,15 +95,56 @@ def test_ssm_parameters_reject_negative_terms(name: str) -> None:
         SsmParameters(**kw)
 
 
-def test_separation_at_override_uses_the_stopping_behaviour(stopping) -> None:
-    """S_p(1) = 1.6*0.45 + 1.5*0.1 + 1.5*0.175 + 1.18; S_p(0.1) (triangular stop) = 1.5225 m."""
+def test_separation_at_override_uses_the_worst_case_stop_below_the_speed_bound(stopping) -> None:
+    """S_p(s) = v_h (T_r + T) + s V T_r + V D + C + Z_d + Z_r with T, D the longest stop from any
+    reachable state with path speed <= s: at s = 1 the full-acceleration corner (0.45 s, not the
+    0.35 s from steady full speed), at s = 0 no stop at all."""
+    assert stopping.worst_case(1.0).time_s == pytest.approx(T_WORST)
+    assert stopping.worst_case(1.0).path_distance_s == pytest.approx(D_WORST)
     assert separation_at_override(1.0, PARAMS, stopping) == pytest.approx(
-        0.72 + 0.15 + 0.2625 + C_H02 + 0.06
-    )
-    assert separation_at_override(0.1, PARAMS, stopping) == pytest.approx(
-        1.6 * 0.2 + 0.015 + 1.5 * 0.005 + C_H02 + 0.06
+        1.6 * (0.1 + T_WORST) + 1.5 * 0.1 + 1.5 * D_WORST + C_H02 + 0.06
     )
     assert separation_at_override(0.0, PARAMS, stopping) == pytest.approx(0.16 + C_H02 + 0.06)
+    for b in (0.1, 0.4, 0.7, 0.8, 0.95):  # on the table's grid: the exact worst case
+        w = stopping.worst_case(b)
+        assert separation_at_override(b, PARAMS, stopping) == pytest.approx(
+            1.6 * (0.1 + w.time_s) + b * 1.5 * 0.1 + 1.5 * w.path_distance_s + C_H02 + 0.06
+        )
+    # ... and at least the stop from steady speed s (a stop may come while speeding up).
+    for b in np.linspace(0.0, 1.0, 41):
+        steady = protective_separation_distance(
+            v_h=1.6,
+            v_r=b * 1.5,
+            t_r=0.1,
+            t_s=stopping.stop_time(b),
+            s_s=1.5 * stopping.stop_path_distance(b),
+            c=C_H02,
+            z_d=0.05,
+            z_r=0.01,
+        )
+        assert separation_at_override(b, PARAMS, stopping) >= steady - 1e-12
+
+
+def test_separation_at_override_is_vectorised_and_monotone(stopping) -> None:
+    """An array of overrides gives the array of S_p; S_p never decreases with s."""
+    s = np.linspace(0.0, 1.0, 501)
+    sp = separation_at_override(s, PARAMS, stopping)
+    assert sp.shape == s.shape
+    assert np.all(np.diff(sp) >= 0.0)
+    assert sp[250] == pytest.approx(float(separation_at_override(0.5, PARAMS, stopping)))
+
+
+def test_a_speed_floor_counts_the_speed_the_robot_has_whatever_the_override(stopping) -> None:
+    """With speed_floor = f, S_p(s) = S_p(max(s, f)): lowering the override cannot make the robot
+    slower than it already is before the stop."""
+    floored = dataclasses.replace(PARAMS, speed_floor=0.6)
+    for s_ in (0.0, 0.3, 0.6):
+        assert separation_at_override(s_, floored, stopping) == pytest.approx(
+            float(separation_at_override(0.6, PARAMS, stopping))
+        )
+    assert separation_at_override(0.9, floored, stopping) == pytest.approx(
+        float(separation_at_override(0.9, PARAMS, stopping))
+    )
 
 
 def test_stop_time_in_both_regimes_by_hand(stopping) -> None:
@@ -110,35 +156,41 @@ def test_stop_time_in_both_regimes_by_hand(stopping) -> None:
     assert stopping.stop_path_distance(1.0) == pytest.approx(0.175)
 
 
-@pytest.mark.parametrize("s_true", [0.02, 0.1, 0.39, 0.4, 0.41, 0.7, 0.99])
-def test_max_override_inverts_the_separation_in_both_stopping_regimes(
+@pytest.mark.parametrize("s_true", [0.02, 0.1, 0.39, 0.4, 0.41, 0.7, 0.99, 0.12345, 0.67891])
+def test_max_override_is_the_largest_grid_speed_within_the_separation(
     s_true: float, stopping
 ) -> None:
-    """The solved s gives S_p(s) = separation, below (triangular) and above (trapezoid) the knee."""
-    d = separation_at_override(s_true, PARAMS, stopping)
+    """For separation S_p(s_true): the answer is the largest speed on the table's grid with
+    S_p <= separation, so s_true itself on the grid, at most one grid step below it off the grid
+    (never above: conservative)."""
+    d = float(separation_at_override(s_true, PARAMS, stopping))
     s = max_override_for_separation(d, PARAMS, stopping)
-    assert s == pytest.approx(s_true, abs=1e-9)
-    assert separation_at_override(s, PARAMS, stopping) <= d + 1e-12
+    assert s_true - GRID_STEP - 1e-12 <= s <= s_true + 1e-12
+    if abs(s_true / GRID_STEP - round(s_true / GRID_STEP)) < 1e-9:
+        assert s == pytest.approx(s_true, abs=1e-12)
+    assert separation_at_override(s, PARAMS, stopping) <= d
+    assert separation_at_override(s + GRID_STEP, PARAMS, stopping) > d
 
 
-@pytest.mark.parametrize("s_true", [0.41, 0.55, 0.7, 0.99])
-def test_above_the_knee_the_override_is_the_closed_form_root(
-    s_true: float, stopping, monkeypatch: pytest.MonkeyPatch
+def test_the_override_solve_is_a_table_lookup_not_a_search(
+    stopping, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """In the trapezoidal regime S_p is quadratic in s: solved in closed form, no root finder."""
+    """Once the stopping table exists, solving for s runs no worst-case search (it is done once
+    per stopping behaviour, not every safety cycle)."""
+    stopping.worst_case_table  # noqa: B018 - built (and cached) here
 
-    def no_root_finder(*args: object, **kwargs: object) -> float:
-        raise AssertionError("the root finder was called in the trapezoidal regime")
+    def no_search(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a worst-case search ran during the override solve")
 
-    monkeypatch.setattr(standards, "brentq", no_root_finder)
-    d = separation_at_override(s_true, PARAMS, stopping)
-    assert max_override_for_separation(d, PARAMS, stopping) == pytest.approx(s_true, abs=1e-9)
+    monkeypatch.setattr(stopping_module, "worst_case_stop", no_search)
+    for d in np.linspace(1.0, 3.0, 50):
+        max_override_for_separation(float(d), PARAMS, stopping)
 
 
 def test_max_override_saturates_and_fails_safe(stopping) -> None:
     """s = 1 beyond S_p(1), s = 0 below S_p(0) (and for negative or NaN separation)."""
-    sp0 = separation_at_override(0.0, PARAMS, stopping)
-    sp1 = separation_at_override(1.0, PARAMS, stopping)
+    sp0 = float(separation_at_override(0.0, PARAMS, stopping))
+    sp1 = float(separation_at_override(1.0, PARAMS, stopping))
     assert max_override_for_separation(sp1, PARAMS, stopping) == 1.0
     assert max_override_for_separation(sp1 + 1e-6, PARAMS, stopping) == 1.0
     assert max_override_for_separation(math.inf, PARAMS, stopping) == 1.0
@@ -160,31 +212,84 @@ def test_max_override_is_monotone_in_the_separation(stopping) -> None:
 # ---------------------------------------------------------------- the safeguard
 
 
+def test_defaults_take_the_reaction_time_from_the_scanners_and_the_cycle(
+    make_ssm, scanner_pair, stopping, scan_background
+) -> None:
+    """T_r unset = two scan periods of the slowest scanner + the context's safety cycle; C unset
+    = ISO 13855:2024's 1.2 m; without a cycle from the cell T_r must be given."""
+    g = make_ssm()
+    assert g.t_r_s == pytest.approx(T_R_DEFAULT) and g.c_m == pytest.approx(1.2)
+    assert g.settings()["derived"]["t_r_s"] == pytest.approx(T_R_DEFAULT)
+    assert make_ssm(t_r_s=0.1).t_r_s == 0.1
+    assert make_ssm(iso13855_edition="2010").c_m == pytest.approx(C_H02)
+    no_cycle = SafeguardContext(scanner_pair, stopping, scan_background(scanner_pair))
+    with pytest.raises(SafetyError, match="t_r_s is not set"):
+        SsmSafeguard(SsmConfig(), no_cycle)
+    assert SsmSafeguard(SsmConfig(t_r_s=0.1), no_cycle).t_r_s == 0.1
+
+
 def test_far_worker_leaves_full_speed(make_ssm, step, worker_legs) -> None:
-    """A worker 3 m from the arm: s = 1 with a positive margin."""
+    """A worker 3 m from the arm: s = 1 with margin = separation - S_p(1) > 0."""
     g = make_ssm()
     d = step(g, 0.0, worker_legs(3.7, 0.0))
     assert d.override == 1.0 and d.reason == "separation_ok"
-    assert d.info["distance_m"] is not None and d.info["margin_m"] > 0.5
+    assert d.info["distance_m"] is not None and d.info["margin_m"] > 0.4
+    assert d.info["margin_m"] == pytest.approx(d.info["distance_m"] - g.required_separation(1.0))
     assert step(g, 0.01, []).reason == "clear"
 
 
+def follower(robot_state, t: float, s: float):
+    """The synthetic SCARA running at path speed ``s`` (a robot that follows its override):
+    its links move ``s`` times as fast as at full speed."""
+    return robot_state(t, path_speed=s, link_speeds=(0.5 * s, s, s))
+
+
 def test_override_decreases_continuously_as_the_worker_approaches(
-    make_ssm, step, worker_legs
+    make_ssm, step, worker_legs, robot_state, stopping
 ) -> None:
-    """Walking in from 4 m: s goes 1 -> 0 through many intermediate values in small steps."""
+    """Walking in from 4 m at 2 m/s, the robot following the override: s goes 1 -> 0 through
+    many intermediate values in small steps, with a positive margin (the headroom). The one
+    larger step is the first: S_p is flat above the worst case's corner speed (the longest stop
+    is the same for every bound above it), so s drops across that plateau at once."""
     g = make_ssm()
     xs = np.arange(4.0, 1.0, -0.02)
-    out = [step(g, k * 0.01, worker_legs(float(x), 0.0)) for k, x in enumerate(xs)]
+    out, s_prev = [], 1.0
+    for k, x in enumerate(xs):
+        d = step(g, k * 0.01, worker_legs(float(x), 0.0), follower(robot_state, k * 0.01, s_prev))
+        out.append(d)
+        s_prev = d.override
     s = np.array([d.override for d in out])
     assert s[0] == 1.0 and s[-1] == 0.0
     assert np.all(np.diff(s) <= 1e-3)  # never faster as the worker comes closer
-    assert np.max(np.abs(np.diff(s))) < 0.05  # no on/off switching
+    corner = stopping.worst_case(1.0).time_state[0]
+    assert np.max(np.abs(np.diff(s))) < 1.0 - corner + 0.05  # no on/off switching
+    below = np.flatnonzero(s < corner)
+    assert np.max(np.abs(np.diff(s[below[0] :]))) < 0.05
     mid = [d for d in out if 0.0 < d.override < 1.0]
     assert len(mid) >= 20
     assert all(d.reason == "reduced_speed" for d in mid)
-    assert all(abs(d.info["margin_m"]) < 1e-6 for d in mid)
+    headroom = 1.6 / 40  # v_h x one scan period [m]
+    assert all(0.0 < d.info["margin_m"] <= headroom + 1e-3 for d in mid)
     assert g.protective_stops == 1
+
+
+def test_the_headroom_keeps_the_command_below_the_boundary(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """At rest, s is the largest feasible override for the separation minus v_h x headroom_s
+    (default one scan period); headroom_s = 0 gives the largest feasible one itself."""
+    worker = worker_legs(2.8, 0.0)
+    rest = robot_state(0.0, path_speed=0.0)
+    exact, default, wide = make_ssm(headroom_s=0.0), make_ssm(), make_ssm(headroom_s=0.1)
+    d0, d1, d2 = (step(g, 0.0, worker, rest) for g in (exact, default, wide))
+    sep = d0.info["distance_m"]
+    params = exact.parameters()
+    assert d0.override == max_override_for_separation(sep, params, exact.context.stopping)
+    assert d1.override == max_override_for_separation(
+        sep - 1.6 / 40, params, exact.context.stopping
+    )
+    assert 0.0 < d2.override < d1.override < d0.override < 1.0
+    assert exact.required_separation(d0.override) <= sep
 
 
 def test_inside_the_minimum_separation_the_robot_stops(make_ssm, step, worker_legs) -> None:
@@ -200,14 +305,54 @@ def test_inside_the_minimum_separation_the_robot_stops(make_ssm, step, worker_le
 
 
 def test_a_worker_leaving_and_coming_back_is_a_second_protective_stop(
-    make_ssm, step, worker_legs
+    make_ssm, step, worker_legs, robot_state
 ) -> None:
-    """Leaving the stop (s > 0) and entering it again counts a second stop."""
+    """Leaving the stop (s > 0, the robot at rest) and entering it again counts a second stop."""
     g = make_ssm()
     step(g, 0.0, worker_legs(1.6, 0.0))
-    assert step(g, 0.01, worker_legs(3.7, 0.0)).override == 1.0
+    assert step(g, 0.01, worker_legs(3.7, 0.0), robot_state(0.01, path_speed=0.0)).override == 1.0
     step(g, 0.02, worker_legs(1.6, 0.0))
     assert g.protective_stops == 2 and g.fault_stops == 0
+
+
+def test_a_stop_runs_to_standstill_before_the_speed_is_recomputed(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """After a protective stop, s stays 0 (reason 'stopping') while the robot still moves, even
+    with the worker gone far; at rest (path speed < 1e-3) the override is computed afresh."""
+    g = make_ssm()
+    assert step(g, 0.0, worker_legs(1.6, 0.0)).reason == "protective_stop"
+    far = worker_legs(3.7, 0.0)
+    for k, ps in enumerate((0.8, 0.3, 0.01, 0.0011), start=1):
+        d = step(g, k * 0.01, far, follower(robot_state, k * 0.01, ps))
+        assert d.override == 0.0 and d.reason == "stopping" and d.info["margin_m"] > 0.0
+    d = step(g, 0.05, far, follower(robot_state, 0.05, 0.0009))
+    assert d.override == 1.0 and d.reason == "separation_ok"
+    assert g.protective_stops == 1
+
+
+def test_a_robot_still_speeding_up_needs_the_separation_of_the_speed_it_will_reach(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """At path speed p with path acceleration a > 0 the robot may reach p + a^2/(2J) whatever
+    the override: S_p is taken at that floor, so a worker for whom a steady robot slows down
+    stops one that is still speeding up, and a robot at full speed gets s = 1 or 0 (apart from
+    the headroom band)."""
+    worker = worker_legs(2.9, 0.0)
+    steady, speeding = make_ssm(), make_ssm()
+    d0 = step(steady, 0.0, worker, follower(robot_state, 0.0, 0.3))
+    rob = robot_state(0.0, path_speed=0.3, path_acceleration=4.0, link_speeds=(0.15, 0.3, 0.3))
+    d1 = step(speeding, 0.0, worker, rob)
+    floor = 0.3 + 4.0**2 / (2 * 40.0)
+    assert speeding.parameters().speed_floor == pytest.approx(floor)
+    assert steady.parameters().speed_floor == pytest.approx(0.3)
+    assert speeding.required_separation(0.0) == pytest.approx(speeding.required_separation(floor))
+    assert 0.0 < d0.override < floor < 1.0
+    assert d1.override == 0.0 and d1.reason == "protective_stop"
+    full = make_ssm()
+    d = step(full, 0.0, worker, robot_state(0.0))  # path speed 1: S_p(s) = S_p(1) for every s
+    assert full.required_separation(0.0) == pytest.approx(full.required_separation(1.0))
+    assert d.override == 0.0 and d.reason == "protective_stop"
 
 
 def test_separation_is_measured_to_every_link_in_the_horizontal_plane(
@@ -238,11 +383,12 @@ def test_fixtures_are_filtered_by_the_background(make_ssm, step) -> None:
 
 
 def test_robot_speed_bound_grows_with_faster_links(make_ssm, step, worker_legs, robot_state):
-    """Links faster than the path's max tool speed raise V and lower s for the same worker."""
+    """Links faster than the path's max point speed raise V and lower s for the same worker
+    (the robot at path speed 0.3, its links at 1 and 2.4 m/s per unit path speed)."""
     g1, g2 = make_ssm(), make_ssm()
-    worker = worker_legs(2.65, 0.0)
-    s1 = step(g1, 0.0, worker).override
-    fast = robot_state(0.0, link_speeds=(0.5, 2.4, 2.4))
+    worker = worker_legs(3.0, 0.0)
+    s1 = step(g1, 0.0, worker, follower(robot_state, 0.0, 0.3)).override
+    fast = robot_state(0.0, path_speed=0.3, link_speeds=(0.15, 0.72, 0.72))
     s2 = step(g2, 0.0, worker, fast).override
     assert g1.robot_speed_bound == pytest.approx(1.5)
     assert g2.robot_speed_bound == pytest.approx(2.4)
@@ -262,14 +408,16 @@ def test_robot_speed_bound_ignores_a_nearly_stopped_path(make_ssm, step, worker_
 
 
 def test_measured_human_speed_of_a_standing_worker_allows_more_speed(
-    make_ssm, step, worker_legs
+    make_ssm, step, worker_legs, robot_state
 ) -> None:
-    """Measured mode: a worker standing still reads v_h ~ 0, so s exceeds the 1.6 m/s case."""
+    """Measured mode: a worker standing still reads v_h ~ 0, so s exceeds the 1.6 m/s case
+    (the robot at rest)."""
     const, meas = make_ssm(), make_ssm(human_speed="measured")
     worker = worker_legs(2.45, 0.0)
     for k in range(5):
-        d_const = step(const, k * 0.025, worker)
-        d_meas = step(meas, k * 0.025, worker)
+        rest = robot_state(k * 0.025, path_speed=0.0)
+        d_const = step(const, k * 0.025, worker, rest)
+        d_meas = step(meas, k * 0.025, worker, rest)
     assert meas.last_v_h == pytest.approx(0.0, abs=1e-9)
     assert const.last_v_h == 1.6
     assert 0.0 < d_const.override < d_meas.override
@@ -309,14 +457,18 @@ def test_self_filter_drops_points_on_the_robot(stopping, robot_state, planned_pa
         max_range=4.0,
         rate_hz=50.0,
     )
-    context = SafeguardContext([beam], stopping, {"arm_beam": np.array([np.inf])})
+    context = SafeguardContext(
+        [beam], stopping, {"arm_beam": np.array([np.inf])}, cycle_time_s=0.01
+    )
     robot = robot_state(0.0)
     reading = {"arm_beam": SensorReading("arm_beam", 0.0, np.array([0.94]))}  # arm 1 surface
     on = SsmSafeguard(SsmConfig(scanners=("arm_beam",), self_filter_margin_m=0.03), context)
     off = SsmSafeguard(SsmConfig(scanners=("arm_beam",)), context)
     assert on.update(0.0, reading, robot, planned_path()).override == 1.0
     assert off.update(0.0, reading, robot, planned_path()).override == 0.0
-    assert on.c_m == pytest.approx(0.85)  # beam at 0.9 m: C clamps to 0.85 m
+    assert on.c_m == pytest.approx(1.2)  # ISO 13855:2024: 1.2 m at any height
+    old = SsmConfig(scanners=("arm_beam",), iso13855_edition="2010")
+    assert SsmSafeguard(old, context).c_m == pytest.approx(0.85)  # 2010: C clamps to 0.85 m
 
 
 def test_oracle_points_give_the_exact_column_separation(make_ssm, robot_state, planned_path):
@@ -325,6 +477,43 @@ def test_oracle_points_give_the_exact_column_separation(make_ssm, robot_state, p
     seen = oracle_perception(0.0, column_points((2.55, 0.0), 0.25, 1.0, n=64))
     d = g.decide(0.0, seen, robot_state(0.0), planned_path())
     assert d.info["distance_m"] == pytest.approx(2.55 - 0.55 - 0.25 - 0.05)
+
+
+# ---------------------------------------------------------------- no blind release
+
+
+def test_a_worker_who_vanishes_near_the_robot_keeps_it_stopped(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """Seen within S_p(1), then seen by no scanner: s = 0 (fault:lost_track, a protective stop,
+    not a sensor fault) every cycle until someone is seen outside S_p(1)."""
+    g = make_ssm()
+    near = worker_legs(2.9, 0.0)
+    rest = robot_state(0.0, path_speed=0.0)
+    d = step(g, 0.0, near, rest)
+    assert d.info["distance_m"] < g.required_separation(1.0) and d.override > 0.0
+    for k in range(1, 100):
+        d = step(g, k * 0.01, [], robot_state(k * 0.01, path_speed=0.0))
+        assert d.override == 0.0 and d.reason == "fault:lost_track"
+    assert g.protective_stops == 1 and g.fault_stops == 0
+    d = step(g, 1.0, worker_legs(3.7, 0.0), robot_state(1.0, path_speed=0.0))
+    assert d.override == 1.0
+    assert step(g, 1.01, [], robot_state(1.01, path_speed=0.0)).reason == "clear"
+
+
+def test_a_worker_seen_only_far_away_may_vanish_and_a_reset_releases_a_hold(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """A worker seen only beyond S_p(1) who vanishes is gone (s = 1); a manual reset releases a
+    lost-track hold."""
+    g = make_ssm()
+    assert step(g, 0.0, worker_legs(3.7, 0.0)).override == 1.0
+    assert step(g, 0.01, []).reason == "clear"
+    step(g, 0.02, worker_legs(2.9, 0.0), robot_state(0.02, path_speed=0.0))
+    assert step(g, 0.03, [], robot_state(0.03, path_speed=0.0)).reason == "fault:lost_track"
+    g.reset(0.04)
+    d = step(g, 0.04, [], robot_state(0.04, path_speed=0.0))
+    assert d.override == 1.0 and d.reason == "clear"
 
 
 # ---------------------------------------------------------------- fail safe
@@ -378,9 +567,14 @@ def test_bad_settings_are_refused_and_settings_report_the_derived_c_and_v(make_s
         SsmConfig(c_m=math.nan)
     with pytest.raises(SafetyError, match="stale_after_s"):
         SsmConfig(stale_after_s=0.0)
+    with pytest.raises(SafetyError, match=r"iso13855_edition='2015'"):
+        SsmConfig(iso13855_edition="2015")
+    with pytest.raises(SafetyError, match=r"headroom_s=-0\.1"):
+        SsmConfig(headroom_s=-0.1)
     g = make_ssm()
     out = g.settings()
     json.dumps(out, allow_nan=False)
     assert out["name"] == "ssm"
-    assert out["derived"]["c_m"] == pytest.approx(C_H02)  # type: ignore[index]
+    assert out["derived"]["c_m"] == pytest.approx(1.2)
+    assert out["derived"]["t_r_s"] == pytest.approx(T_R_DEFAULT)
     assert make_ssm(c_m=0.5).c_m == 0.5

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+from typing import Any
 
 import pytest
 
@@ -68,6 +70,11 @@ def x_at_radius(r: float) -> float:
     return -math.sqrt((r + 0.07) ** 2 - 0.1**2)
 
 
+def outside(z: ZonesSafeguard) -> float:
+    """Leg centre x of a worker seen beyond every field (0.3 m past the warning field)."""
+    return x_at_radius(z.radii_m["warning"] + 0.3)
+
+
 def _point_at(t: float, x: float):
     """Oracle perception of a single point at (x, 0, 0.2)."""
     return oracle_perception(t, column_points((x, 0.0), 0.0, 0.2, n=1))
@@ -77,17 +84,25 @@ def _point_at(t: float, x: float):
 
 
 def test_iso13855_textbook_values() -> None:
-    """T = 0.5 s, H = 0.2 m: C = 1.12 m and S = 1.92 m; H = 1 m: C clamps to 0.85 m."""
-    s, c = iso13855_protective_distance(response_time_s=0.1, stopping_time_s=0.4, scan_height_m=0.2)
+    """T = 0.5 s. 2010 edition: H = 0.2 m gives C = 1.12 m and S = 1.92 m, H = 1 m clamps C to
+    0.85 m. 2024 edition (the default): C = D_DS = 1.2 m at any height. Z adds to S."""
+    kw: dict[str, Any] = {"response_time_s": 0.1, "stopping_time_s": 0.4}
+    s, c = iso13855_protective_distance(**kw, scan_height_m=0.2, edition="2010")
     assert c == pytest.approx(1.12) and s == pytest.approx(1.92)
-    s, c = iso13855_protective_distance(response_time_s=0.1, stopping_time_s=0.4, scan_height_m=1.0)
+    s, c = iso13855_protective_distance(**kw, scan_height_m=1.0, edition="2010")
     assert c == pytest.approx(0.85) and s == pytest.approx(1.65)
-    assert iso13855_intrusion_distance(0.0) == pytest.approx(1.2)
-    assert iso13855_intrusion_distance(0.875) == pytest.approx(0.85)
-    s, _ = iso13855_protective_distance(
-        response_time_s=0.1, stopping_time_s=0.4, scan_height_m=0.2, k=2.0
-    )
+    assert iso13855_intrusion_distance(0.0, "2010") == pytest.approx(1.2)
+    assert iso13855_intrusion_distance(0.875, "2010") == pytest.approx(0.85)
+    for h in (0.0, 0.2, 0.875, 1.0):
+        assert iso13855_intrusion_distance(h) == iso13855_intrusion_distance(h, "2024") == 1.2
+        s, c = iso13855_protective_distance(**kw, scan_height_m=h)
+        assert c == 1.2 and s == pytest.approx(1.6 * 0.5 + 1.2)
+    s, _ = iso13855_protective_distance(**kw, scan_height_m=0.2, edition="2010", k=2.0)
     assert s == pytest.approx(2.0 * 0.5 + 1.12)
+    s, _ = iso13855_protective_distance(**kw, scan_height_m=0.2, supplemental_m=0.1)
+    assert s == pytest.approx(1.6 * 0.5 + 1.2 + 0.1)
+    with pytest.raises(SafetyError, match="edition '2015'"):
+        iso13855_intrusion_distance(0.2, "2015")
 
 
 @pytest.mark.parametrize(
@@ -97,36 +112,84 @@ def test_iso13855_textbook_values() -> None:
         {"response_time_s": 0.1, "stopping_time_s": math.nan, "scan_height_m": 0.2},
         {"response_time_s": 0.1, "stopping_time_s": 0.4, "scan_height_m": -0.01},
         {"response_time_s": 0.1, "stopping_time_s": 0.4, "scan_height_m": 1.2},
+        {
+            "response_time_s": 0.1,
+            "stopping_time_s": 0.4,
+            "scan_height_m": 0.2,
+            "supplemental_m": -1,
+        },
     ],
 )
-def test_iso13855_rejects_invalid_inputs(kw: dict[str, float]) -> None:
+def test_iso13855_rejects_invalid_inputs(kw: dict[str, Any]) -> None:
     """Negative, NaN or out-of-range (H > 1 m) inputs raise SafetyError."""
     with pytest.raises(SafetyError):
         iso13855_protective_distance(**kw)
 
 
-def test_field_radii_follow_the_formula_with_the_robots_stopping_time(
-    make_zones, scan_height
+WORST_CASE_STOP_S = 1 / 4 + 2 * 4 / 40
+"""The synthetic robot's longest stop from any reachable state (a = 4, j = 40): 0.45 s, at the
+full-acceleration corner; 0.35 s from steady full speed."""
+
+
+def test_field_radii_follow_the_formula_with_the_robots_worst_case_stopping_time(
+    make_zones, scan_height, stopping
 ) -> None:
-    """R_p = envelope + K (response + stop + cycle) + C(H); slow and warning add their margins."""
-    z = make_zones(response_time_s=0.08, cycle_time_s=0.01, slow_margin_m=0.4, warning_margin_m=0.7)
+    """R_p = envelope + K (response + worst-case stop + cycle) + C + Z; slow and warning add
+    their margins; C is the 2024 edition's 1.2 m unless the 2010 edition is asked for."""
+    assert stopping.worst_case_stop_time_s == pytest.approx(WORST_CASE_STOP_S)
+    z = make_zones(response_time_s=0.08, cycle_time_s=0.02, slow_margin_m=0.4, warning_margin_m=0.7)
     f = z.fields()
-    t = 0.08 + 0.35 + 0.01
-    c = 1.2 - 0.4 * scan_height
+    t = 0.08 + WORST_CASE_STOP_S + 0.02
     assert f["T_s"] == pytest.approx(t)
-    assert f["C_m"] == pytest.approx(c)
-    assert f["S_m"] == pytest.approx(1.6 * t + c)
-    assert f["protective_radius_m"] == pytest.approx(ENVELOPE + 1.6 * t + c)
-    assert f["slow_radius_m"] == pytest.approx(ENVELOPE + 1.6 * t + c + 0.4)
-    assert f["warning_radius_m"] == pytest.approx(ENVELOPE + 1.6 * t + c + 1.1)
+    assert f["robot_stopping_time_s"] == pytest.approx(WORST_CASE_STOP_S)
+    assert f["robot_stopping_time_full_speed_s"] == pytest.approx(0.35)
+    assert f["C_m"] == pytest.approx(1.2)
+    assert f["S_m"] == pytest.approx(1.6 * t + 1.2)
+    assert f["protective_radius_m"] == pytest.approx(ENVELOPE + 1.6 * t + 1.2)
+    assert f["slow_radius_m"] == pytest.approx(ENVELOPE + 1.6 * t + 1.2 + 0.4)
+    assert f["warning_radius_m"] == pytest.approx(ENVELOPE + 1.6 * t + 1.2 + 1.1)
     assert f["slow_override"] == pytest.approx(0.25 / 1.5)
     json.dumps(z.settings(), allow_nan=False)
+    old = make_zones(response_time_s=0.08, cycle_time_s=0.02, iso13855_edition="2010").fields()
+    assert old["C_m"] == pytest.approx(1.2 - 0.4 * scan_height)
+    assert old["S_m"] == pytest.approx(1.6 * t + 1.2 - 0.4 * scan_height)
+    z_supp = make_zones(response_time_s=0.08, cycle_time_s=0.02, supplemental_distance_m=0.1)
+    assert z_supp.fields()["S_m"] == pytest.approx(1.6 * t + 1.2 + 0.1)
+
+
+def test_response_time_and_cycle_default_to_the_scanners_and_the_cells(
+    make_zones, scanner_pair, stopping, scan_background
+) -> None:
+    """Unset, the response time is two scan periods of the slowest scanner (40 Hz: 50 ms) and
+    the cycle is the context's (10 ms); without a cycle from the cell it must be set."""
+    z = make_zones()
+    assert z.response_time_s == pytest.approx(2 / 40) and z.cycle_time_s == pytest.approx(0.01)
+    assert z.fields()["T_s"] == pytest.approx(0.05 + WORST_CASE_STOP_S + 0.01)
+    assert z.settings()["response_time_s"] == pytest.approx(0.05)
+    ctx = SafeguardContext(
+        scanner_pair, stopping, scan_background(scanner_pair), envelope_radius_m=ENVELOPE
+    )
+    with pytest.raises(SafetyError, match="cycle_time_s is not set"):
+        ZonesSafeguard(ZonesConfig(), ctx)
+    assert ZonesSafeguard(ZonesConfig(cycle_time_s=0.02), ctx).cycle_time_s == 0.02
+
+
+def test_a_protective_field_beyond_the_scanners_range_is_refused(
+    scanner_pair, stopping, scan_background
+) -> None:
+    """Fields the scanners cannot see to the edge are a SafetyError naming the radii."""
+    short = [dataclasses.replace(s, max_range=2.5) for s in scanner_pair]
+    ctx = SafeguardContext(short, stopping, scan_background(short), cycle_time_s=0.01)
+    with pytest.raises(SafetyError, match=r"protective field needs a radius of 2\.6.*2\.076"):
+        ZonesSafeguard(ZonesConfig(envelope_radius_m=ENVELOPE), ctx)
 
 
 def test_envelope_and_axis_come_from_the_cell_unless_set(scanner_pair, stopping, scan_background):
     """envelope_radius_m / axis_xy_m = None take the context's; set values win; none is an error."""
     bg = scan_background(scanner_pair)
-    ctx = SafeguardContext(scanner_pair, stopping, bg, envelope_radius_m=0.7, axis_xy_m=(0.5, 0))
+    ctx = SafeguardContext(
+        scanner_pair, stopping, bg, envelope_radius_m=0.7, axis_xy_m=(0.5, 0), cycle_time_s=0.01
+    )
     z = ZonesSafeguard(ZonesConfig(), ctx)
     assert z.envelope_radius_m == 0.7 and tuple(z.axis_xy_m) == (0.5, 0.0)
     assert z.settings()["envelope_radius_m"] == 0.7
@@ -135,13 +198,17 @@ def test_envelope_and_axis_come_from_the_cell_unless_set(scanner_pair, stopping,
     assert own.envelope_radius_m == 0.4 and tuple(own.axis_xy_m) == (0.0, 0.0)
     assert own.radii_m["protective"] == pytest.approx(z.radii_m["protective"] - 0.3)
     with pytest.raises(SafetyError, match="envelope_radius_m is not set"):
-        ZonesSafeguard(ZonesConfig(), SafeguardContext(scanner_pair, stopping, bg))
+        ZonesSafeguard(ZonesConfig(cycle_time_s=0.01), SafeguardContext(scanner_pair, stopping, bg))
 
 
 def test_fields_are_centred_on_the_axis(scanner_pair, stopping, scan_background, arm) -> None:
     """With the J1 axis at x = 0.5 m a point is in the protective field by its distance to it."""
     ctx = SafeguardContext(
-        scanner_pair, stopping, scan_background(scanner_pair), envelope_radius_m=ENVELOPE
+        scanner_pair,
+        stopping,
+        scan_background(scanner_pair),
+        envelope_radius_m=ENVELOPE,
+        cycle_time_s=0.01,
     )
     z = ZonesSafeguard(ZonesConfig(axis_xy_m=(0.5, 0.0)), ctx)
     r_p = z.radii_m["protective"]
@@ -235,7 +302,8 @@ def test_restart_only_after_all_fields_clear_for_the_delay(make_zones, step, fir
     for k in range(1, 200):
         d = step(z, k * 0.01, x_at_radius(z.radii_m["warning"] - 0.2))
         assert d.override == 0.0 and d.reason == "stopped_field_occupied"
-    assert step(z, 2.0, None).reason == "restart_delay"
+    # seen walking out: the clearance clock starts
+    assert step(z, 2.0, outside(z)).reason == "restart_delay"
     assert first_restart(z, 2.01, None) == pytest.approx(3.0, abs=1e-9)
 
 
@@ -243,10 +311,10 @@ def test_reentry_during_the_restart_delay_resets_the_clock(make_zones, step, fir
     """A field occupied during the delay restarts the clearance clock."""
     z = make_zones(restart_delay_s=0.5, restart_clear_of="slow")
     step(z, 0.0, x_at_radius(z.radii_m["protective"] - 0.3))
-    for k in range(1, 40):  # clear for 0.39 s
-        assert step(z, k * 0.01, None).override == 0.0
+    for k in range(1, 40):  # clear for 0.39 s (seen outside the fields)
+        assert step(z, k * 0.01, outside(z)).override == 0.0
     assert step(z, 0.40, x_at_radius(z.radii_m["slow"] - 0.1)).override == 0.0
-    assert first_restart(z, 0.41, None) == pytest.approx(0.91, abs=1e-9)
+    assert first_restart(z, 0.41, outside(z)) == pytest.approx(0.91, abs=1e-9)
 
 
 def test_restart_can_ignore_the_warning_field_when_configured(make_zones, step, first_restart):
@@ -262,7 +330,7 @@ def test_a_zero_restart_delay_restarts_in_the_first_clear_cycle(make_zones, step
     """restart_delay_s = 0: the first cycle with the fields clear runs again."""
     z = make_zones(restart_delay_s=0.0)
     assert step(z, 0.0, x_at_radius(z.radii_m["protective"] - 0.3)).override == 0.0
-    assert step(z, 0.01, None).override == 1.0
+    assert step(z, 0.01, outside(z)).override == 1.0
 
 
 def test_a_new_entry_after_a_restart_is_a_second_protective_stop(
@@ -274,7 +342,7 @@ def test_a_new_entry_after_a_restart_is_a_second_protective_stop(
     step(z, 0.0, inside)
     step(z, 0.01, inside)
     assert z.protective_stops == 1
-    t = first_restart(z, 0.02, None)
+    t = first_restart(z, 0.02, outside(z))
     assert z.state == "running"
     step(z, t + 0.01, inside)
     assert z.protective_stops == 2 and z.fault_stops == 0
@@ -290,6 +358,55 @@ def test_oracle_points_drive_the_same_fields(make_zones, robot_state, planned_pa
     assert z.decide(0.0, inside, robot, planned_path()).reason == "protective_field"
     slow = oracle_perception(0.01, column_points((-(z.radii_m["slow"] - 0.1), 0.0), 0.0, 0.2))
     assert z.decide(0.01, slow, robot, planned_path()).info["zone"] == "slow"
+
+
+# ---------------------------------------------------------------- no blind release
+
+
+@pytest.mark.parametrize("restart_clear_of", ["protective", "slow", "warning"])
+def test_a_worker_who_vanishes_inside_the_restart_field_keeps_the_robot_stopped(
+    restart_clear_of: str, make_zones, step, first_restart
+) -> None:
+    """Seen in the protective field, then seen nowhere (not seen leaving): s = 0 with reason
+    fault:lost_track for as long as nobody is seen, one protective stop; seen outside the
+    restart field, the robot restarts after the delay."""
+    z = make_zones(restart_delay_s=0.2, restart_clear_of=restart_clear_of)
+    step(z, 0.0, x_at_radius(z.radii_m["protective"] - 0.3))
+    for k in range(1, 300):
+        d = step(z, k * 0.01, None)
+        assert d.override == 0.0 and d.reason == "fault:lost_track" and d.is_fault
+    assert z.protective_stops == 1 and z.fault_stops == 0
+    assert step(z, 3.0, outside(z)).reason == "restart_delay"
+    assert first_restart(z, 3.01, None) == pytest.approx(3.2, abs=1e-9)
+
+
+def test_a_worker_who_vanishes_from_the_slow_field_while_running_is_a_protective_stop(
+    make_zones, step
+) -> None:
+    """With restart_clear_of = 'slow', a worker seen in the slow field (robot slowed) who
+    vanishes stops the robot at once; one seen only outside the restart field does not."""
+    z = make_zones(restart_clear_of="slow")
+    assert step(z, 0.0, x_at_radius(z.radii_m["slow"] - 0.1)).reason == "slow_field"
+    d = step(z, 0.01, None)
+    assert d.override == 0.0 and d.reason == "fault:lost_track"
+    assert z.protective_stops == 1 and z.state == "stopped"
+    z = make_zones(restart_clear_of="slow")
+    assert step(z, 0.0, x_at_radius(z.radii_m["warning"] - 0.1)).reason == "warning_field"
+    assert step(z, 0.01, None).reason == "clear"
+
+
+def test_a_manual_reset_releases_a_lost_track_hold_and_the_delay_still_applies(
+    make_zones, step, first_restart
+) -> None:
+    """reset(t): whoever was lost is confirmed out; the restart delay runs from the next clear
+    cycle."""
+    z = make_zones(restart_delay_s=0.3)
+    step(z, 0.0, x_at_radius(z.radii_m["protective"] - 0.3))
+    assert step(z, 0.01, None).reason == "fault:lost_track"
+    z.reset(0.5)
+    assert step(z, 0.5, None).reason == "restart_delay"
+    assert first_restart(z, 0.51, None) == pytest.approx(0.8, abs=1e-9)
+    assert z.protective_stops == 1
 
 
 # ---------------------------------------------------------------- fail safe
@@ -316,7 +433,7 @@ def test_a_fault_while_stopped_restarts_the_clearance_clock_and_is_not_a_new_sto
     """A fault during the restart delay keeps s = 0, resets the clock and counts no new stop."""
     z = make_zones(restart_delay_s=0.3)
     step(z, 0.0, x_at_radius(z.radii_m["protective"] - 0.3))
-    step(z, 0.1, None)
+    step(z, 0.1, outside(z))
     robot = robot_state(0.2)
     assert z.update(0.2, fault_readings("stale", 0.2), robot, planned_path()).override == 0.0
     assert z.protective_stops == 1 and z.fault_stops == 0
@@ -342,3 +459,9 @@ def test_config_validation_names_the_bad_value(make_zones) -> None:
         make_zones(axis_xy_m=(0.0, math.nan))
     with pytest.raises(SafetyError, match="slow_fraction"):
         make_zones(slow_mode="fraction", slow_fraction=0.0)
+    with pytest.raises(SafetyError, match=r"iso13855_edition='2015'.*2010.*2024"):
+        make_zones(iso13855_edition="2015")
+    with pytest.raises(SafetyError, match="supplemental_distance_m"):
+        make_zones(supplemental_distance_m=-0.1)
+    with pytest.raises(SafetyError, match="cycle_time_s"):
+        make_zones(cycle_time_s=math.nan)
