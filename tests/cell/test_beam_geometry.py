@@ -14,7 +14,6 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from cell.sensors import scanner_angles, sensor_pose
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
@@ -27,6 +26,7 @@ from cell.beam_geometry import (
     ray_box_ranges,
 )
 from cell.errors import CellError
+from cell.sensor_kinds import scanner_angles, sensor_pose
 from cell.world import World
 
 DEG = math.pi / 180.0

@@ -51,17 +51,30 @@ def test_a_sensor_stands_on_every_mount_frame_looking_along_its_x_axis(cell: Cel
 
 
 def test_the_stopping_behaviour_is_the_timers_and_the_paths(cell: Cell) -> None:
-    """Stop time from full speed is the path timer's Ruckig stop (0.25 s); the max tool speed
-    is the largest tool speed on the nominal path."""
-    assert cell.stopping.stop_time_full_speed == pytest.approx(
-        PathTimer(cell.timer_config).stop_time_from(1.0), abs=1e-12
+    """The timer's bounds (a stop from full speed 1/a + a/j = 0.25 s, the longest from any
+    state 1/a + 2a/j = 0.3 s); the max tool speed is the largest tool speed on the nominal path,
+    the max point speed the largest speed of any link point (at least the tool's)."""
+    timer = cell.timer_config
+    assert cell.stopping == PathTimer(timer).stopping_behaviour(
+        cell.stopping.max_tool_speed, cell.stopping.max_point_speed
     )
+    a, j = timer.max_path_acceleration, timer.max_path_jerk
+    assert cell.stopping.stop_time_full_speed == pytest.approx(1 / a + a / j, abs=1e-12)
     assert cell.stopping.stop_time_full_speed == pytest.approx(0.25, abs=1e-6)
+    assert cell.stopping.worst_case_stop_time_s == pytest.approx(1 / a + 2 * a / j, abs=1e-9)
     taus = np.linspace(0.0, cell.path.duration, 20001)
     q, dq, _ = cell.path.sample_many(taus)
     speeds = [cell.tool_speed(a, b) for a, b in zip(q[::5], dq[::5], strict=True)]
     assert cell.stopping.max_tool_speed == pytest.approx(max(speeds), rel=2e-3)
     assert cell.stopping.max_tool_speed >= max(speeds) - 1e-9
+    points = [
+        float(cell.kinematics.evaluate(a, b).link_speeds.max())
+        for a, b in zip(q[::25], dq[::25], strict=True)
+    ]
+    assert cell.stopping.max_point_speed >= max(max(points), cell.stopping.max_tool_speed) - 1e-9
+    assert cell.stopping.max_point_speed == pytest.approx(
+        max(max(points), cell.stopping.max_tool_speed), rel=2e-3
+    )
 
 
 def test_the_safeguard_context_describes_the_cell(cell: Cell, cell_background) -> None:
@@ -145,8 +158,7 @@ def test_oracle_sensors_see_only_the_worker() -> None:
         bg = c.record_background(n_sweeps=2)
         assert all(np.all(np.isinf(v)) for v in bg.values())
         assert all(s.noise_std == 0.0 for s in c.sensor_specs)
-        c.worker.set_state(np.array([-1.2, 0.0]), np.zeros(2))
-        c.world.client.performCollisionDetection()
+        c.place_worker(0, np.array([-1.2, 0.0]))
         r = {s.name: s.measure(0.0).ranges for s in c.sensors}
         assert np.isfinite(r["us_2"][0]) and np.isfinite(r["us_3"][0])
         # Line of sight and beam width still limit what an oracle sensor sees.

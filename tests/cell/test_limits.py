@@ -30,13 +30,36 @@ def test_limits_from_velocity_limits_follow_documented_ramp_times() -> None:
 
 
 def test_limits_from_robot_spec_read_names_positions_and_velocities() -> None:
-    """A URDF-derived spec (joint_names, lower, upper, max_velocity) gives the same limits."""
-    spec = SimpleNamespace(joint_names=list(NAMES), lower=LOWER, upper=UPPER, max_velocity=VMAX)
+    """A URDF-derived spec (joint_names, lower, upper, max_velocity; no acceleration limit)
+    gives the same limits."""
+    spec = SimpleNamespace(
+        joint_names=list(NAMES), lower=LOWER, upper=UPPER, max_velocity=VMAX, max_acceleration=None
+    )
     lim = MotionLimits.from_robot_spec(spec, velocity_scale=0.5)
     assert lim.names == NAMES
     np.testing.assert_array_equal(lim.lower, LOWER)
     np.testing.assert_array_equal(lim.upper, UPPER)
     np.testing.assert_allclose(lim.max_velocity, 0.5 * VMAX)
+
+
+def test_a_program_acceleration_above_the_robots_own_limit_is_refused() -> None:
+    """With the robot's acceleration limits (the maker's), a program that would exceed one is
+    a CellError naming the joint; exactly at the limit is accepted."""
+    at_limit = 0.5 * VMAX / 0.25  # velocity_scale / t_acc
+    spec = SimpleNamespace(
+        joint_names=list(NAMES),
+        lower=LOWER,
+        upper=UPPER,
+        max_velocity=VMAX,
+        max_acceleration=at_limit.copy(),
+    )
+    lim = MotionLimits.from_robot_spec(spec, velocity_scale=0.5, t_acc=0.25)
+    np.testing.assert_allclose(lim.max_acceleration, at_limit)
+    cap = at_limit.copy()
+    cap[2] *= 0.99
+    spec.max_acceleration = cap
+    with pytest.raises(CellError, match=rf"joint '{NAMES[2]}': program acceleration"):
+        MotionLimits.from_robot_spec(spec, velocity_scale=0.5, t_acc=0.25)
 
 
 @pytest.mark.parametrize(

@@ -232,10 +232,10 @@ def test_csv_track_interpolates_linearly_and_holds_outside_span(tmp_path: Path) 
 
 
 def test_csv_track_round_trips_through_to_csv(tmp_path: Path) -> None:
-    """A track written with to_csv reads back identically."""
+    """A (walking-speed) track written with to_csv reads back identically."""
     rng = np.random.default_rng(0)
-    t = np.cumsum(rng.uniform(0.01, 0.1, 50))
-    xy = rng.normal(size=(50, 2))
+    t = np.cumsum(rng.uniform(0.05, 0.1, 50))
+    xy = np.cumsum(rng.uniform(-0.05, 0.05, size=(50, 2)), axis=0)  # <= 1.5 m/s
     CsvTrack(t, xy).to_csv(tmp_path / "out.csv")
     back = CsvTrack.from_csv(tmp_path / "out.csv")
     np.testing.assert_array_equal(back.t, t)
@@ -245,7 +245,11 @@ def test_csv_track_round_trips_through_to_csv(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("text", "fragments"),
     [
-        ("time,x,y\n0,0,0\n1,1,1\n", ["'time,x,y'", "expected exactly 't,x,y'", "line 1"]),
+        ("time,x,y\n0,0,0\n1,1,1\n", ["'time,x,y'", "expected 't,x,y' then optional", "line 1"]),
+        ("t,x,y,speed\n0,0,0,1\n1,1,1,1\n", ["'t,x,y,speed'", "reach_x,reach_y,reach_z"]),
+        ("t,x,y,reach_x\n0,0,0,1\n1,1,1,1\n", ["all of reach_x,reach_y,reach_z or none"]),
+        ("t,x,y\n0,0,0\n1,11,0\n", ["line 3", "position (11.0, 0.0)", "<= 10.0 m"]),
+        ("t,x,y\n0,0,0\n1,3.5,0\n", ["line 3", "3.5 m/s", "at most 3 m/s"]),
         ("t,x,y\n0,0,0\n1,abc,1\n", ["line 3", "column 'x'", "'abc' is not a number"]),
         ("t,x,y\n0,0,0\n1,nan,1\n", ["line 3", "column 'x'", "finite"]),
         ("t,x,y\n0,0,0\n", ["1 data row(s)", "at least 2"]),
@@ -263,6 +267,48 @@ def test_bad_csv_gives_clear_cell_error(tmp_path: Path, text: str, fragments: li
     assert str(f) in msg
     for frag in fragments:
         assert frag in msg, msg
+
+
+def test_the_track_speed_bound_can_be_lifted_for_stress_tests(tmp_path: Path) -> None:
+    """A 5 m/s track is refused at the default 3 m/s bound and read with max_speed_mps = 6."""
+    f = _write(tmp_path / "fast.csv", "t,x,y\n0,0,0\n1,5,0\n")
+    with pytest.raises(CellError, match="5 m/s"):
+        CsvTrack.from_csv(f)
+    _assert_state(CsvTrack.from_csv(f, max_speed_mps=6.0), 0.5, (2.5, 0.0), (5.0, 0.0))
+    with pytest.raises(CellError, match="max_speed_mps=0"):
+        CsvTrack.from_csv(f, max_speed_mps=0.0)
+
+
+def test_csv_reach_columns_become_reaches(tmp_path: Path) -> None:
+    """Consecutive rows with one reach target make one reach (first to last row's time), on
+    the side given (right by default); empty cells are no reach."""
+    f = _write(
+        tmp_path / "reach.csv",
+        "t,x,y,reach_x,reach_y,reach_z,reach_side\n"
+        "0,2,0,,,,\n"
+        "1,2,0,1,0,1,left\n"
+        "2,2,0,1,0,1,left\n"
+        "3,2,0,,,,\n"
+        "4,2,0,1.5,0.5,0.9,\n"
+        "5,2,0,1.5,0.5,0.9,\n",
+    )
+    m = CsvTrack.from_csv(f)
+    assert [(r.side, r.start_s, r.end_s) for r in m.reaches] == [
+        ("left", 1.0, 2.0),
+        ("right", 4.0, 5.0),
+    ]
+    np.testing.assert_array_equal(m.reaches[0].target_in_world, [1.0, 0.0, 1.0])
+    np.testing.assert_array_equal(m.reaches[1].target_in_world, [1.5, 0.5, 0.9])
+    _assert_state(m, 2.5, (2.0, 0.0), (0.0, 0.0))
+    bad = _write(
+        tmp_path / "bad_side.csv",
+        "t,x,y,reach_x,reach_y,reach_z,reach_side\n0,2,0,1,0,1,up\n1,2,0,1,0,1,up\n",
+    )
+    with pytest.raises(CellError, match="column 'reach_side': 'up', expected left or right"):
+        CsvTrack.from_csv(bad)
+    half = _write(tmp_path / "half.csv", "t,x,y,reach_x,reach_y,reach_z\n0,2,0,1,,1\n1,2,0,,,\n")
+    with pytest.raises(CellError, match="line 2: reach cells"):
+        CsvTrack.from_csv(half)
 
 
 def test_missing_csv_gives_clear_cell_error(tmp_path: Path) -> None:

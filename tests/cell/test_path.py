@@ -252,21 +252,40 @@ def test_commanded_stop_ends_within_the_stated_stopping_time(
     assert travelled == pytest.approx(stopping.stop_path_distance(speed), abs=speed * DT)
 
 
+def _ruckig_stop_time(v: float, config: PathTimerConfig) -> float:
+    """Duration [s] of Ruckig's offline velocity-control stop from steady τ̇ = v (τ̈ = 0)."""
+    inp = ruckig.InputParameter(1)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [v], [0.0]
+    inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
+    inp.max_velocity = [max(1.0, v)]
+    inp.max_acceleration = [config.max_path_acceleration]
+    inp.max_jerk = [config.max_path_jerk]
+    traj = ruckig.Trajectory(1)
+    assert ruckig.Ruckig(1).calculate(inp, traj) == ruckig.Result.Working
+    return float(traj.duration)
+
+
 def test_stopping_behaviour_agrees_with_ruckig_timer(config: PathTimerConfig) -> None:
-    """The timer's offline Ruckig stop times equal StoppingBehaviour.stop_time at any speed."""
+    """The timer's stopping behaviour has its bounds; its stop times from steady speed equal
+    Ruckig's offline plan at any speed."""
     timer = PathTimer(config)
     stopping = timer.stopping_behaviour(max_tool_speed=1.5)
     assert isinstance(stopping, StoppingBehaviour)
     assert stopping.max_tool_speed == 1.5
+    assert stopping.max_point_speed == 1.5  # unset: the tool's
     assert stopping.max_path_acceleration == config.max_path_acceleration
     assert stopping.max_path_jerk == config.max_path_jerk
     assert stopping.stop_time_full_speed == pytest.approx(stopping.stop_time(1.0), abs=1e-9)
-    for v in (0.05, 0.2, 0.25, 0.4, 0.8):  # both triangular and trapezoidal profiles
-        assert timer.stop_time_from(v) == pytest.approx(stopping.stop_time(v), abs=1e-9)
+    for v in (0.05, 0.2, 0.25, 0.4, 0.8, 1.0):  # both triangular and trapezoidal profiles
+        assert _ruckig_stop_time(v, config) == pytest.approx(stopping.stop_time(v), abs=1e-9)
     # The documented default: 1/a + a/j = 0.2 s + 0.05 s.
     assert stopping.stop_time_full_speed == pytest.approx(0.25, abs=1e-9)
+    assert timer.stopping_behaviour(1.5, max_point_speed=2.0).max_point_speed == 2.0
     with pytest.raises(CellError, match="max_tool_speed=nan"):
         timer.stopping_behaviour(max_tool_speed=math.nan)
+    with pytest.raises(CellError, match="max_point_speed=-1"):
+        timer.stopping_behaviour(max_tool_speed=1.5, max_point_speed=-1.0)
 
 
 def test_abrupt_override_changes_keep_joint_accelerations_bounded(

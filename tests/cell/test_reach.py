@@ -3,21 +3,19 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yourdfpy
 
-from cell.reach import (
+from cell.arm import (
     ARM_JOINT_ORDER,
     ISO13855_HAND_SPEED_MPS,
     SIDES,
     VELOCITY_DT_S,
     WORKER_URDF,
     ArmModel,
-    Reach,
     arm_angles_for_hand,
     arm_joint_names,
     arm_link_names,
@@ -25,22 +23,17 @@ from cell.reach import (
     hand_position,
     worker_arm,
 )
+from cell.errors import CellError
+from cell.reach import Reach
 from cell.world import World
-from safety.errors import CellError
 
 DT = 1e-3  # the cell's physics step [s]: "one sample"
 ORIGIN = np.zeros(2)
 
 
-@pytest.fixture
-def world() -> Iterator[World]:
-    w = World(dynamics=False)
-    yield w
-    w.close()
-
-
 @pytest.fixture(scope="module")
 def urdf() -> yourdfpy.URDF:
+    """The worker URDF parsed by yourdfpy (an independent reader)."""
     return yourdfpy.URDF.load(str(WORKER_URDF), build_scene_graph=True, load_meshes=False)
 
 

@@ -400,7 +400,7 @@ def test_a_new_sensor_kind_is_one_registration() -> None:
 
 
 def test_an_oracle_sensor_sees_only_the_worker_body(world: World) -> None:
-    """The oracle ablation's sensor ignores every body but the worker's."""
+    """The oracle ablation's sensor ignores every body but the workers'."""
     add_box(world, (1.0, 0.0, 0.5), (0.1, 1.0, 0.5))  # a wall in front
     c = world.client
     shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=[0.1, 0.1, 0.5])
@@ -410,7 +410,7 @@ def test_an_oracle_sensor_sees_only_the_worker_body(world: World) -> None:
     world.step()
     spec = laser_distance_sensor("l", sensor_pose((0.0, 0.0, 0.5)), noise_std=0.0)
     assert sim(spec, world).measure(0.0).ranges[0] == pytest.approx(0.9, abs=1e-3)
-    oracle = OracleSensorSim(spec, world, np.random.default_rng(0), worker)
+    oracle = OracleSensorSim(spec, world, np.random.default_rng(0), [worker])
     assert oracle.measure(0.0).ranges[0] == math.inf  # the wall blocks the ray: no worker echo
     c.resetBasePositionAndOrientation(worker, [0.5, 0.0, 0.5], [0, 0, 0, 1])
     world.step()

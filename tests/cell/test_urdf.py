@@ -13,13 +13,15 @@ import pytest
 import yourdfpy
 from lxml import etree
 
+from cell.arm import arm_link_names
 from cell.assets import FIXTURES_URDF, ROBOT_URDF, WORKER_URDF, asset_path
 from cell.errors import CellError
 from cell.kinematics import Kinematics
+from cell.layout import sensors_from_frames
 from cell.model import CollisionShape, RobotSpec
-from cell.reach import arm_link_names
 from cell.urdf import read_frames
 from cell.world import World
+from safety.sensing import SensorSpec
 
 SCARA = asset_path(ROBOT_URDF)
 WORKER = asset_path(WORKER_URDF)
@@ -432,13 +434,22 @@ def test_two_270_degree_scanners_see_all_around_the_robot(
         assert seen, f"direction {math.degrees(a):.0f} deg is blind"
 
 
+def _range_sensor_beams(frames: dict[str, np.ndarray]) -> dict[str, SensorSpec]:
+    """The mounted range sensors (the default layout's ``us_*``), by mount name."""
+    specs = sensors_from_frames(frames)
+    return {f"mount_{s.name}": s for s in specs if s.name.startswith("us_")}
+
+
 def test_range_sensor_mounts_surround_the_robot_below_the_arms(
     frames: dict[str, np.ndarray], kin: Kinematics
 ) -> None:
     """The 8 range sensors are at 0.5 m, 1.6-2.0 m from the J1 axis, below the lowest point of
-    the arms, pitched 5 deg down, looking within 15 deg of the J1 axis, on four sides."""
+    the arms, with level boresights looking within 15 deg of the J1 axis, on four sides; the
+    lower edge of their beam meets the floor beyond their range (no floor echo)."""
     seg = kin.link_segments(np.zeros(4))
     arm_bottom = min(seg[0, :, 2].min() - kin.link_radii[0], seg[1, :, 2].min() - kin.link_radii[1])
+    beams = _range_sensor_beams(frames)
+    assert sorted(beams) == [f"mount_us_{k}" for k in range(8)]
     sides = set()
     for k in range(8):
         T = frames[f"mount_us_{k}"]
@@ -446,19 +457,24 @@ def test_range_sensor_mounts_surround_the_robot_below_the_arms(
         assert p[2] == pytest.approx(0.5)
         assert p[2] < arm_bottom
         assert 1.6 <= np.hypot(p[0], p[1]) <= 2.0
-        assert x[2] == pytest.approx(-math.sin(math.radians(5.0)), abs=1e-6)
+        assert x[2] == pytest.approx(0.0, abs=1e-9)  # level
         inward = -p[:2] / np.linalg.norm(p[:2])
         horizontal = x[:2] / np.linalg.norm(x[:2])
         assert math.degrees(math.acos(float(horizontal @ inward))) < 15.0
         sides.add(round(math.degrees(math.atan2(p[1], p[0])) / 45.0) % 8)
+        spec = beams[f"mount_us_{k}"]
+        half_elevation = spec.beam_half_angles_rad[1]  # type: ignore[index]
+        assert half_elevation == pytest.approx(math.radians(4.0))
+        assert p[2] / math.tan(half_elevation) > spec.max_range  # 7.15 m > 7 m
     assert len(sides) == 4
 
 
 def test_range_sensors_do_not_see_the_moving_robot(
     world: World, frames: dict[str, np.ndarray], spec: RobotSpec, kin: Kinematics
 ) -> None:
-    """Rays within 10 deg of each range sensor's boresight never hit a moving robot link, even
-    with the tool at the bottom of its stroke over each part position."""
+    """Rays filling each range sensor's beam (60 deg across, 8 deg up-down, to its range) never
+    hit a moving robot link, even with the tool at the bottom of its stroke over each part
+    position or anywhere within the joint limits."""
     robot = world.load_urdf(SCARA)
     world.load_urdf(FIXTURES)
     moving = {_links(world, robot)[n] for n in MOVING_LINKS}
@@ -470,20 +486,20 @@ def test_range_sensors_do_not_see_the_moving_robot(
         for e in (1, -1)
     ]
     configs += [rng.uniform(spec.lower, spec.upper) for _ in range(6)]
-    elev = np.radians([-10.0, -5.0, 0.0, 5.0, 10.0])
-    azim = np.radians(np.linspace(-10.0, 10.0, 9))
+    beams = _range_sensor_beams(frames)
     for q in configs:
         _set_q(world, robot, spec, q)
         c.performCollisionDetection()
         starts, ends = [], []
         for k in range(8):
             T = frames[f"mount_us_{k}"]
-            for e in elev:
-                for a in azim:
-                    ce = math.cos(e)
-                    d = T[:3, :3] @ [ce * math.cos(a), ce * math.sin(a), math.sin(e)]
+            us = beams[f"mount_us_{k}"]
+            ta, te = (math.tan(h) for h in us.beam_half_angles_rad)  # type: ignore[union-attr]
+            for u in np.linspace(-1.0, 1.0, 13):  # the pyramid |y| <= x tan a, |z| <= x tan e
+                for v in np.linspace(-1.0, 1.0, 5):
+                    d = T[:3, :3] @ np.array([1.0, u * ta, v * te])
                     starts.append(T[:3, 3])
-                    ends.append(T[:3, 3] + 4.0 * d)
+                    ends.append(T[:3, 3] + us.max_range * d / np.linalg.norm(d))
         for hit in c.rayTestBatch(starts, ends):
             assert not (hit[0] == robot and hit[1] in moving), q
 

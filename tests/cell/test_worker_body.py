@@ -15,7 +15,38 @@ from cell.motion import StraightCrossing
 from cell.worker_body import WorkerBody
 from cell.world import World
 
-BOX_WORKER_URDF = """<?xml version="1.0"?>
+_POINT_INERTIAL = """<inertial><mass value="0.01"/>
+      <inertia ixx="1e-06" iyy="1e-06" izz="1e-06" ixy="0" ixz="0" iyz="0"/></inertial>"""
+
+
+def _box_arm(side: str, y: float) -> str:
+    """A geometry-free arm chain with the worker's joint and hand names (the body needs them)."""
+    return f"""
+  <joint name="shoulder_{side}_yaw" type="revolute">
+    <parent link="body"/><child link="shoulder_{side}"/>
+    <origin xyz="0 {y} 1.4"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <link name="shoulder_{side}">{_POINT_INERTIAL}</link>
+  <joint name="shoulder_{side}_pitch" type="revolute">
+    <parent link="shoulder_{side}"/><child link="upper_arm_{side}"/>
+    <axis xyz="0 -1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <link name="upper_arm_{side}">{_POINT_INERTIAL}</link>
+  <joint name="elbow_{side}" type="revolute">
+    <parent link="upper_arm_{side}"/><child link="forearm_{side}"/>
+    <origin xyz="0 0 -0.3"/><axis xyz="0 -1 0"/>
+    <limit lower="0" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <link name="forearm_{side}">{_POINT_INERTIAL}</link>
+  <joint name="fingertip_{side}" type="fixed">
+    <parent link="forearm_{side}"/><child link="hand_{side}"/>
+    <origin xyz="0 0 -0.4"/>
+  </joint>
+  <link name="hand_{side}">{_POINT_INERTIAL}</link>"""
+
+
+BOX_WORKER_URDF = f"""<?xml version="1.0"?>
 <robot name="box_worker">
   <link name="body">
     <inertial>
@@ -27,14 +58,15 @@ BOX_WORKER_URDF = """<?xml version="1.0"?>
       <origin xyz="0 0 0.875"/>
       <geometry><box size="0.3 0.45 1.75"/></geometry>
     </collision>
-  </link>
+  </link>{_box_arm("left", 0.1)}{_box_arm("right", -0.1)}
 </robot>
 """
 
 
 @pytest.fixture
 def box_urdf(tmp_path: Path) -> Path:
-    """A box-shaped worker URDF whose inertial frame is offset from its feet frame."""
+    """A box-shaped worker URDF whose inertial frame is offset from its feet frame (with the
+    arm joints every worker body has, inside the box and without geometry)."""
     path = tmp_path / "box_worker.urdf"
     path.write_text(BOX_WORKER_URDF, encoding="utf-8")
     return path
@@ -109,6 +141,14 @@ def test_worker_body_rejects_bad_heading_mode(world: World, box_urdf: Path) -> N
     """An unknown heading mode is refused with the valid choices."""
     with pytest.raises(CellError, match="'velocity', 'fixed'"):
         WorkerBody(world, box_urdf, heading_mode="sideways")
+
+
+def test_a_worker_urdf_without_the_arm_joints_is_refused(world: World, tmp_path: Path) -> None:
+    """A body with no arms is a CellError naming the file and the missing joints."""
+    armless = tmp_path / "armless.urdf"
+    armless.write_text(BOX_WORKER_URDF.split("<joint")[0] + "</robot>\n", encoding="utf-8")
+    with pytest.raises(CellError, match=r"armless\.urdf.*arm joints \['shoulder_left_yaw'"):
+        WorkerBody(world, armless)
 
 
 def test_worker_body_missing_urdf_is_a_cell_error(world: World, tmp_path: Path) -> None:
