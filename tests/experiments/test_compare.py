@@ -411,7 +411,9 @@ class _DiesWhenUnpickled(str):
 
 def test_a_worker_process_that_dies_fails_only_its_episode(tmp_path):
     """A worker process dying (not an exception) fails that episode; the others complete."""
-    boom = Scenario("boom", "kills its worker", WorkerSpec("absent", {"x": _DiesWhenUnpickled()}))
+    boom = Scenario(
+        "boom", "kills its worker", (WorkerSpec("absent", {"x": _DiesWhenUnpickled()}),)
+    )
     scenarios = [boom, str(_bad_track_scenario(tmp_path)), "empty"]
     df = run_grid(scenarios, ["zones"], [0], duration_s=0.5, out_dir=tmp_path / "o", workers=2)
     status = dict(zip(df.episode_id, df.status, strict=True))

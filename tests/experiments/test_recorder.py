@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 from pathlib import Path
@@ -87,8 +88,8 @@ def test_info_stats_keep_min_and_max_of_every_finite_number() -> None:
 
 
 def test_step_metrics_follow_the_definitions() -> None:
-    """Productivity ½ ∫ v dt; time stopped below the path-speed threshold; slowed when 0 < s < 1;
-    separation while moving only."""
+    """Productivity ½ ∫ v dt; time stopped below the path-speed threshold; slowed when 0 < s < 1.
+    (The separation while moving is ground truth's, not the recorder's.)"""
     rec = Recorder(DT)
     for k in range(100):
         rec.step(_step(k * DT, tool_speed=2.0, separation_m=1.0), 1.0)
@@ -103,30 +104,57 @@ def test_step_metrics_follow_the_definitions() -> None:
     assert m["productivity_ratio"] == pytest.approx(m["productivity_index"] / 0.5, abs=1e-6)
     assert m["time_stopped_s"] == pytest.approx(51 * DT)
     assert m["time_slowed_s"] == pytest.approx(50 * DT)
-    assert m["min_separation_moving_m"] == pytest.approx(0.7)
+    assert "min_separation_moving_m" not in m
     assert m["mean_override"] == pytest.approx((100 + 25) / 202, abs=1e-6)
 
 
 def test_metrics_of_an_empty_recorder_are_none_not_nan() -> None:
     """No decisions and no steps: JSON-able None for the undefined figures."""
     m = Recorder(DT).metrics(0.0)
-    assert m["productivity_ratio"] is None and m["min_separation_moving_m"] is None
+    assert m["productivity_ratio"] is None
     assert m["max_cost"] is None and m["calibrated_attenuator_A"] is None
     assert m["min_ssm_margin_m"] is None and m["min_override_requested"] is None
     assert m["decision_info"] == {} and m["protective_stops"] == 0
 
 
 def test_the_trace_has_one_column_per_joint_and_sensor() -> None:
-    """Rows hold the step, the tool, the override and each sensor's nearest range (or blank)."""
+    """Rows hold the step, the tool, the override, the fingertips and each sensor's nearest
+    range (or blank); the separation to the moving robot is blank while it is infinite."""
     tr = TraceWriter(["j1", "j2", "j3", "j4"], ["scan", "us"])
     latest = {"scan": SensorReading("scan", 0.0, np.array([3.0, 1.25, np.inf]))}
-    tr.row(_step(0.5, in_contact=True), np.array([0.1, 0.2, 0.9]), 0.75, latest)
+    hands = np.array([[[1.0, 2.1, 0.8], [1.0, 1.9, 0.75]]])
+    tr.row(_step(0.5, in_contact=True), np.array([0.1, 0.2, 0.9]), 0.75, latest, hands)
     rows = list(csv.DictReader(io.StringIO(tr.text())))
     assert len(rows) == 1
     r = rows[0]
     assert r["t"] == "0.5000" and r["q_j4"] == "0.000000" and r["tool_z"] == "0.900000"
     assert r["override"] == "0.750000" and r["contact"] == "1" and r["worker_vx"] == "0.500000"
+    assert r["separation_m"] == "2.000000" and r["separation_moving_m"] == ""
+    assert r["hand_left_y"] == "2.100000" and r["hand_right_z"] == "0.750000"
     assert r["range_scan"] == "1.2500" and r["range_us"] == ""
+    assert not any(k.startswith("worker1_") for k in r)
+
+
+def test_the_trace_has_columns_for_every_worker() -> None:
+    """Worker k > 0 gets its own position, velocity and fingertip columns (prefix worker<k>_)."""
+    tr = TraceWriter(["j1", "j2", "j3", "j4"], [], n_workers=2)
+    step = dataclasses.replace(
+        _step(0.1, separation_m=1.5),
+        separation_moving_m=1.75,
+        workers_xy=np.array([[1.0, 2.0], [-3.0, 0.5]]),
+        workers_velocity_xy=np.array([[0.5, 0.0], [0.0, -1.2]]),
+    )
+    hands = np.arange(12, dtype=float).reshape(2, 2, 3)
+    tr.row(step, np.zeros(3), 1.0, {}, hands)
+    (r,) = list(csv.DictReader(io.StringIO(tr.text())))
+    assert r["separation_moving_m"] == "1.750000"
+    assert (r["worker1_x"], r["worker1_y"], r["worker1_vy"]) == (
+        "-3.000000",
+        "0.500000",
+        "-1.200000",
+    )
+    assert r["hand_right_z"] == "5.000000" and r["worker1_hand_left_x"] == "6.000000"
+    assert r["worker1_hand_right_z"] == "11.000000"
 
 
 def test_atomic_write_replaces_the_file_and_leaves_no_temporary(tmp_path: Path) -> None:

@@ -33,6 +33,7 @@ def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none_run
     assert summary["contacts_moving"] >= 1
     assert summary["contacts"] >= summary["contacts_moving"]
     assert summary["min_separation_m"] == 0.0
+    assert summary["min_separation_moving_m"] == 0.0  # touched by a moving link
     event = summary["contact_events"][0]
     assert event["max_link_speed_mps"] > 0.01
     assert summary["productivity_index"] == pytest.approx(summary["nominal_productivity_index"])
@@ -50,8 +51,14 @@ def test_summary_has_every_documented_key_and_a_trace(default_none_run):
     with (out / "trace.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == round(9.0 * 50)
-    for col in ("t", "q_j1", "tool_x", "worker_x", "override", "separation_m", "range_us_4"):
+    for col in ("t", "q_j1", "tool_x", "worker_x", "override", "separation_m"):
         assert col in rows[0]
+    for col in ("separation_moving_m", "hand_left_x", "hand_right_z"):
+        assert col in rows[0]
+    # Only the sensors a safeguard reads are simulated (and traced): none reads none.
+    assert summary["sensors_simulated"] == []
+    assert not any(col.startswith("range_") for col in rows[0])
+    assert len(summary["sensors"]) == len(summary["sensor_layout"]) > 0
     assert float(rows[-1]["t"]) == pytest.approx(9.0)
     # The path is periodic: cycles_completed follows from the cycle duration (7.37 s).
     assert summary["cycles_completed"] == 1

@@ -10,9 +10,15 @@ import numpy as np
 import pytest
 
 from cell.motion import MOTION_MODELS, CsvTrack, StraightCrossing
-from experiments.episode import EpisodeConfig, episode_motion
+from cell.motion.base import WorkerMotion
+from experiments.episode import EpisodeConfig, episode_workers
 from experiments.errors import ScenarioError
 from experiments.scenarios import BUILTIN, load_scenario, scenario_from_mapping
+
+
+def episode_motion(cfg: EpisodeConfig) -> WorkerMotion:
+    """The motion model of the episode's first worker (seed 0)."""
+    return episode_workers(cfg, np.random.SeedSequence(0))[0].motion
 
 
 @pytest.mark.parametrize("name", sorted(BUILTIN))
@@ -22,7 +28,7 @@ def test_every_built_in_scenario_loads_and_builds_its_worker(name: str) -> None:
     assert sc.name == name and sc.source == "built-in"
     assert sc.worker.model in MOTION_MODELS
     assert set(sc.worker.params) == set(MOTION_MODELS[sc.worker.model].params)
-    motion = episode_motion(EpisodeConfig(scenario=sc, duration_s=5.0), np.random.default_rng(0))
+    motion = episode_motion(EpisodeConfig(scenario=sc, duration_s=5.0))
     p, v = motion.state(1.0)
     assert p.shape == (2,) and v.shape == (2,)
 
@@ -34,7 +40,7 @@ def test_missing_optional_fields_take_the_models_defaults() -> None:
     )
     assert sc.worker.params["start_time"] == 0.0
     assert (sc.duration_s, sc.physics_hz, sc.safety_hz, sc.trace_hz) == (30.0, 1000.0, 100.0, 50.0)
-    m = episode_motion(EpisodeConfig(scenario=sc), np.random.default_rng(0))
+    m = episode_motion(EpisodeConfig(scenario=sc))
     assert isinstance(m, StraightCrossing)
     np.testing.assert_allclose(m.state(1.0)[0], [1.0, 0.0])
 
@@ -42,13 +48,24 @@ def test_missing_optional_fields_take_the_models_defaults() -> None:
 @pytest.mark.parametrize(
     ("raw", "match"),
     [
-        ({}, r"missing table \[worker\]"),
+        (
+            {},
+            r"worker/workers = '\(both or neither\)', "
+            r"expected a \[worker\] table or \[\[workers\]\]",
+        ),
+        (
+            {"worker": {"model": "absent"}, "workers": [{"model": "absent"}]},
+            r"worker/workers = '\(both or neither\)'",
+        ),
         ({"worker": {"model": "crossing"}, "colour": 1}, r"unknown fields \['colour'\]"),
         ({"worker": {"model": "teleport"}}, r"worker.model = 'teleport'.*'crossing'"),
-        ({"worker": {"model": "absent", "speed": 1}}, r"unknown worker fields \['speed'\]"),
+        (
+            {"worker": {"model": "absent", "speed": 1}},
+            r"unknown fields \['speed'\] in worker \(model 'absent'\); valid fields: \['reaches'\]",
+        ),
         (
             {"worker": {"model": "crossing", "end": [1, 1], "speed": 1}},
-            "missing field worker.start",
+            "worker.start = '\\(missing\\)', expected a value: model 'crossing' requires it",
         ),
         (
             {"worker": {"model": "crossing", "start": [0], "end": [1, 1], "speed": 1}},
@@ -70,7 +87,10 @@ def test_missing_optional_fields_take_the_models_defaults() -> None:
             },
             "worker.repeat = 0, expected an integer >= 1",
         ),
-        ({"worker": {"model": "absent"}, "safety_hz": 2000.0}, "exceeds physics_hz"),
+        (
+            {"worker": {"model": "absent"}, "safety_hz": 2000.0},
+            "safety_hz = 2000.0, expected <= physics_hz = 1000.0",
+        ),
         ({"worker": {"model": "absent"}, "duration_s": -1.0}, "duration_s = -1.0"),
         ({"worker": {"model": "absent"}, "trace_hz": math.inf}, "trace_hz = inf"),
     ],
@@ -91,7 +111,7 @@ def test_a_toml_scenario_resolves_its_csv_track_next_to_the_file(tmp_path: Path)
     sc = load_scenario(str(f))
     assert sc.name == "replay" and sc.source == str(f)
     assert sc.worker.params["path"] == tmp_path / "walk.csv"
-    m = episode_motion(EpisodeConfig(scenario=sc), np.random.default_rng(0))
+    m = episode_motion(EpisodeConfig(scenario=sc))
     assert isinstance(m, CsvTrack)
     np.testing.assert_allclose(m.state(1.0)[0], [2.0, 2.0])
 
@@ -113,8 +133,8 @@ def test_a_worker_whose_values_the_model_refuses_is_a_scenario_error() -> None:
     sc = scenario_from_mapping(
         "zero", {"worker": {"model": "crossing", "start": [0, 0], "end": [1, 0], "speed": 0}}
     )
-    with pytest.raises(ScenarioError, match=r"scenario 'zero' \(built-in\): worker: speed=0"):
-        episode_motion(EpisodeConfig(scenario=sc), np.random.default_rng(0))
+    with pytest.raises(ScenarioError, match=r"scenario 'zero' \(built-in\): worker 0: speed=0"):
+        episode_motion(EpisodeConfig(scenario=sc))
 
 
 def test_episode_config_is_validated() -> None:
