@@ -236,7 +236,8 @@ class ScaraPath:
 
 
 def stopping_behaviour() -> StoppingBehaviour:
-    """a = 4 /s, j = 40 /s^2: knee at path speed 0.4, 0.35 s to stop from full speed."""
+    """a = 4 /s, j = 40 /s^2: knee at path speed 0.4, 0.35 s to stop from steady full speed,
+    0.45 s at worst (stopped at the full-acceleration corner of the reachable states)."""
     return StoppingBehaviour(
         max_path_acceleration=4.0,
         max_path_jerk=40.0,
@@ -273,7 +274,8 @@ def single_scanner() -> Callable[..., SensorSpec]:
 
 @pytest.fixture(scope="session")
 def stopping() -> StoppingBehaviour:
-    """a = 4 /s, j = 40 /s^2 (knee at path speed 0.4), 0.35 s from full speed, V = 1.5 m/s."""
+    """a = 4 /s, j = 40 /s^2 (knee at path speed 0.4), 0.35 s from steady full speed (0.45 s
+    at worst), V = 1.5 m/s."""
     return stopping_behaviour()
 
 

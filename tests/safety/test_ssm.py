@@ -523,7 +523,8 @@ def test_a_worker_seen_only_far_away_may_vanish_and_a_reset_releases_a_hold(
 def test_a_faulty_reading_stops_within_one_cycle(
     kind: str, make_ssm, step, worker_legs, fault_readings, robot_state, planned_path
 ) -> None:
-    """From full speed, a missing/stale/NaN/misshapen/misnamed reading gives s = 0 at once."""
+    """From full speed, a missing/stale/NaN/misshapen/misnamed reading, or one beyond the
+    reference contour, gives s = 0 at once."""
     g = make_ssm()
     assert step(g, 0.0, worker_legs(3.7, 0.0)).override == 1.0
     d = g.update(0.01, fault_readings(kind, 0.01), robot_state(0.01), planned_path())
