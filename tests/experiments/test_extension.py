@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from experiments.bench import bench_rows
+from experiments.bench import BenchConfig, eval_latency, record_inputs
 from experiments.cli import main
 from experiments.episode import EpisodeConfig, run_episode
 from experiments.scenarios import load_scenario
 from safety.base import Safeguard, SafeguardConfig
 from safety.decision import Decision
-from safety.registry import SAFEGUARDS, register_safeguard, unregister_safeguard
+from safety.registry import SAFEGUARDS, register_safeguard, safeguard_names, unregister_safeguard
 
 
 @dataclass(frozen=True)
@@ -67,8 +67,10 @@ def test_a_registered_safeguard_is_a_cli_choice_a_bench_row_and_an_episode_safeg
     assert summary["decision_reasons"] == {"toy": 50}
     assert summary["decision_info"] == {"factor": {"min": 0.5, "max": 0.5}}
 
-    rows = {piece: median for piece, median, _ in bench_rows(n=20)}
-    assert "safeguard update: toy" in rows and rows["safeguard update: toy"] > 0.0
+    assert "toy" in safeguard_names()  # the bench times every registered safeguard
+    context, inputs = record_inputs(BenchConfig(duration_s=0.2, evaluations=20))
+    latency = eval_latency(context, inputs, "toy", 20, {"factor": 0.5})
+    assert latency["evaluations"] == 20 and latency["median_us"] > 0.0
 
     cfg = EpisodeConfig(
         scenario=load_scenario("empty"),

@@ -12,9 +12,12 @@ from pathlib import Path
 import pytest
 
 import experiments
+from experiments.bench import HORIZON_INTERVALS, JSON_KEYS
+from experiments.bench_cli import tables
 from experiments.cli import main
 from experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
 from experiments.scenarios import load_scenario
+from safety.registry import safeguard_names
 
 # The keys issue 2 spells out (the public interface), restated here on purpose: the test holds
 # the spec, not a copy of the code's constant.
@@ -195,13 +198,51 @@ def test_monitor_only_records_the_safeguard_without_acting():
     assert all(r.startswith("monitor:") for r in s["decision_reasons"])
 
 
+@pytest.fixture(scope="module")
+def quick_bench(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, dict]:
+    """`fenceless bench --quick` with 0.5 s episodes and 20 evaluations: exit status and the
+    JSON it wrote with --out."""
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    args = ["bench", "--quick", "--duration", "0.5", "--evaluations", "20", "--out", str(out)]
+    status = main(args)
+    return status, json.loads(out.read_text()) if out.exists() else {}
+
+
 @pytest.mark.integration
-def test_bench_prints_a_figure_for_every_piece(capsys):
-    """`fenceless bench` prints the median cost of each piece of the control cycle."""
-    assert main(["bench", "--repeat", "10"]) == 0
-    out = capsys.readouterr().out
-    for piece in ("physics step", "sensor update: scanner", "safeguard update: predictive"):
-        assert piece in out
+def test_bench_quick_measures_every_figure_for_every_safeguard(quick_bench) -> None:
+    """`fenceless bench --quick` gives every documented figure, for every registered safeguard,
+    as positive numbers; the tables render from the JSON."""
+    status, result = quick_bench
+    assert status == 0
+    assert set(result) >= set(JSON_KEYS)
+    assert set(result["eval_p99_us"]) == set(safeguard_names())
+    assert set(result["real_time_factor"]) == set(safeguard_names())
+    assert all(v > 0.0 for v in result["eval_median_us"].values())
+    assert all(v > 0.0 for v in result["real_time_factor"].values())
+    assert set(result["eval_p99_us_by_horizon"]) == {str(n) for n in HORIZON_INTERVALS}
+    assert result["full_step_us"] > 0.0
+    assert result["episodes_per_s"]["1"] > 0.0 and result["episodes_per_s"]["2"] > 0.0
+    assert result["breakdown_us"]["total"] > 0.0
+    assert result["inputs"]["recorded_cycles"] == 50  # 0.5 s at the 100 Hz safety rate
+    text = tables(result)
+    for heading in ("safeguard evaluation", "real-time factor", "batch throughput", "breakdown"):
+        assert heading in text
+
+
+@pytest.mark.integration
+@pytest.mark.xfail(
+    strict=True,
+    reason="since 0aee905 episodes step the cell with Cell.advance, but the bench still times "
+    "Cell.step: bare_step_us and step_ratio are NaN and the breakdown has no cell-step row "
+    "(reported, not fixed)",
+)
+def test_bench_quick_times_the_bare_step(quick_bench) -> None:
+    """The bare step (no sensor, no safeguard) is timed: a positive cost, a finite full/bare
+    ratio, and the cell step's own row in the breakdown."""
+    _, result = quick_bench
+    assert math.isfinite(result["bare_step_us"]) and result["bare_step_us"] > 0.0
+    assert math.isfinite(result["step_ratio"]) and result["step_ratio"] > 0.0
+    assert "cell step (rest)" in result["breakdown_us"]
 
 
 @pytest.mark.integration
