@@ -95,6 +95,8 @@ class EpisodeConfig:
             raise ScenarioError(
                 f"unknown safeguard {self.safeguard!r}; valid choices: {sorted(SAFEGUARDS)}"
             )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ScenarioError(f"seed = {self.seed!r}, expected an integer >= 0")
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ScenarioError(f"duration_s = {self.duration_s}, expected a number > 0")
         if self.duration_s > MAX_DURATION_S:
@@ -210,6 +212,7 @@ def run_episode(
         override = 1.0
         step_time = 0.0
         wall_start = time.perf_counter()
+        cpu_start = time.thread_time()
         k = 0
         while k < n_steps:
             ts = time.perf_counter()
@@ -239,7 +242,9 @@ def run_episode(
                 tool = cell.kinematics.tool_position(step.q)
                 trace.row(step, tool, override, cell.latest, cell.hand_positions())
 
+        loop_cpu = time.thread_time() - cpu_start
         summary = _summary(cfg, cell, recorder, safeguard.settings(), n_steps, dt, step_time)
+        summary["cost_per_step_cpu_us"] = round(1e6 * loop_cpu / n_steps, 3)
     summary["wall_time_s"] = round(time.perf_counter() - wall0, 3)
     if out_dir is not None:
         out = Path(out_dir)
