@@ -51,8 +51,9 @@ IDENTITY_COLUMNS: tuple[str, ...] = (
     "fault_set",
 )
 
-TIMING_COLUMNS: tuple[str, ...] = ("wall_time_s", "cost_per_step_us")
-"""Wall-clock columns: the only ones that differ between two runs of the same grid."""
+TIMING_COLUMNS: tuple[str, ...] = ("wall_time_s", "cost_per_step_us", "cost_per_step_cpu_us")
+"""Timing columns (wall clock, CPU): the only ones that differ between two runs of the same
+grid."""
 
 _IDENTITY_KEYS = {
     "id": "episode_id",
