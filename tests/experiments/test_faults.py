@@ -36,6 +36,7 @@ from experiments.faultsets import (
 )
 from experiments.grid import Grid, to_jsonable
 from experiments.report import fault_hits, fault_table, render
+from experiments.results import TIMING_COLUMNS
 from experiments.scenarios import load_scenario, scenario_from_mapping
 from safety.sensing import SensorReading
 
@@ -508,7 +509,7 @@ def test_fault_batches_resume_and_refuse_a_changed_set_like_any_grid_change(tmp_
 
 def _summary(folder: Path) -> dict:
     s = json.loads((folder / "summary.json").read_text())
-    return {k: v for k, v in s.items() if k not in ("wall_time_s", "cost_per_step_us")}
+    return {k: v for k, v in s.items() if k not in TIMING_COLUMNS}
 
 
 # --------------------------------------------------------------------------- the report

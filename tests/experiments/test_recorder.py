@@ -8,14 +8,14 @@ import io
 import math
 from pathlib import Path
 
-import click
 import numpy as np
 import pytest
 
 from cell import StepResult
 from experiments.atomic import atomic_write_text
-from experiments.cli import parse_settings
+from experiments.errors import ScenarioError
 from experiments.recorder import STOPPED_PATH_SPEED, InfoStats, Recorder
+from experiments.settings import parse_settings
 from experiments.trace import TraceWriter
 from safety.decision import Decision
 from safety.sensing import SensorReading
@@ -166,10 +166,28 @@ def test_atomic_write_replaces_the_file_and_leaves_no_temporary(tmp_path: Path) 
     assert sorted(p.name for p in target.parent.iterdir()) == ["summary.json"]
 
 
-def test_set_values_are_json_when_they_parse_else_strings() -> None:
-    """--set KEY=VALUE: numbers, lists, booleans parse as JSON; anything else is a string."""
-    out = parse_settings(("a=1.5", "b=[1, 2]", "c=true", "d=fast", "e=x=y"))
-    assert out == {"a": 1.5, "b": [1, 2], "c": True, "d": "fast", "e": "x=y"}
-    for bad in ("novalue", "=3"):
-        with pytest.raises(click.BadParameter, match="KEY=VALUE"):
-            parse_settings((bad,))
+def test_set_values_are_parsed_by_the_settings_type() -> None:
+    """--set KEY=VALUE: each value is parsed by its config field's type (numbers, JSON lists of
+    names, none, booleans; dotted keys into a layer); malformed, repeated, unknown, mistyped or
+    refused settings are one-line ScenarioErrors naming them."""
+    out = parse_settings(
+        "ssm", ["v_h_mps=1.2", "human_speed=measured", 'scanners=["scanner_0"]', "c_m=none"]
+    )
+    assert out == {
+        "v_h_mps": 1.2,
+        "human_speed": "measured",
+        "scanners": ("scanner_0",),
+        "c_m": None,
+    }
+    layered = parse_settings("predictive_zones", ["predictive.alpha=10", "use_slow_field=true"])
+    assert layered == {"predictive.alpha": 10.0, "use_slow_field": True}
+    for bad, match in (
+        (["novalue"], "expected KEY=VALUE"),
+        (["=3"], "expected KEY=VALUE"),
+        (["v_h_mps=1", "v_h_mps=2"], "v_h_mps given twice"),
+        (["v_h_mps=fast"], "'fast' is not a number"),
+        (["nope=1"], r"unknown setting 'nope' of safeguard 'ssm'; valid settings: .*v_h_mps"),
+        (["t_r_s=-1"], r"t_r_s=-1\.0 refused: .*expected None or a finite value >= 0"),
+    ):
+        with pytest.raises(ScenarioError, match=match):
+            parse_settings("ssm", bad)
