@@ -230,12 +230,6 @@ def test_bench_quick_measures_every_figure_for_every_safeguard(quick_bench) -> N
 
 
 @pytest.mark.integration
-@pytest.mark.xfail(
-    strict=True,
-    reason="since 0aee905 episodes step the cell with Cell.advance, but the bench still times "
-    "Cell.step: bare_step_us and step_ratio are NaN and the breakdown has no cell-step row "
-    "(reported, not fixed)",
-)
 def test_bench_quick_times_the_bare_step(quick_bench) -> None:
     """The bare step (no sensor, no safeguard) is timed: a positive cost, a finite full/bare
     ratio, and the cell step's own row in the breakdown."""
