@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+import inspect
 import json
 import math
 import pkgutil
@@ -55,12 +57,25 @@ def mixed_context(scanner_pair, stopping, scan_background) -> SafeguardContext:
 
 
 def test_every_module_of_the_safeguards_package_registers_its_safeguard() -> None:
-    """Built-ins are discovered from safety/safeguards/: one registered class per module."""
+    """Built-ins are discovered from safety/safeguards/: every safeguard class a module of the
+    package defines is registered, one per module (a module may hold only settings, like
+    predictive_config)."""
     modules = {
         f"safety.safeguards.{m.name}" for m in pkgutil.iter_modules(safety.safeguards.__path__)
     }
+    defined = {
+        obj
+        for mod in modules
+        for obj in vars(importlib.import_module(mod)).values()
+        if isinstance(obj, type)
+        and issubclass(obj, Safeguard)
+        and obj.__module__ == mod
+        and not inspect.isabstract(obj)
+    }
     builtin = {name: cls for name, cls in SAFEGUARDS.items() if cls.__module__ in modules}
-    assert {cls.__module__ for cls in builtin.values()} == modules
+    assert set(builtin.values()) == defined
+    owners = [cls.__module__ for cls in builtin.values()]
+    assert len(owners) == len(set(owners))  # one per module
     assert {"none", "zones", "ssm", "predictive", "predictive_zones"} <= set(builtin)
     assert all(cls.name == name for name, cls in SAFEGUARDS.items())
     assert safeguard_names() == sorted(SAFEGUARDS)
