@@ -257,7 +257,12 @@ class ForegroundFilter:
             s.max_range + tol for s, tol in zip(self._specs, self._range_tol, strict=True)
         ]
         self._shape = [(s.n_ranges,) for s in self._specs]
-        self._single = [float(th[0]) if th.size == 1 else None for th in self._thresholds]
+        # (Scalar screening only for nearest-echo sensors: __call__ reads a one-ray scanner's or
+        # laser's foreground as a mask.)
+        self._single = [
+            float(th[0]) if th.size == 1 and s.nearest_echo else None
+            for th, s in zip(self._thresholds, self._specs, strict=True)
+        ]
         self._single_contour = [float(c[0]) if c.size == 1 else None for c in self._contour]
         self._owners = []
         for i, spec in enumerate(self._specs):
