@@ -125,6 +125,35 @@ def test_filter_screen_equals_full_check(max_nan_run: int) -> None:
     assert 500 < faults < 2900 and foreground > 500
 
 
+def test_one_ray_sensors_that_are_not_nearest_echo_screen_like_the_full_check() -> None:
+    """A one-ray scanner and a laser (one range, a mask, not a nearest echo) keep their
+    foreground on the fast path: the same perception as the full check over random cycles,
+    and a worker in the beam is seen."""
+    ray = np.array([[0.0, 1.0, 0.0]])
+    specs = [
+        SensorSpec("beam", "scanner", np.array([0.2, -1.0, 0.9]), ray, 0.05, 4.0, 50.0, 0.01),
+        SensorSpec("laser", "laser", np.array([1.0, -1.0, 0.5]), ray, 0.05, 4.0, 50.0, 0.01),
+    ]
+    bg = {"beam": np.array([np.inf]), "laser": np.array([3.0])}
+    kw: dict[str, Any] = {"names": ["beam", "laser"], "margin_m": 0.1, "stale_after_s": 0.05}
+    fast = ForegroundFilter(specs, bg, **kw)
+    full = ForegroundFilter(specs, bg, **kw)
+    full.fast = False
+    worker = {n: SensorReading(n, 0.0, np.array([0.94])) for n in ("beam", "laser")}
+    seen = fast(0.0, worker)
+    assert seen.points_in_world.shape == (2, 3) and list(seen.sensor_index) == [0, 1]
+    _same_perception(seen, full(0.0, worker))
+    rng = np.random.default_rng(9)
+    foreground = 0
+    for k in range(600):
+        t = 0.01 * k
+        readings = {s.name: _reading(rng, s.name, 1, bg[s.name], t) for s in specs}
+        got, ref = fast(t, readings), full(t, readings)
+        _same_perception(got, ref)
+        foreground += ref.points_in_world.shape[0]
+    assert foreground > 100
+
+
 @needs_kernels
 def test_filter_kernel_off_gives_the_same_perception() -> None:
     """With the kernels off the scanner readings take the full check: the same perception."""
