@@ -9,22 +9,25 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from cell.assets import ROBOT_URDF, asset_path
+from cell.errors import CellError
 from cell.kinematics import SEGMENT_NAMES, Kinematics
 from cell.model import RobotSpec
-from cell.world import URDF_DIR, World
-from safety.errors import CellError
+from cell.world import World
 
-SCARA = URDF_DIR / "scara_rh6fhd.urdf"
+SCARA = asset_path(ROBOT_URDF)
 N_CONFIGS = 40
 
 
 @pytest.fixture(scope="module")
 def spec() -> RobotSpec:
+    """The SCARA read from its URDF."""
     return RobotSpec.from_urdf(SCARA)
 
 
 @pytest.fixture(scope="module")
 def kin(spec: RobotSpec) -> Kinematics:
+    """The SCARA's Pinocchio kinematics."""
     return Kinematics(spec)
 
 
@@ -64,6 +67,7 @@ class _Bullet:
 
 @pytest.fixture
 def bullet(spec: RobotSpec) -> Iterator[_Bullet]:
+    """The SCARA alone in a fresh PyBullet world."""
     b = _Bullet(spec)
     yield b
     b.world.close()

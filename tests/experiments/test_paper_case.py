@@ -11,9 +11,9 @@ import pytest
 
 from experiments import cli
 from experiments import paper_case as pc
+from experiments.errors import ScenarioError
 from safety.collision import Shape, overlap_mask
 from safety.cost import CostConfig, cost, inverse_attenuation, state_vector
-from safety.errors import ScenarioError
 
 REQUIRED_KEYS = {
     "true_impacts",
@@ -28,6 +28,7 @@ REQUIRED_KEYS = {
 
 @pytest.fixture(scope="module")
 def res() -> pc.PaperCaseResult:
+    """The paper's case study, reproduced once."""
     return pc.run()
 
 
@@ -120,7 +121,7 @@ def test_table_lists_every_printed_number(res: pc.PaperCaseResult) -> None:
         assert any(n.startswith(key) for n in names)
 
 
-def test_config_validation() -> None:
+def test_a_zero_time_step_or_a_reversed_interval_is_refused() -> None:
     """A zero time step or a reversed interval is rejected with ScenarioError."""
     with pytest.raises(ScenarioError, match="dt"):
         pc.PaperCaseConfig(dt=0.0)

@@ -11,9 +11,13 @@ from pathlib import Path
 
 import pytest
 
+import experiments
+from experiments.bench import HORIZON_INTERVALS, JSON_KEYS
+from experiments.bench_cli import tables
 from experiments.cli import main
 from experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
 from experiments.scenarios import load_scenario
+from safety.registry import safeguard_names
 
 # The keys issue 2 spells out (the public interface), restated here on purpose: the test holds
 # the spec, not a copy of the code's constant.
@@ -22,46 +26,48 @@ REQUIRED_KEYS = {
     "productivity_index", "nominal_productivity_index", "contacts", "contacts_moving",
     "min_separation_m", "time_stopped_s", "protective_stops",
 }  # fmt: skip
+EXAMPLES = Path(experiments.__file__).resolve().parent / "examples"
 
 
-@pytest.fixture(scope="module")
-def default_none(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
-    """The default scenario without a safeguard, long enough for the arm to reach the worker."""
-    out = tmp_path_factory.mktemp("default_none")
-    summary = run_episode(
-        EpisodeConfig(scenario=load_scenario("default"), safeguard="none", duration_s=9.0), out
-    )
-    return summary, out
-
-
-def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none):
+@pytest.mark.integration
+def test_worker_walking_into_the_sweep_is_hit_without_safeguard(default_none_run):
     """With --safeguard none the robot ignores the worker and its moving arm touches them."""
-    summary, _ = default_none
+    summary, _ = default_none_run
     assert summary["contacts_moving"] >= 1
     assert summary["contacts"] >= summary["contacts_moving"]
     assert summary["min_separation_m"] == 0.0
+    assert summary["min_separation_moving_m"] == 0.0  # touched by a moving link
     event = summary["contact_events"][0]
     assert event["max_link_speed_mps"] > 0.01
     assert summary["productivity_index"] == pytest.approx(summary["nominal_productivity_index"])
 
 
-def test_summary_has_every_documented_key_and_a_trace(default_none):
+@pytest.mark.integration
+def test_summary_has_every_documented_key_and_a_trace(default_none_run):
     """summary.json holds the issue's keys; trace.csv has time, joints, tool, worker, ranges."""
-    summary, out = default_none
+    summary, out = default_none_run
     on_disk = json.loads((out / "summary.json").read_text())
     assert set(on_disk) >= REQUIRED_KEYS
     assert set(SUMMARY_KEYS) >= REQUIRED_KEYS  # what `fenceless run` prints
     assert on_disk == summary
+    assert on_disk["decision_info"] == {}  # the none safeguard reports no diagnostics
     with (out / "trace.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == round(9.0 * 50)
-    for col in ("t", "q_j1", "tool_x", "worker_x", "override", "separation_m", "range_us_4"):
+    for col in ("t", "q_j1", "tool_x", "worker_x", "override", "separation_m"):
         assert col in rows[0]
+    for col in ("separation_moving_m", "hand_left_x", "hand_right_z"):
+        assert col in rows[0]
+    # Only the sensors a safeguard reads are simulated (and traced): none reads none.
+    assert summary["sensors_simulated"] == []
+    assert not any(col.startswith("range_") for col in rows[0])
+    assert len(summary["sensors"]) == len(summary["sensor_layout"]) > 0
     assert float(rows[-1]["t"]) == pytest.approx(9.0)
     # The path is periodic: cycles_completed follows from the cycle duration (7.37 s).
     assert summary["cycles_completed"] == 1
 
 
+@pytest.mark.integration
 def test_worker_outside_the_envelope_gives_no_contact_and_nominal_productivity():
     """A worker who never enters the envelope is never touched; productivity equals nominal."""
     summary = run_episode(
@@ -74,6 +80,7 @@ def test_worker_outside_the_envelope_gives_no_contact_and_nominal_productivity()
     assert summary["productivity_index"] > 0.5
 
 
+@pytest.mark.integration
 def test_same_seed_gives_the_same_episode():
     """Two runs with the same seed agree on every scored number."""
     cfg = EpisodeConfig(scenario=load_scenario("random_walk"), duration_s=2.0, seed=7, trace=False)
@@ -82,6 +89,7 @@ def test_same_seed_gives_the_same_episode():
         assert a[key] == b[key]
 
 
+@pytest.mark.integration
 def test_worker_csv_replays_a_recorded_track(tmp_path: Path):
     """--worker-csv moves the worker along the recorded t,x,y track (held after its end)."""
     track = tmp_path / "track.csv"
@@ -146,6 +154,7 @@ def test_malformed_csv_and_scenario_files_name_the_problem(tmp_path: Path, capsy
     assert "speed" in err
 
 
+@pytest.mark.integration
 def test_stdout_is_clean_json_in_a_subprocess(tmp_path: Path):
     """The console command prints only JSON on stdout (pybullet's chatter is kept off it)."""
     proc = subprocess.run(
@@ -170,6 +179,7 @@ def test_stdout_is_clean_json_in_a_subprocess(tmp_path: Path):
     assert math.isclose(data["duration_s"], 0.5)
 
 
+@pytest.mark.integration
 def test_monitor_only_records_the_safeguard_without_acting():
     """Shadow mode: predictive asks to stop, the robot does not, and max C is reported as A."""
     s = run_episode(
@@ -188,14 +198,48 @@ def test_monitor_only_records_the_safeguard_without_acting():
     assert all(r.startswith("monitor:") for r in s["decision_reasons"])
 
 
-def test_bench_prints_a_figure_for_every_piece(capsys):
-    """`fenceless bench` prints the median cost of each piece of the control cycle."""
-    assert main(["bench", "--repeat", "10"]) == 0
-    out = capsys.readouterr().out
-    for piece in ("physics step", "sensor update: scanner", "safeguard update: predictive"):
-        assert piece in out
+@pytest.fixture(scope="module")
+def quick_bench(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, dict]:
+    """`fenceless bench --quick` with 0.5 s episodes and 20 evaluations: exit status and the
+    JSON it wrote with --out."""
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    args = ["bench", "--quick", "--duration", "0.5", "--evaluations", "20", "--out", str(out)]
+    status = main(args)
+    return status, json.loads(out.read_text()) if out.exists() else {}
 
 
+@pytest.mark.integration
+def test_bench_quick_measures_every_figure_for_every_safeguard(quick_bench) -> None:
+    """`fenceless bench --quick` gives every documented figure, for every registered safeguard,
+    as positive numbers; the tables render from the JSON."""
+    status, result = quick_bench
+    assert status == 0
+    assert set(result) >= set(JSON_KEYS)
+    assert set(result["eval_p99_us"]) == set(safeguard_names())
+    assert set(result["real_time_factor"]) == set(safeguard_names())
+    assert all(v > 0.0 for v in result["eval_median_us"].values())
+    assert all(v > 0.0 for v in result["real_time_factor"].values())
+    assert set(result["eval_p99_us_by_horizon"]) == {str(n) for n in HORIZON_INTERVALS}
+    assert result["full_step_us"] > 0.0
+    assert result["episodes_per_s"]["1"] > 0.0 and result["episodes_per_s"]["2"] > 0.0
+    assert result["breakdown_us"]["total"] > 0.0
+    assert result["inputs"]["recorded_cycles"] == 50  # 0.5 s at the 100 Hz safety rate
+    text = tables(result)
+    for heading in ("safeguard evaluation", "real-time factor", "batch throughput", "breakdown"):
+        assert heading in text
+
+
+@pytest.mark.integration
+def test_bench_quick_times_the_bare_step(quick_bench) -> None:
+    """The bare step (no sensor, no safeguard) is timed: a positive cost, a finite full/bare
+    ratio, and the cell step's own row in the breakdown."""
+    _, result = quick_bench
+    assert math.isfinite(result["bare_step_us"]) and result["bare_step_us"] > 0.0
+    assert math.isfinite(result["step_ratio"]) and result["step_ratio"] > 0.0
+    assert "cell step (rest)" in result["breakdown_us"]
+
+
+@pytest.mark.integration
 @pytest.mark.parametrize("safeguard", ["none", "zones", "ssm", "predictive"])
 def test_every_safeguard_runs_on_a_replayed_track(safeguard, tmp_path: Path):
     """`--worker-csv` works with every safeguard; a far-away track leaves full speed."""
@@ -211,9 +255,10 @@ def test_every_safeguard_runs_on_a_replayed_track(safeguard, tmp_path: Path):
         assert s["productivity_index"] == pytest.approx(s["nominal_productivity_index"], rel=1e-9)
 
 
+@pytest.mark.integration
 def test_the_shipped_examples_run_as_documented(tmp_path: Path):
     """examples/late_visitor.toml gives a moving contact under none; examples/track.csv runs."""
-    root = Path(__file__).resolve().parents[2] / "examples"
+    root = EXAMPLES
     sc = load_scenario(str(root / "late_visitor.toml"))
     assert sc.name == "late_visitor" and sc.source.endswith("late_visitor.toml")
     s = run_episode(EpisodeConfig(scenario=sc, duration_s=14.0, trace=False))
@@ -223,9 +268,10 @@ def test_the_shipped_examples_run_as_documented(tmp_path: Path):
     assert main(args) == 0
 
 
-def test_plot_reads_only_the_saved_run(default_none, tmp_path: Path, capsys):
+@pytest.mark.integration
+def test_plot_reads_only_the_saved_run(default_none_run, tmp_path: Path, capsys):
     """`fenceless plot RUN_DIR` draws a PNG from trace.csv; a folder without one is refused."""
-    _, out = default_none
+    _, out = default_none_run
     png = tmp_path / "ep.png"
     assert main(["plot", str(out), "--out", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

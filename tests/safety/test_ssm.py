@@ -2,52 +2,54 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
 import numpy as np
 import pytest
-from safety.ssm import (
-    HumanSpeedEstimator,
-    SsmConfig,
-    SsmSafeguard,
+
+from safety import stopping as stopping_module
+from safety.base import SafeguardContext
+from safety.decision import Decision
+from safety.errors import SafetyError
+from safety.perception import FAULT_KINDS, column_points, oracle_perception
+from safety.safeguards.ssm import HumanSpeedEstimator, SsmConfig, SsmSafeguard
+from safety.sensing import SensorReading, SensorSpec
+from safety.standards import (
+    SsmParameters,
     max_override_for_separation,
     protective_separation_distance,
     separation_at_override,
 )
 
-from safety.base import Decision, RobotState, SafeguardContext, SensorReading, SensorSpec
-from safety.errors import SafetyError
-from safety.perception import column_points, oracle_perception
-from tests.safety.test_perception import (
-    StillPath,
-    background_of,
-    legs,
-    readings_of,
-    scanner_pair,
-    scara_state,
-    stopping,
-)
-from tests.safety.test_zones import FAULTS, _bad_readings
-
-C_H02 = 1.2 - 0.4 * 0.2  # ISO 13855 C for the 0.2 m scan plane [m]
-SP_KW = {"v_h": 1.6, "robot_speed_bound": 1.5, "t_r": 0.1, "c": C_H02, "z_d": 0.05, "z_r": 0.01}
+C_H02 = 1.2 - 0.4 * 0.2  # ISO 13855:2010 C for the 0.2 m scan plane [m]
+PARAMS = SsmParameters(v_h=1.6, robot_speed_bound=1.5, t_r=0.1, c=C_H02, z_d=0.05, z_r=0.01)
+GRID_STEP = 1.0 / 2000  # the stopping table's speed grid [-]
+T_WORST = 1 / 4 + 2 * 4 / 40  # a = 4, j = 40: the longest stop (at the corner (0.8, 4)) [s]
+D_WORST = 1 / 8 + 3 * 4 / 80 - 4**3 / (6 * 40**2)  # its path distance [s]
+T_R_DEFAULT = 2 / 40 + 0.01  # two 40 Hz scan periods + the 10 ms safety cycle [s]
 
 
-def make_ssm(**settings: object) -> SsmSafeguard:
-    sensors = scanner_pair()
-    context = SafeguardContext(sensors, stopping(), background_of(sensors))
-    return SsmSafeguard(SsmConfig(**settings), context)  # type: ignore[arg-type]
+@pytest.fixture
+def make_ssm(scanner_context):
+    """``make_ssm(**settings)``: an ssm safeguard on the synthetic scanner cell."""
+
+    def make(**settings: object) -> SsmSafeguard:
+        return SsmSafeguard(SsmConfig(**settings), scanner_context)  # type: ignore[arg-type]
+
+    return make
 
 
-def step(
-    g: SsmSafeguard,
-    t: float,
-    worker: list[tuple[float, float, float]],
-    robot: RobotState | None = None,
-) -> Decision:
-    robot = scara_state(t) if robot is None else robot
-    return g.update(t, readings_of(scanner_pair(), t, worker), robot, StillPath(robot))
+@pytest.fixture
+def step(scan_readings, robot_state, planned_path):
+    """``step(g, t, worker_columns, robot=None)``: one cycle of ``g`` at time ``t``."""
+
+    def run(g: SsmSafeguard, t: float, worker, robot=None) -> Decision:
+        robot = robot_state(t) if robot is None else robot
+        return g.update(t, scan_readings(t, worker), robot, planned_path())
+
+    return run
 
 
 # ---------------------------------------------------------------- the formula
@@ -84,123 +86,340 @@ def test_protective_separation_distance_rejects_bad_inputs(name: str, bad: float
         protective_separation_distance(**kw)
 
 
-def test_separation_at_override_uses_the_stopping_behaviour() -> None:
-    """S_p(1) = 1.6*0.45 + 1.5*0.1 + 1.5*0.175 + 1.18; S_p(0.1) (triangular stop) = 1.5225 m."""
-    st = stopping()
-    assert separation_at_override(1.0, stopping=st, **SP_KW) == pytest.approx(
-        0.72 + 0.15 + 0.2625 + C_H02 + 0.06
+@pytest.mark.parametrize("name", ["v_h", "robot_speed_bound", "t_r", "c", "z_d", "z_r"])
+def test_ssm_parameters_reject_negative_terms(name: str) -> None:
+    """Every term of SsmParameters must be finite and >= 0."""
+    kw = {"v_h": 1.6, "robot_speed_bound": 1.5, "t_r": 0.1, "c": 1.0, "z_d": 0.0, "z_r": 0.0}
+    kw[name] = -1.0
+    with pytest.raises(SafetyError, match=f"{name}="):
+        SsmParameters(**kw)
+
+
+def test_separation_at_override_uses_the_worst_case_stop_below_the_speed_bound(stopping) -> None:
+    """S_p(s) = v_h (T_r + T) + s V T_r + V D + C + Z_d + Z_r with T, D the longest stop from any
+    reachable state with path speed <= s: at s = 1 the full-acceleration corner (0.45 s, not the
+    0.35 s from steady full speed), at s = 0 no stop at all."""
+    assert stopping.worst_case(1.0).time_s == pytest.approx(T_WORST)
+    assert stopping.worst_case(1.0).path_distance_s == pytest.approx(D_WORST)
+    assert separation_at_override(1.0, PARAMS, stopping) == pytest.approx(
+        1.6 * (0.1 + T_WORST) + 1.5 * 0.1 + 1.5 * D_WORST + C_H02 + 0.06
     )
-    assert separation_at_override(0.1, stopping=st, **SP_KW) == pytest.approx(
-        1.6 * 0.2 + 0.015 + 1.5 * 0.005 + C_H02 + 0.06
+    assert separation_at_override(0.0, PARAMS, stopping) == pytest.approx(0.16 + C_H02 + 0.06)
+    for b in (0.1, 0.4, 0.7, 0.8, 0.95):  # on the table's grid: the exact worst case
+        w = stopping.worst_case(b)
+        assert separation_at_override(b, PARAMS, stopping) == pytest.approx(
+            1.6 * (0.1 + w.time_s) + b * 1.5 * 0.1 + 1.5 * w.path_distance_s + C_H02 + 0.06
+        )
+    # ... and at least the stop from steady speed s (a stop may come while speeding up).
+    for b in np.linspace(0.0, 1.0, 41):
+        steady = protective_separation_distance(
+            v_h=1.6,
+            v_r=b * 1.5,
+            t_r=0.1,
+            t_s=stopping.stop_time(b),
+            s_s=1.5 * stopping.stop_path_distance(b),
+            c=C_H02,
+            z_d=0.05,
+            z_r=0.01,
+        )
+        assert separation_at_override(b, PARAMS, stopping) >= steady - 1e-12
+
+
+def test_separation_at_override_is_vectorised_and_monotone(stopping) -> None:
+    """An array of overrides gives the array of S_p; S_p never decreases with s."""
+    s = np.linspace(0.0, 1.0, 501)
+    sp = separation_at_override(s, PARAMS, stopping)
+    assert sp.shape == s.shape
+    assert np.all(np.diff(sp) >= 0.0)
+    assert sp[250] == pytest.approx(float(separation_at_override(0.5, PARAMS, stopping)))
+
+
+def test_a_speed_floor_counts_the_speed_the_robot_has_whatever_the_override(stopping) -> None:
+    """With speed_floor = f, S_p(s) = S_p(max(s, f)): lowering the override cannot make the robot
+    slower than it already is before the stop."""
+    floored = dataclasses.replace(PARAMS, speed_floor=0.6)
+    for s_ in (0.0, 0.3, 0.6):
+        assert separation_at_override(s_, floored, stopping) == pytest.approx(
+            float(separation_at_override(0.6, PARAMS, stopping))
+        )
+    assert separation_at_override(0.9, floored, stopping) == pytest.approx(
+        float(separation_at_override(0.9, PARAMS, stopping))
     )
-    assert separation_at_override(0.0, stopping=st, **SP_KW) == pytest.approx(0.16 + C_H02 + 0.06)
 
 
-@pytest.mark.parametrize("s_true", [0.02, 0.1, 0.39, 0.4, 0.41, 0.7, 0.99])
-def test_max_override_inverts_the_separation_in_both_stopping_regimes(s_true: float) -> None:
-    """The solved s gives S_p(s) = separation, below (triangular) and above (trapezoid) the knee."""
-    st = stopping()
-    d = separation_at_override(s_true, stopping=st, **SP_KW)
-    s = max_override_for_separation(d, stopping=st, **SP_KW)
-    assert s == pytest.approx(s_true, abs=1e-9)
-    assert separation_at_override(s, stopping=st, **SP_KW) <= d + 1e-12
+def test_stop_time_in_both_regimes_by_hand(stopping) -> None:
+    """a = 4, j = 40: T(1) = 1/4 + 4/40 = 0.35 s (trapezoid), T(0.1) = 2 sqrt(0.1/40) = 0.1 s."""
+    assert stopping.stop_time(1.0) == pytest.approx(0.35)
+    assert stopping.stop_time(0.4) == pytest.approx(0.2)  # the knee: both formulas agree
+    assert stopping.stop_time(0.1) == pytest.approx(0.1)
+    assert stopping.stop_time(0.0) == 0.0 and stopping.stop_time(-1.0) == 0.0
+    assert stopping.stop_path_distance(1.0) == pytest.approx(0.175)
 
 
-def test_max_override_saturates_and_fails_safe() -> None:
+@pytest.mark.parametrize("s_true", [0.02, 0.1, 0.39, 0.4, 0.41, 0.7, 0.99, 0.12345, 0.67891])
+def test_max_override_is_the_largest_grid_speed_within_the_separation(
+    s_true: float, stopping
+) -> None:
+    """For separation S_p(s_true): the answer is the largest speed on the table's grid with
+    S_p <= separation, so s_true itself on the grid, at most one grid step below it off the grid
+    (never above: conservative)."""
+    d = float(separation_at_override(s_true, PARAMS, stopping))
+    s = max_override_for_separation(d, PARAMS, stopping)
+    assert s_true - GRID_STEP - 1e-12 <= s <= s_true + 1e-12
+    if abs(s_true / GRID_STEP - round(s_true / GRID_STEP)) < 1e-9:
+        assert s == pytest.approx(s_true, abs=1e-12)
+    assert separation_at_override(s, PARAMS, stopping) <= d
+    assert separation_at_override(s + GRID_STEP, PARAMS, stopping) > d
+
+
+def test_the_override_solve_is_a_table_lookup_not_a_search(
+    stopping, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Once the stopping table exists, solving for s runs no worst-case search (it is done once
+    per stopping behaviour, not every safety cycle)."""
+    stopping.worst_case_table  # noqa: B018 - built (and cached) here
+
+    def no_search(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a worst-case search ran during the override solve")
+
+    monkeypatch.setattr(stopping_module, "worst_case_stop", no_search)
+    for d in np.linspace(1.0, 3.0, 50):
+        max_override_for_separation(float(d), PARAMS, stopping)
+
+
+def test_max_override_saturates_and_fails_safe(stopping) -> None:
     """s = 1 beyond S_p(1), s = 0 below S_p(0) (and for negative or NaN separation)."""
-    st = stopping()
-    sp0 = separation_at_override(0.0, stopping=st, **SP_KW)
-    sp1 = separation_at_override(1.0, stopping=st, **SP_KW)
-    assert max_override_for_separation(sp1 + 1e-6, stopping=st, **SP_KW) == 1.0
-    assert max_override_for_separation(math.inf, stopping=st, **SP_KW) == 1.0
-    assert max_override_for_separation(sp0 - 1e-6, stopping=st, **SP_KW) == 0.0
-    assert max_override_for_separation(-0.3, stopping=st, **SP_KW) == 0.0
-    assert max_override_for_separation(math.nan, stopping=st, **SP_KW) == 0.0
+    sp0 = float(separation_at_override(0.0, PARAMS, stopping))
+    sp1 = float(separation_at_override(1.0, PARAMS, stopping))
+    assert max_override_for_separation(sp1, PARAMS, stopping) == 1.0
+    assert max_override_for_separation(sp1 + 1e-6, PARAMS, stopping) == 1.0
+    assert max_override_for_separation(math.inf, PARAMS, stopping) == 1.0
+    assert max_override_for_separation(sp0 - 1e-6, PARAMS, stopping) == 0.0
+    assert max_override_for_separation(-0.3, PARAMS, stopping) == 0.0
+    assert max_override_for_separation(math.nan, PARAMS, stopping) == 0.0
+
+
+def test_max_override_is_monotone_in_the_separation(stopping) -> None:
+    """More separation never gives a lower override, over the whole range."""
+    sp0 = separation_at_override(0.0, PARAMS, stopping)
+    sp1 = separation_at_override(1.0, PARAMS, stopping)
+    d = np.linspace(sp0 - 0.1, sp1 + 0.1, 400)
+    s = np.array([max_override_for_separation(x, PARAMS, stopping) for x in d])
+    assert np.all(np.diff(s) >= 0.0)
+    assert s[0] == 0.0 and s[-1] == 1.0
 
 
 # ---------------------------------------------------------------- the safeguard
 
 
-def test_far_worker_leaves_full_speed() -> None:
-    """A worker 3 m from the arm: s = 1 with a positive margin."""
+def test_defaults_take_the_reaction_time_from_the_scanners_and_the_cycle(
+    make_ssm, scanner_pair, stopping, scan_background
+) -> None:
+    """T_r unset = two scan periods of the slowest scanner + the context's safety cycle; C unset
+    = ISO 13855:2024's 1.2 m; without a cycle from the cell T_r must be given."""
     g = make_ssm()
-    d = step(g, 0.0, legs(3.7, 0.0))
+    assert g.t_r_s == pytest.approx(T_R_DEFAULT) and g.c_m == pytest.approx(1.2)
+    assert g.settings()["derived"]["t_r_s"] == pytest.approx(T_R_DEFAULT)
+    assert make_ssm(t_r_s=0.1).t_r_s == 0.1
+    assert make_ssm(iso13855_edition="2010").c_m == pytest.approx(C_H02)
+    no_cycle = SafeguardContext(scanner_pair, stopping, scan_background(scanner_pair))
+    with pytest.raises(SafetyError, match="t_r_s is not set"):
+        SsmSafeguard(SsmConfig(), no_cycle)
+    assert SsmSafeguard(SsmConfig(t_r_s=0.1), no_cycle).t_r_s == 0.1
+
+
+def test_far_worker_leaves_full_speed(make_ssm, step, worker_legs) -> None:
+    """A worker 3 m from the arm: s = 1 with margin = separation - S_p(1) > 0."""
+    g = make_ssm()
+    d = step(g, 0.0, worker_legs(3.7, 0.0))
     assert d.override == 1.0 and d.reason == "separation_ok"
-    assert d.distance_m is not None and d.margin_m is not None and d.margin_m > 0.5
+    assert d.info["distance_m"] is not None and d.info["margin_m"] > 0.4
+    assert d.info["margin_m"] == pytest.approx(d.info["distance_m"] - g.required_separation(1.0))
     assert step(g, 0.01, []).reason == "clear"
 
 
-def test_override_decreases_continuously_as_the_worker_approaches() -> None:
-    """Walking in from 4 m: s goes 1 -> 0 through many intermediate values in small steps."""
+def follower(robot_state, t: float, s: float):
+    """The synthetic SCARA running at path speed ``s`` (a robot that follows its override):
+    its links move ``s`` times as fast as at full speed."""
+    return robot_state(t, path_speed=s, link_speeds=(0.5 * s, s, s))
+
+
+def test_override_decreases_continuously_as_the_worker_approaches(
+    make_ssm, step, worker_legs, robot_state, stopping
+) -> None:
+    """Walking in from 4 m at 2 m/s, the robot following the override: s goes 1 -> 0 through
+    many intermediate values in small steps, with a positive margin (the headroom). The one
+    larger step is the first: S_p is flat above the worst case's corner speed (the longest stop
+    is the same for every bound above it), so s drops across that plateau at once."""
     g = make_ssm()
     xs = np.arange(4.0, 1.0, -0.02)
-    out = [step(g, k * 0.01, legs(float(x), 0.0)) for k, x in enumerate(xs)]
+    out, s_prev = [], 1.0
+    for k, x in enumerate(xs):
+        d = step(g, k * 0.01, worker_legs(float(x), 0.0), follower(robot_state, k * 0.01, s_prev))
+        out.append(d)
+        s_prev = d.override
     s = np.array([d.override for d in out])
     assert s[0] == 1.0 and s[-1] == 0.0
     assert np.all(np.diff(s) <= 1e-3)  # never faster as the worker comes closer
-    assert np.max(np.abs(np.diff(s))) < 0.05  # no on/off switching
+    corner = stopping.worst_case(1.0).time_state[0]
+    assert np.max(np.abs(np.diff(s))) < 1.0 - corner + 0.05  # no on/off switching
+    below = np.flatnonzero(s < corner)
+    assert np.max(np.abs(np.diff(s[below[0] :]))) < 0.05
     mid = [d for d in out if 0.0 < d.override < 1.0]
     assert len(mid) >= 20
     assert all(d.reason == "reduced_speed" for d in mid)
-    assert all(abs(d.margin_m) < 1e-6 for d in mid if d.margin_m is not None)
+    headroom = 1.6 / 40  # v_h x one scan period [m]
+    assert all(0.0 < d.info["margin_m"] <= headroom + 1e-3 for d in mid)
     assert g.protective_stops == 1
 
 
-def test_inside_the_minimum_separation_the_robot_stops() -> None:
+def test_the_headroom_keeps_the_command_below_the_boundary(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """At rest, s is the largest feasible override for the separation minus v_h x headroom_s
+    (default one scan period); headroom_s = 0 gives the largest feasible one itself."""
+    worker = worker_legs(2.8, 0.0)
+    rest = robot_state(0.0, path_speed=0.0)
+    exact, default, wide = make_ssm(headroom_s=0.0), make_ssm(), make_ssm(headroom_s=0.1)
+    d0, d1, d2 = (step(g, 0.0, worker, rest) for g in (exact, default, wide))
+    sep = d0.info["distance_m"]
+    params = exact.parameters()
+    assert d0.override == max_override_for_separation(sep, params, exact.context.stopping)
+    assert d1.override == max_override_for_separation(
+        sep - 1.6 / 40, params, exact.context.stopping
+    )
+    assert 0.0 < d2.override < d1.override < d0.override < 1.0
+    assert exact.required_separation(d0.override) <= sep
+
+
+def test_inside_the_minimum_separation_the_robot_stops(make_ssm, step, worker_legs) -> None:
     """Separation below S_p(0) = v_h T_r + C + Z_d + Z_r: s = 0, a counted protective stop."""
     g = make_ssm()
-    d = step(g, 0.0, legs(1.6, 0.0))
-    assert d.distance_m is not None and d.distance_m < g.required_separation(0.0)
+    d = step(g, 0.0, worker_legs(1.6, 0.0))
+    assert d.info["distance_m"] < g.required_separation(0.0)
     assert d.override == 0.0 and d.reason == "protective_stop"
-    assert d.margin_m is not None and d.margin_m < 0.0
+    assert d.info["margin_m"] < 0.0
+    assert g.protective_stops == 1
+    step(g, 0.01, worker_legs(1.6, 0.0))
+    assert g.protective_stops == 1  # one stop, not one per cycle
+
+
+def test_a_worker_leaving_and_coming_back_is_a_second_protective_stop(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """Leaving the stop (s > 0, the robot at rest) and entering it again counts a second stop."""
+    g = make_ssm()
+    step(g, 0.0, worker_legs(1.6, 0.0))
+    assert step(g, 0.01, worker_legs(3.7, 0.0), robot_state(0.01, path_speed=0.0)).override == 1.0
+    step(g, 0.02, worker_legs(1.6, 0.0))
+    assert g.protective_stops == 2 and g.fault_stops == 0
+
+
+def test_a_stop_runs_to_standstill_before_the_speed_is_recomputed(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """After a protective stop, s stays 0 (reason 'stopping') while the robot still moves, even
+    with the worker gone far; at rest (path speed < 1e-3) the override is computed afresh."""
+    g = make_ssm()
+    assert step(g, 0.0, worker_legs(1.6, 0.0)).reason == "protective_stop"
+    far = worker_legs(3.7, 0.0)
+    for k, ps in enumerate((0.8, 0.3, 0.01, 0.0011), start=1):
+        d = step(g, k * 0.01, far, follower(robot_state, k * 0.01, ps))
+        assert d.override == 0.0 and d.reason == "stopping" and d.info["margin_m"] > 0.0
+    d = step(g, 0.05, far, follower(robot_state, 0.05, 0.0009))
+    assert d.override == 1.0 and d.reason == "separation_ok"
     assert g.protective_stops == 1
 
 
-def test_separation_is_measured_to_every_link_in_the_horizontal_plane() -> None:
+def test_a_robot_still_speeding_up_needs_the_separation_of_the_speed_it_will_reach(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """At path speed p with path acceleration a > 0 the robot may reach p + a^2/(2J) whatever
+    the override: S_p is taken at that floor, so a worker for whom a steady robot slows down
+    stops one that is still speeding up, and a robot at full speed gets s = 1 or 0 (apart from
+    the headroom band)."""
+    worker = worker_legs(2.9, 0.0)
+    steady, speeding = make_ssm(), make_ssm()
+    d0 = step(steady, 0.0, worker, follower(robot_state, 0.0, 0.3))
+    rob = robot_state(0.0, path_speed=0.3, path_acceleration=4.0, link_speeds=(0.15, 0.3, 0.3))
+    d1 = step(speeding, 0.0, worker, rob)
+    floor = 0.3 + 4.0**2 / (2 * 40.0)
+    assert speeding.parameters().speed_floor == pytest.approx(floor)
+    assert steady.parameters().speed_floor == pytest.approx(0.3)
+    assert speeding.required_separation(0.0) == pytest.approx(speeding.required_separation(floor))
+    assert 0.0 < d0.override < floor < 1.0
+    assert d1.override == 0.0 and d1.reason == "protective_stop"
+    full = make_ssm()
+    d = step(full, 0.0, worker, robot_state(0.0))  # path speed 1: S_p(s) = S_p(1) for every s
+    assert full.required_separation(0.0) == pytest.approx(full.required_separation(1.0))
+    assert d.override == 0.0 and d.reason == "protective_stop"
+
+
+def test_separation_is_measured_to_every_link_in_the_horizontal_plane(
+    make_ssm, step, worker_legs
+) -> None:
     """A worker beside the base is measured to arm 1's J1 end, not to the far tool."""
     g = make_ssm()
-    d = step(g, 0.0, legs(-0.2, -1.2))
+    d = step(g, 0.0, worker_legs(-0.2, -1.2))
     # nearest leg: centre (-0.2, -1.1), radius 0.07; arm 1 starts on the J1 axis, radius 0.06
     expected = math.hypot(0.2, 1.1) - 0.07 - 0.06
-    assert d.distance_m == pytest.approx(expected, abs=5e-3)
+    assert d.info["distance_m"] == pytest.approx(expected, abs=5e-3)
     tool_only = math.hypot(0.55 + 0.2, 1.1) - 0.07 - 0.05
-    assert d.distance_m < tool_only - 0.1
+    assert d.info["distance_m"] < tool_only - 0.1
 
 
-def test_worker_under_the_arm_stops_the_robot() -> None:
+def test_worker_under_the_arm_stops_the_robot(make_ssm, step) -> None:
     """Legs seen at 0.2 m below an arm at 0.9 m count as inside its floor projection."""
     g = make_ssm()
     d = step(g, 0.0, [(0.2, 0.3, 0.07)])
-    assert d.override == 0.0 and d.distance_m is not None and d.distance_m < 0.3
+    assert d.override == 0.0 and d.info["distance_m"] < 0.3
 
 
-def test_fixtures_are_filtered_by_the_background() -> None:
+def test_fixtures_are_filtered_by_the_background(make_ssm, step) -> None:
     """Only the table legs (in the reference) are in view: s = 1, nothing detected."""
     g = make_ssm()
     d = step(g, 0.0, [])
-    assert d.override == 1.0 and d.reason == "clear" and d.distance_m is None
+    assert d.override == 1.0 and d.reason == "clear" and d.info["distance_m"] is None
 
 
-def test_robot_speed_bound_grows_with_faster_links() -> None:
-    """Links faster than the path's max tool speed raise V and lower s for the same worker."""
+def test_robot_speed_bound_grows_with_faster_links(make_ssm, step, worker_legs, robot_state):
+    """Links faster than the path's max point speed raise V and lower s for the same worker
+    (the robot at path speed 0.3, its links at 1 and 2.4 m/s per unit path speed)."""
     g1, g2 = make_ssm(), make_ssm()
-    worker = legs(2.65, 0.0)
-    s1 = step(g1, 0.0, worker).override
-    fast = scara_state(0.0, link_speeds=(0.5, 2.4, 2.4))
+    worker = worker_legs(3.0, 0.0)
+    s1 = step(g1, 0.0, worker, follower(robot_state, 0.0, 0.3)).override
+    fast = robot_state(0.0, path_speed=0.3, link_speeds=(0.15, 0.72, 0.72))
     s2 = step(g2, 0.0, worker, fast).override
     assert g1.robot_speed_bound == pytest.approx(1.5)
     assert g2.robot_speed_bound == pytest.approx(2.4)
     assert 0.0 < s2 < s1 < 1.0
+    assert g2.settings()["derived"]["robot_speed_bound_mps"] == pytest.approx(2.4)
 
 
-def test_measured_human_speed_of_a_standing_worker_allows_more_speed() -> None:
-    """Measured mode: a worker standing still reads v_h ~ 0, so s exceeds the 1.6 m/s case."""
+def test_robot_speed_bound_ignores_a_nearly_stopped_path(make_ssm, step, worker_legs, robot_state):
+    """Below path speed 0.05 the ratio link speed / path speed is not used (ill-conditioned)."""
+    g = make_ssm()
+    slow = robot_state(0.0, path_speed=0.01, link_speeds=(0.01, 0.02, 0.02))
+    step(g, 0.0, worker_legs(3.7, 0.0), slow)
+    assert g.robot_speed_bound == pytest.approx(1.5)
+    fast = robot_state(0.01, path_speed=0.05, link_speeds=(0.01, 0.1, 0.1))
+    step(g, 0.01, worker_legs(3.7, 0.0), fast)
+    assert g.robot_speed_bound == pytest.approx(2.0)
+
+
+def test_measured_human_speed_of_a_standing_worker_allows_more_speed(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """Measured mode: a worker standing still reads v_h ~ 0, so s exceeds the 1.6 m/s case
+    (the robot at rest)."""
     const, meas = make_ssm(), make_ssm(human_speed="measured")
-    worker = legs(2.45, 0.0)
+    worker = worker_legs(2.45, 0.0)
     for k in range(5):
-        d_const = step(const, k * 0.025, worker)
-        d_meas = step(meas, k * 0.025, worker)
+        rest = robot_state(k * 0.025, path_speed=0.0)
+        d_const = step(const, k * 0.025, worker, rest)
+        d_meas = step(meas, k * 0.025, worker, rest)
     assert meas.last_v_h == pytest.approx(0.0, abs=1e-9)
+    assert const.last_v_h == 1.6
     assert 0.0 < d_const.override < d_meas.override
 
 
@@ -217,63 +436,129 @@ def test_human_speed_estimator_tracks_the_nearest_point() -> None:
     assert est.update(0.325, np.array([1.0, 0.0])) == pytest.approx(0.1)  # the floor
 
 
-def test_self_filter_drops_points_on_the_robot() -> None:
-    """A laser that sees the arm: with the self-filter on, the arm is not taken for a worker."""
-    laser = SensorSpec(
-        name="arm_laser",
-        kind="laser",
+def test_human_speed_estimator_keeps_the_largest_speed_of_its_window() -> None:
+    """A fast step stays in the estimate for window_s, then ages out."""
+    est = HumanSpeedEstimator(default_mps=1.6, minimum_mps=0.0, window_s=0.1)
+    est.update(0.0, np.array([0.0, 0.0]))
+    assert est.update(0.05, np.array([0.1, 0.0])) == pytest.approx(2.0)
+    assert est.update(0.1, np.array([0.1, 0.0])) == pytest.approx(2.0)
+    assert est.update(0.2, np.array([0.1, 0.0])) == pytest.approx(0.0)
+
+
+def test_self_filter_drops_points_on_the_robot(stopping, robot_state, planned_path) -> None:
+    """A one-beam scanner that sees the arm: with the self-filter on, it is not taken for a
+    worker."""
+    beam = SensorSpec(
+        name="arm_beam",
+        kind="scanner",
         position_in_world=np.array([0.2, -1.0, 0.9]),
         ray_directions_in_world=np.array([[0.0, 1.0, 0.0]]),
         min_range=0.05,
         max_range=4.0,
         rate_hz=50.0,
     )
-    context = SafeguardContext([laser], stopping(), {"arm_laser": np.array([np.inf])})
-    robot = scara_state(0.0)
-    reading = {"arm_laser": SensorReading("arm_laser", 0.0, np.array([0.94]))}  # arm 1 surface
-    on = SsmSafeguard(SsmConfig(scanners=("arm_laser",), self_filter_margin_m=0.03), context)
-    off = SsmSafeguard(SsmConfig(scanners=("arm_laser",)), context)
-    assert on.update(0.0, reading, robot, StillPath(robot)).override == 1.0
-    assert off.update(0.0, reading, robot, StillPath(robot)).override == 0.0
-    assert on.c_m == pytest.approx(0.85)  # laser at 0.9 m: C clamps to 0.85 m
+    context = SafeguardContext(
+        [beam], stopping, {"arm_beam": np.array([np.inf])}, cycle_time_s=0.01
+    )
+    robot = robot_state(0.0)
+    reading = {"arm_beam": SensorReading("arm_beam", 0.0, np.array([0.94]))}  # arm 1 surface
+    on = SsmSafeguard(SsmConfig(scanners=("arm_beam",), self_filter_margin_m=0.03), context)
+    off = SsmSafeguard(SsmConfig(scanners=("arm_beam",)), context)
+    assert on.update(0.0, reading, robot, planned_path()).override == 1.0
+    assert off.update(0.0, reading, robot, planned_path()).override == 0.0
+    assert on.c_m == pytest.approx(1.2)  # ISO 13855:2024: 1.2 m at any height
+    old = SsmConfig(scanners=("arm_beam",), iso13855_edition="2010")
+    assert SsmSafeguard(old, context).c_m == pytest.approx(0.85)  # 2010: C clamps to 0.85 m
 
 
-def test_oracle_points_give_the_exact_column_separation() -> None:
+def test_oracle_points_give_the_exact_column_separation(make_ssm, robot_state, planned_path):
     """decide() on a ground-truth column: separation = centre distance - body - link radius."""
     g = make_ssm()
-    robot = scara_state(0.0)
     seen = oracle_perception(0.0, column_points((2.55, 0.0), 0.25, 1.0, n=64))
-    d = g.decide(0.0, seen, robot, StillPath(robot))
-    assert d.distance_m == pytest.approx(2.55 - 0.55 - 0.25 - 0.05)
+    d = g.decide(0.0, seen, robot_state(0.0), planned_path())
+    assert d.info["distance_m"] == pytest.approx(2.55 - 0.55 - 0.25 - 0.05)
+
+
+# ---------------------------------------------------------------- no blind release
+
+
+def test_a_worker_who_vanishes_near_the_robot_keeps_it_stopped(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """Seen within S_p(1), then seen by no scanner: s = 0 (fault:lost_track, a protective stop,
+    not a sensor fault) every cycle until someone is seen outside S_p(1)."""
+    g = make_ssm()
+    near = worker_legs(2.9, 0.0)
+    rest = robot_state(0.0, path_speed=0.0)
+    d = step(g, 0.0, near, rest)
+    assert d.info["distance_m"] < g.required_separation(1.0) and d.override > 0.0
+    for k in range(1, 100):
+        d = step(g, k * 0.01, [], robot_state(k * 0.01, path_speed=0.0))
+        assert d.override == 0.0 and d.reason == "fault:lost_track"
+    assert g.protective_stops == 1 and g.fault_stops == 0
+    d = step(g, 1.0, worker_legs(3.7, 0.0), robot_state(1.0, path_speed=0.0))
+    assert d.override == 1.0
+    assert step(g, 1.01, [], robot_state(1.01, path_speed=0.0)).reason == "clear"
+
+
+def test_a_worker_seen_only_far_away_may_vanish_and_a_reset_releases_a_hold(
+    make_ssm, step, worker_legs, robot_state
+) -> None:
+    """A worker seen only beyond S_p(1) who vanishes is gone (s = 1); a manual reset releases a
+    lost-track hold."""
+    g = make_ssm()
+    assert step(g, 0.0, worker_legs(3.7, 0.0)).override == 1.0
+    assert step(g, 0.01, []).reason == "clear"
+    step(g, 0.02, worker_legs(2.9, 0.0), robot_state(0.02, path_speed=0.0))
+    assert step(g, 0.03, [], robot_state(0.03, path_speed=0.0)).reason == "fault:lost_track"
+    g.reset(0.04)
+    d = step(g, 0.04, [], robot_state(0.04, path_speed=0.0))
+    assert d.override == 1.0 and d.reason == "clear"
 
 
 # ---------------------------------------------------------------- fail safe
 
 
-@pytest.mark.parametrize("kind", FAULTS)
-def test_a_faulty_reading_stops_within_one_cycle(kind: str) -> None:
-    """From full speed, a missing/stale/NaN/misshapen/misnamed reading gives s = 0 at once."""
+@pytest.mark.parametrize("kind", FAULT_KINDS)
+def test_a_faulty_reading_stops_within_one_cycle(
+    kind: str, make_ssm, step, worker_legs, fault_readings, robot_state, planned_path
+) -> None:
+    """From full speed, a missing/stale/NaN/misshapen/misnamed reading, or one beyond the
+    reference contour, gives s = 0 at once."""
     g = make_ssm()
-    assert step(g, 0.0, legs(3.7, 0.0)).override == 1.0
-    robot = scara_state(0.01)
-    d = g.update(0.01, _bad_readings(kind, 0.01), robot, StillPath(robot))
-    assert d.override == 0.0 and d.reason == f"{kind}_reading"
+    assert step(g, 0.0, worker_legs(3.7, 0.0)).override == 1.0
+    d = g.update(0.01, fault_readings(kind, 0.01), robot_state(0.01), planned_path())
+    assert d.override == 0.0 and d.reason == f"fault:{kind}"
     assert g.fault_stops == 1 and g.protective_stops == 0
+    g.update(0.02, fault_readings(kind, 0.02), robot_state(0.02), planned_path())
+    assert g.fault_stops == 1  # one stop, not one per cycle
 
 
-def test_a_non_finite_robot_state_stops() -> None:
-    """NaN link geometry is inconsistent input: s = 0."""
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"link_segments": np.full((3, 2, 3), np.nan)},
+        {"tool_position": [np.nan, 0.0, 0.9]},
+        {"link_segments": np.zeros((3, 3))},
+        {"path_speed": math.inf},
+    ],
+    ids=["nan_links", "nan_tool", "links_shape", "inf_path_speed"],
+)
+def test_a_malformed_or_non_finite_robot_state_stops(
+    bad, make_ssm, scan_readings, worker_legs, robot_state, planned_path
+) -> None:
+    """NaN geometry, a misshapen link array or an infinite path speed: s = 0, a fault."""
     g = make_ssm()
-    bad = scara_state(0.0)
-    bad.link_segments_in_world[1, 1, 0] = np.nan
-    d = g.update(0.0, readings_of(scanner_pair(), 0.0, legs(3.7, 0.0)), bad, StillPath(bad))
-    assert d.override == 0.0 and d.reason == "invalid_robot_state"
+    state = robot_state(0.0, **bad)
+    d = g.update(0.0, scan_readings(0.0, worker_legs(3.7, 0.0)), state, planned_path())
+    assert d.override == 0.0 and d.reason == "fault:invalid_robot_state"
+    assert g.fault_stops == 1
 
 
 # ---------------------------------------------------------------- config
 
 
-def test_config_validation_and_settings() -> None:
+def test_bad_settings_are_refused_and_settings_report_the_derived_c_and_v(make_ssm) -> None:
     """Bad settings raise SafetyError; settings() is JSON and reports the derived C and V."""
     with pytest.raises(SafetyError, match="human_speed='guess'"):
         SsmConfig(human_speed="guess")
@@ -281,8 +566,16 @@ def test_config_validation_and_settings() -> None:
         SsmConfig(t_r_s=-1.0)
     with pytest.raises(SafetyError, match="c_m=nan"):
         SsmConfig(c_m=math.nan)
+    with pytest.raises(SafetyError, match="stale_after_s"):
+        SsmConfig(stale_after_s=0.0)
+    with pytest.raises(SafetyError, match=r"iso13855_edition='2015'"):
+        SsmConfig(iso13855_edition="2015")
+    with pytest.raises(SafetyError, match=r"headroom_s=-0\.1"):
+        SsmConfig(headroom_s=-0.1)
     g = make_ssm()
     out = g.settings()
     json.dumps(out, allow_nan=False)
     assert out["name"] == "ssm"
-    assert out["derived"]["c_m"] == pytest.approx(C_H02)  # type: ignore[index]
+    assert out["derived"]["c_m"] == pytest.approx(1.2)
+    assert out["derived"]["t_r_s"] == pytest.approx(T_R_DEFAULT)
+    assert make_ssm(c_m=0.5).c_m == 0.5
