@@ -8,23 +8,12 @@ about 2 µs instead of the 10-20 µs of numpy's per-call overheads.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from safety import jit
 
-if jit.enabled():
-    from numba import njit as _njit
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
-
-else:
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return fn
+_jit = jit.compiled  # numba unless FENCELESS_NO_JIT (then the same code, interpreted)
 
 
 @_jit

@@ -19,7 +19,6 @@ placements; a test cross-checks recorded states). The kernels are compiled by nu
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,16 +28,7 @@ import pinocchio as pin
 from cell.kinematics import Kinematics
 from safety import jit
 
-if jit.enabled():
-    from numba import njit as _njit
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
-
-else:  # the same code, interpreted
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return fn
+_jit = jit.compiled  # numba unless FENCELESS_NO_JIT (then the same code, interpreted)
 
 
 BOX, CYLINDER = 0, 1
@@ -87,7 +77,9 @@ def _seg_point_2d(
 
 
 @_jit
-def _corners(out: np.ndarray, cx: float, cy: float, co: float, si: float, hx: float, hy: float):  # type: ignore[no-untyped-def]
+def _corners(
+    out: np.ndarray, cx: float, cy: float, co: float, si: float, hx: float, hy: float
+) -> None:
     for k in range(4):
         a = 1.0 if k == 0 or k == 3 else -1.0
         b = 1.0 if k < 2 else -1.0
@@ -512,6 +504,8 @@ class UprightRobot:
         self._link_of = np.array(link_of, dtype=np.int64)
         chain = _chain(model, fids)
         self.upright = upright and chain is not None and self._stays_upright()
+        self._joints: np.ndarray
+        self._frames: np.ndarray
         self._joints, self._frames = (
             chain if chain is not None else (np.zeros((1, 8)), np.zeros((0, 5)))
         )

@@ -9,23 +9,12 @@ kernels do it in one call on arrays gathered from Pinocchio's data.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from safety import jit
 
-if jit.enabled():
-    from numba import njit as _njit
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
-
-else:
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return fn
+_jit = jit.compiled  # numba unless FENCELESS_NO_JIT (then the same code, interpreted)
 
 
 @_jit

@@ -16,23 +16,12 @@ code runs interpreted (slower, same results). The choice is made when this modul
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from safety import jit
 
-if jit.enabled():
-    from numba import njit as _njit
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
-
-else:  # FENCELESS_NO_JIT or no numba: the same code, interpreted (slower, same results)
-
-    def _jit(fn: Callable[..., Any]) -> Callable[..., Any]:
-        return fn
+_jit = jit.compiled  # numba unless FENCELESS_NO_JIT (then the same code, interpreted)
 
 
 @_jit

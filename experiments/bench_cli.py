@@ -17,8 +17,9 @@ from tabulate import tabulate
 from experiments.atomic import atomic_write_text
 from experiments.bench import HORIZON_INTERVALS, QUICK, BenchConfig, run_bench
 
-TARGETS = {
-    "eval_p99_us": {"predictive": 100.0, "ssm": 50.0, "zones": 50.0},
+EVAL_P99_TARGETS_US = {"predictive": 100.0, "ssm": 50.0, "zones": 50.0}
+TARGETS: dict[str, Any] = {
+    "eval_p99_us": EVAL_P99_TARGETS_US,
     "real_time_factor": 20.0,
     "step_ratio": 3.0,
     "speedup_2": 1.7,
@@ -30,7 +31,7 @@ def tables(result: dict[str, Any]) -> str:
     """The human-readable report of one bench result."""
     lat = []
     for name, p99 in result["eval_p99_us"].items():
-        target = TARGETS["eval_p99_us"].get(name)
+        target = EVAL_P99_TARGETS_US.get(name)
         lat.append(
             [
                 name,

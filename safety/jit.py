@@ -30,8 +30,9 @@ from __future__ import annotations
 import importlib.util
 import os
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import Any
 
 ENV_VAR = "FENCELESS_NO_JIT"
 """Set to a non-empty value other than ``0`` to run the numpy references instead of the kernels."""
@@ -88,3 +89,14 @@ def warm_up() -> None:
         return
     import safety.collision.kernels
     import safety.kernels  # noqa: F401
+
+
+def compiled(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` compiled by numba (``cache=True``, ``nogil=True``) if the kernels were on when the
+    calling module was imported, else ``fn`` itself: the same code, interpreted (slower, same
+    results). For modules whose kernels are plain scalar Python with no separate reference."""
+    if not ENABLED:
+        return fn
+    from numba import njit
+
+    return njit(cache=True, nogil=True)(fn)

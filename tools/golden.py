@@ -20,6 +20,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 VOLATILE = ("wall_time_s", "cost_per_step_us", "cost_per_step_cpu_us", "versions")
+
+
 # Every built-in scenario (the library) under every registered safeguard.
 def _grid_names() -> tuple[tuple[str, ...], tuple[str, ...]]:
     from experiments.scenarios import DEFAULT_SET
