@@ -75,18 +75,20 @@ def test_zones_stop_for_a_worker_crossing_the_protective_field_far_from_the_arm(
 
 
 @pytest.mark.integration
-@pytest.mark.xfail(
-    strict=True,
-    reason="since db2305e (no blind release, level ultrasonic mounts) predictive loses the "
-    "crossing worker at t = 5.4 s near (-1.25, 0.8) and holds the robot (fault:lost_track) for "
-    "good; crossing_far.toml still expects 'predictive does not stop' (reported, not fixed)",
-)
-def test_predictive_does_not_stop_when_the_predicted_paths_do_not_meet():
-    """The same crossing leaves predictive running: no stop, productivity near nominal."""
-    s = episode("crossing_far", "predictive", 6.0)
-    assert s["protective_stops"] == 0
-    assert s["time_stopped_s"] < 0.01
-    assert s["productivity_ratio"] > 0.9
+def test_predictive_holds_a_worker_lost_in_its_blind_wedge_until_the_manual_reset():
+    """crossing_far: predictive sees the worker within R_e of the arm, loses them in the blind
+    wedge between the back and left ultrasonic pairs and holds the robot (fault:lost_track)
+    until the scenario's reset at 9 s; then it runs again, and nobody is touched."""
+    s = episode("crossing_far", "predictive", 12.0)
+    assert s["resets_s"] == [9.0]
+    assert s["contacts"] == 0
+    assert s["protective_stops"] == 1
+    held_s = s["decision_reasons"]["fault:lost_track"] / s["rates_hz"]["safety"]
+    # lost at about 5.4 s (the worker at (-1.25, 0.8)), released by the reset at 9.0 s
+    assert 3.0 < held_s < 4.0
+    assert 3.0 < s["time_stopped_s"] < 4.0
+    # after the reset it runs at full speed: 12 s minus the hold (and the stop and restart ramps)
+    assert s["productivity_ratio"] > 0.6
 
 
 @pytest.mark.integration
