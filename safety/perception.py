@@ -163,6 +163,36 @@ def longest_nan_run(values: np.ndarray) -> int:
     return int(np.max(edges[1::2] - edges[0::2]))
 
 
+SCANNER_MIN_OBJECT_BEAMS = 2
+"""A scanner's foreground object must cover this many adjacent beams (zones' and ssm's default).
+
+A safety laser scanner reports an object only above its resolution (ISO 13855 assumes leg
+detection at <= 70 mm, e.g. SICK microScan3 resolutions 30-200 mm): one beam whose range noise
+(1 cm std) fell past the 5 cm margin is not a person. Without this rule the cell's two scanners
+(541 beams at 25 Hz) produced a one-scan phantom about once per three 30 s empty-cell episodes
+(``fenceless compare --scenarios empty --safeguards zones --seeds 3``: seed 0 stopped 12.7 s).
+With 0.5 degree beams an object of width >= 2 r tan(0.5 deg) always covers two adjacent beams:
+44 mm at 2.5 m (beyond every zones field), 96 mm at the scanners' 5.5 m range; the worker's legs
+are 140 x 160 mm boxes (``cell/assets/worker.urdf``)."""
+
+
+def object_runs(mask: np.ndarray, k: int) -> np.ndarray:
+    """``mask`` (bool, (n,)) with only its runs of at least ``k`` consecutive True kept."""
+    n = mask.shape[0]
+    if k <= 1 or n == 0:
+        return mask
+    if k > n:
+        return np.zeros(n, dtype=bool)
+    # windows[j]: mask[j : j + k] all True; a ray is kept when some window holding it is full
+    c = np.concatenate(([0], np.cumsum(mask, dtype=np.int64)))
+    windows = (c[k:] - c[:-k]) == k
+    keep = np.zeros(n + 1, dtype=np.int64)
+    keep[: n - k + 1] += windows
+    keep[k : n + 1] -= windows
+    out: np.ndarray = np.cumsum(keep[:n]) > 0
+    return out
+
+
 class ForegroundFilter:
     """Checks the readings of a set of sensors and turns them into foreground points.
 
@@ -175,6 +205,10 @@ class ForegroundFilter:
         stale_after_s: a reading older than this is a fault [s].
         max_nan_run: longest run of consecutive NaN rays tolerated in one reading (0: any NaN
             ray is a fault).
+        min_object_beams: a multi-ray sensor's foreground counts only in runs of at least this
+            many adjacent foreground rays (its resolution: 1 takes every ray; 2, a scanner's,
+            drops a lone ray that one noise draw pushed past the margin, see
+            :data:`SCANNER_MIN_OBJECT_BEAMS`). One-range sensors are not affected.
     """
 
     def __init__(
@@ -187,6 +221,7 @@ class ForegroundFilter:
         stale_after_s: float,
         max_nan_run: int = 0,
         contour_margin_m: float | None = DEFAULT_CONTOUR_MARGIN_M,
+        min_object_beams: int = 1,
     ) -> None:
         by_name = {s.name: s for s in sensors}
         if not names:
@@ -204,6 +239,9 @@ class ForegroundFilter:
         if not (math.isfinite(stale_after_s) and stale_after_s > 0.0):
             raise SafetyError(f"stale_after_s={stale_after_s}, expected a finite value > 0")
         self.max_nan_run = check_count("max_nan_run", max_nan_run)
+        self.min_object_beams = check_count("min_object_beams", min_object_beams)
+        if self.min_object_beams < 1:
+            raise SafetyError(f"min_object_beams={min_object_beams}, expected an integer >= 1")
         if contour_margin_m is not None and not (
             math.isfinite(contour_margin_m) and contour_margin_m > 0.0
         ):
@@ -214,6 +252,12 @@ class ForegroundFilter:
         self.stale_after_s = float(stale_after_s)
         self._specs = [by_name[n] for n in self.sensor_names]
         for spec in self._specs:
+            if not spec.nearest_echo and spec.n_rays < self.min_object_beams:
+                raise SafetyError(
+                    f"sensor {spec.name!r} has {spec.n_rays} rays, fewer than "
+                    f"min_object_beams={self.min_object_beams}: it could never see an object; "
+                    f"expected min_object_beams <= {spec.n_rays}"
+                )
             if self.stale_after_s < 1.0 / spec.rate_hz:
                 raise SafetyError(
                     f"stale_after_s={stale_after_s} s is shorter than sensor {spec.name!r}'s "
@@ -429,6 +473,10 @@ class ForegroundFilter:
                     chunks.append(pts)
                     owners.append(self._owners[i])
             elif isinstance(mask, np.ndarray) and mask.any():
+                if self.min_object_beams > 1:
+                    mask = object_runs(mask, self.min_object_beams)
+                    if not mask.any():
+                        continue
                 r = ranges[mask]
                 pts = spec.position_in_world + r[:, None] * spec.ray_directions_in_world[mask]
                 chunks.append(pts)
@@ -472,6 +520,9 @@ class ScannerFilterSettings(Protocol):
     @property
     def max_nan_run(self) -> int: ...
 
+    @property
+    def min_object_beams(self) -> int: ...
+
 
 def scanner_filter(
     sensors: Sequence[SensorSpec],
@@ -501,4 +552,5 @@ def scanner_filter(
         margin_m=config.background_margin_m,
         stale_after_s=config.stale_after_s,
         max_nan_run=config.max_nan_run,
+        min_object_beams=config.min_object_beams,
     )

@@ -71,7 +71,12 @@ from safety.geometry import (
     points_near_capsules,
     segment_distances,
 )
-from safety.perception import ForegroundFilter, Perception, scanner_filter
+from safety.perception import (
+    SCANNER_MIN_OBJECT_BEAMS,
+    ForegroundFilter,
+    Perception,
+    scanner_filter,
+)
 from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState, robot_geometry
@@ -155,6 +160,8 @@ class SsmConfig(SafeguardConfig):
         z_r_m: robot position uncertainty Z_r [m].
         background_margin_m: foreground threshold against the empty-cell reference [m].
         max_nan_run: longest run of NaN rays tolerated per reading (0: any NaN is a fault).
+        min_object_beams: adjacent foreground beams that make an object (the scanner's
+            resolution; see :data:`safety.perception.SCANNER_MIN_OBJECT_BEAMS`).
         self_filter_margin_m: when set, foreground points within (link radius + this) of a link
             capsule in 3-D are taken as the robot itself and dropped [m]; None = off (for
             sensors whose background reference already contains what they see of the robot).
@@ -173,6 +180,7 @@ class SsmConfig(SafeguardConfig):
     z_r_m: float = 0.01
     background_margin_m: float = 0.05
     max_nan_run: int = 0
+    min_object_beams: int = SCANNER_MIN_OBJECT_BEAMS
     self_filter_margin_m: float | None = None
 
     def __post_init__(self) -> None:
@@ -204,6 +212,8 @@ class SsmConfig(SafeguardConfig):
             if v is not None and not (math.isfinite(v) and v >= 0.0):
                 raise SafetyError(f"{name}={v}, expected None or a finite value >= 0")
         check_count("max_nan_run", self.max_nan_run)
+        if check_count("min_object_beams", self.min_object_beams) < 1:
+            raise SafetyError(f"min_object_beams={self.min_object_beams}, expected an integer >= 1")
 
 
 @register_safeguard

@@ -49,7 +49,12 @@ from safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
 from safety.geometry import horizontal_distances_to_axis
-from safety.perception import ForegroundFilter, Perception, scanner_filter
+from safety.perception import (
+    SCANNER_MIN_OBJECT_BEAMS,
+    ForegroundFilter,
+    Perception,
+    scanner_filter,
+)
 from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState
@@ -87,6 +92,8 @@ class ZonesConfig(SafeguardConfig):
         warning_margin_m: warning-field radius minus slow-field radius [m].
         background_margin_m: foreground threshold against the empty-cell reference [m].
         max_nan_run: longest run of NaN rays tolerated per reading (0: any NaN is a fault).
+        min_object_beams: adjacent foreground beams that make an object (the scanner's
+            resolution; see :data:`safety.perception.SCANNER_MIN_OBJECT_BEAMS`).
     """
 
     envelope_radius_m: float | None = None
@@ -105,6 +112,7 @@ class ZonesConfig(SafeguardConfig):
     warning_margin_m: float = 0.5
     background_margin_m: float = 0.05
     max_nan_run: int = 0
+    min_object_beams: int = SCANNER_MIN_OBJECT_BEAMS
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -147,6 +155,8 @@ class ZonesConfig(SafeguardConfig):
                 f"restart_clear_of={self.restart_clear_of!r}, expected one of {FIELDS}"
             )
         check_count("max_nan_run", self.max_nan_run)
+        if check_count("min_object_beams", self.min_object_beams) < 1:
+            raise SafetyError(f"min_object_beams={self.min_object_beams}, expected an integer >= 1")
 
 
 @register_safeguard

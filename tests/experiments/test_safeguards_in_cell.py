@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import math
 
+import numpy as np
 import pytest
 
 from cell.planned import PathView
@@ -174,3 +175,38 @@ def test_the_default_scenario_is_safe_whatever_the_sensor_noise_seed(safeguard, 
         trace=False,
     )
     assert run_episode(cfg)["contacts_moving"] == 0
+
+
+@pytest.mark.parametrize("safeguard", ["zones", "ssm"])
+def test_the_scanners_resolve_the_worker_s_legs_out_to_their_range(safeguard, cell, cell_context):
+    """Wherever the worker stands in a scanner's field (out to 5.3 m of its 5.5 m range, any
+    heading), at least two adjacent beams see the legs: the safeguard's 2-beam resolution
+    (SCANNER_MIN_OBJECT_BEAMS) never hides a person."""
+    sg = make_safeguard(safeguard, cell_context)
+    assert sg.config.min_object_beams == 2
+    spec = next(s for s in cell.sensor_specs if s.name == "scanner_0")
+    boresight = spec.ray_directions_in_world[spec.n_rays // 2, :2]
+    side = np.array([-boresight[1], boresight[0]])
+    try:
+        for distance in (1.0, 3.0, 5.3):
+            for offset_deg in (-60.0, 0.0, 60.0):
+                a = math.radians(offset_deg)
+                direction = math.cos(a) * boresight + math.sin(a) * side
+                xy = spec.position_in_world[:2] + distance * direction
+                for heading in np.linspace(0.0, math.pi, 5):
+                    cell.place_worker(0, xy, heading_rad=float(heading))
+                    readings = cell.sense(1.0, ["scanner_0"])
+                    seen = sg.filter(1.0, {**readings, **_others(cell, sg, readings)})
+                    mine = seen.sensor_index == seen.sensor_names.index("scanner_0")
+                    assert mine.sum() >= 2, (distance, offset_deg, heading)
+    finally:
+        cell.place_worker(0, cell.parked_xy(0))
+
+
+def _others(cell, sg, readings):
+    """Empty-cell readings for the safeguard's other sensors (the worker is seen by one)."""
+    return {
+        n: SensorReading(n, 1.0, sg.context.background[n])
+        for n in sg.filter.sensor_names
+        if n not in readings
+    }

@@ -15,6 +15,8 @@ from safety.geometry import (
     segment_distances,
 )
 from safety.perception import (
+    SCANNER_MIN_OBJECT_BEAMS,
+    object_runs,
     FAULT_KINDS,
     ForegroundFilter,
     Perception,
@@ -29,7 +31,7 @@ from safety.sensing import SensorReading, SensorSpec
 
 
 def _filter(sensors, background, **kw: float) -> ForegroundFilter:
-    args = {"margin_m": 0.05, "stale_after_s": 0.05, "max_nan_run": 0, **kw}
+    args = {"margin_m": 0.05, "stale_after_s": 0.05, "max_nan_run": 0, "min_object_beams": 1, **kw}
     return ForegroundFilter(
         sensors,
         background,
@@ -37,6 +39,7 @@ def _filter(sensors, background, **kw: float) -> ForegroundFilter:
         margin_m=float(args["margin_m"]),
         stale_after_s=float(args["stale_after_s"]),
         max_nan_run=int(args["max_nan_run"]),
+        min_object_beams=int(args["min_object_beams"]),
     )
 
 
@@ -367,6 +370,73 @@ def test_scanner_filter_uses_every_scanner_by_default_and_refuses_other_kinds(
     assert f.margin_m == SsmConfig().background_margin_m
     with pytest.raises(SafetyError, match=r"'laser_0' is of kind 'laser'.*\['scan_a', 'scan_b'\]"):
         scanner_filter(sensors, bg, SsmConfig(scanners=("laser_0",)))
+
+
+# ---------------------------------------------------------------- resolution
+
+
+def _runs_by_loop(mask: np.ndarray, k: int) -> np.ndarray:
+    out = np.zeros_like(mask)
+    i = 0
+    while i < mask.size:
+        j = i
+        while j < mask.size and mask[j]:
+            j += 1
+        if j - i >= k:
+            out[i:j] = True
+        i = max(j, i + 1)
+    return out
+
+
+def test_object_runs_keeps_exactly_the_runs_of_at_least_k_rays() -> None:
+    """object_runs equals a plain run-length loop on seeded random masks (k = 1..5)."""
+    rng = np.random.default_rng(11)
+    for _ in range(2000):
+        n, k = int(rng.integers(0, 40)), int(rng.integers(1, 6))
+        mask = rng.random(n) < rng.random()
+        assert np.array_equal(object_runs(mask, k), _runs_by_loop(mask, k)), (mask, k)
+
+
+def test_a_lone_noisy_beam_is_not_an_object_but_two_adjacent_beams_are(
+    scanner_pair, scan_background
+) -> None:
+    """With a scanner's resolution (2 adjacent beams), one beam past the margin gives no point,
+    two adjacent ones give both, two apart give none; resolution 1 takes the lone beam."""
+    bg = scan_background(scanner_pair)
+    coarse = _filter(scanner_pair, bg, min_object_beams=SCANNER_MIN_OBJECT_BEAMS)
+    fine = _filter(scanner_pair, bg, min_object_beams=1)
+    assert SCANNER_MIN_OBJECT_BEAMS == 2
+    name = scanner_pair[0].name
+    ref = bg[name]
+    i = int(np.flatnonzero(ref > 1.5)[10])  # rays that see nothing nearer than 1.5 m
+
+    def readings(rays: list[int]) -> dict[str, SensorReading]:
+        ranges = {s.name: bg[s.name].copy() for s in scanner_pair}
+        for r in rays:
+            ranges[name][r] = 1.0  # an echo 1 m away, where the empty cell has none
+        return {n: SensorReading(n, 0.0, v) for n, v in ranges.items()}
+
+    assert coarse(0.0, readings([i])).points_in_world.shape == (0, 3)
+    assert fine(0.0, readings([i])).points_in_world.shape == (1, 3)
+    assert coarse(0.0, readings([i, i + 1])).points_in_world.shape == (2, 3)
+    assert coarse(0.0, readings([i, i + 2])).points_in_world.shape == (0, 3)
+
+
+def test_a_scanner_with_fewer_rays_than_the_resolution_is_refused() -> None:
+    """A one-beam scanner with min_object_beams = 2 could never see anything: refused."""
+    beam = SensorSpec(
+        name="beam",
+        kind="scanner",
+        position_in_world=np.array([0.0, -1.0, 0.2]),
+        ray_directions_in_world=np.array([[0.0, 1.0, 0.0]]),
+        min_range=0.05,
+        max_range=4.0,
+        rate_hz=50.0,
+    )
+    with pytest.raises(SafetyError, match="'beam' has 1 rays, fewer than min_object_beams=2"):
+        _filter([beam], {"beam": np.array([np.inf])}, min_object_beams=2)
+    with pytest.raises(SafetyError, match="min_object_beams=0"):
+        _filter([beam], {"beam": np.array([np.inf])}, min_object_beams=0)
 
 
 # ---------------------------------------------------------------- geometry

@@ -462,12 +462,13 @@ def test_self_filter_drops_points_on_the_robot(stopping, robot_state, planned_pa
     )
     robot = robot_state(0.0)
     reading = {"arm_beam": SensorReading("arm_beam", 0.0, np.array([0.94]))}  # arm 1 surface
-    on = SsmSafeguard(SsmConfig(scanners=("arm_beam",), self_filter_margin_m=0.03), context)
-    off = SsmSafeguard(SsmConfig(scanners=("arm_beam",)), context)
+    one = {"scanners": ("arm_beam",), "min_object_beams": 1}  # a one-beam scanner
+    on = SsmSafeguard(SsmConfig(**one, self_filter_margin_m=0.03), context)
+    off = SsmSafeguard(SsmConfig(**one), context)
     assert on.update(0.0, reading, robot, planned_path()).override == 1.0
     assert off.update(0.0, reading, robot, planned_path()).override == 0.0
     assert on.c_m == pytest.approx(1.2)  # ISO 13855:2024: 1.2 m at any height
-    old = SsmConfig(scanners=("arm_beam",), iso13855_edition="2010")
+    old = SsmConfig(**one, iso13855_edition="2010")
     assert SsmSafeguard(old, context).c_m == pytest.approx(0.85)  # 2010: C clamps to 0.85 m
 
 
