@@ -15,14 +15,14 @@ from safety.geometry import (
     segment_distances,
 )
 from safety.perception import (
-    SCANNER_MIN_OBJECT_BEAMS,
-    object_runs,
     FAULT_KINDS,
+    SCANNER_MIN_OBJECT_BEAMS,
     ForegroundFilter,
     Perception,
     SensorFault,
     column_points,
     longest_nan_run,
+    object_runs,
     oracle_perception,
     scanner_filter,
 )
