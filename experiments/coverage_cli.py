@@ -15,6 +15,7 @@ import click
 from tabulate import tabulate
 
 from cell.layout import LAYOUTS
+from experiments.atomic import atomic_write_text
 from experiments.errors import ScenarioError
 from safety.registry import safeguard_names
 
@@ -128,6 +129,6 @@ def command(
         out_dir.mkdir(parents=True, exist_ok=True)
         png = plot_coverage(m, summary, out_dir / f"coverage_{safeguard}.png")
     path = out_dir / f"coverage_{safeguard}.json"
-    path.write_text(json.dumps(summary, indent=1) + "\n")
+    atomic_write_text(path, json.dumps(summary, indent=1) + "\n")
     click.echo(_table(summary))
     click.echo(f"wrote {png} and {path}", err=True)

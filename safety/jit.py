@@ -83,7 +83,8 @@ def reference() -> Iterator[None]:
 def warm_up() -> None:
     """Import (compile, or load from the cache) the safety library's kernels now, if they are on.
 
-    (:func:`cell.kernels.warm_up` does the same for the cell's; ``safety`` never imports ``cell``.)
+    (:func:`cell.beam_geometry.warm_up` does the same for the cell's; ``safety`` never imports
+    ``cell``.)
     """
     if not ENABLED:
         return

@@ -8,7 +8,7 @@ points (k = 2, the only case :func:`safety.geometry.segment_distances` sends her
 product is a sum of two products, the same in any order, so the results are bit-identical
 (``tests/safety/test_collision_kernels.py``). :func:`screen_ranges` makes the filter's value
 checks of one reading and its foreground mask in one pass (comparisons only: exact;
-``tests/safety/test_perception_fast.py``). Importing this module compiles the kernels or loads
+``tests/safety/test_fast_paths.py``). Importing this module compiles the kernels or loads
 them from numba's on-disk cache (``cache=True``).
 """
 

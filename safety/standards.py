@@ -219,7 +219,7 @@ class SeparationSearch:
     human speed they rarely change), below it S_p is the single value at the floor, and the
     search visits only the ~11 grid points that numpy's binary search reads (its exact probe
     sequence, so the index is the same even for a grid that is not sorted). Each value is the
-    vectorised formula's arithmetic on floats (``tests/safety/test_ssm_fast.py``).
+    vectorised formula's arithmetic on floats (``tests/safety/test_fast_paths.py``).
     """
 
     def __init__(self, stopping: StoppingBehaviour) -> None:

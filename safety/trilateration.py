@@ -202,7 +202,7 @@ def gauss_newton_fix(
     Each step solves the 2x2 normal equations ``(Jᵀ J) δ = -Jᵀ e`` of the range residuals
     ``e_i = ||P - S_i|| - r_i`` in closed form; the fix is the point where a step becomes
     shorter than ``GAUSS_NEWTON_STEP_M`` (the same minimum as Levenberg-Marquardt's to ~1e-13 m;
-    ``tests/safety/test_localization_fast.py``). Gives up (None) on a fix within 1e-12 m of a
+    ``tests/safety/test_fast_paths.py``). Gives up (None) on a fix within 1e-12 m of a
     sensor, singular normal equations, a non-finite step or no convergence in
     ``GAUSS_NEWTON_MAX_ITERATIONS`` steps. Compiled (:mod:`safety.kernels`) unless
     :mod:`safety.jit` selects this module's plain Python loop (the same arithmetic, bit for

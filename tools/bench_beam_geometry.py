@@ -17,7 +17,6 @@ import math
 import timeit
 
 import numpy as np
-from cell.sensors import scanner_angles, sensor_pose, ultrasonic_sensor
 from scipy.spatial.transform import Rotation
 
 from cell.beam_geometry import (
@@ -27,6 +26,7 @@ from cell.beam_geometry import (
     nearest_ranges_in_beams,
     ray_box_ranges,
 )
+from cell.sensor_kinds import scanner_angles, sensor_pose, ultrasonic_sensor
 from cell.world import World
 
 # A worker, feet frame at the origin, facing +x: (centre, size) [m] of legs, torso, upper arms,

@@ -13,7 +13,8 @@ How the safeguard applies it each cycle:
 * Separation S: foreground points from the sensors (see :mod:`safety.perception`), measured in the
   horizontal plane to the floor projection of **every** robot link capsule, minus its radius (the
   worker is a vertical column: a scanner sees legs, the arm moves at ~1 m). The upper body's reach
-  beyond the legs is C, by default ISO 13855's ``max(0.85, 1.2 - 0.4 H)`` for the scan height H.
+  beyond the legs is C, by default ISO 13855:2024's 1.2 m for a horizontal approach at any height
+  (``iso13855_edition = "2010"``: ``max(0.85, 1.2 - 0.4 H)`` for the scan height H).
 * Robot speed. At path speed τ̇ every point of the robot moves at most ``τ̇ V``, where V bounds
   the speed of ANY robot point per unit path speed -- every link capsule, not only the tool:
   ``V = max(StoppingBehaviour.max_point_speed, the largest link_speeds / path_speed seen so
