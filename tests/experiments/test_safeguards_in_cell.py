@@ -210,3 +210,38 @@ def _others(cell, sg, readings):
         for n in sg.filter.sensor_names
         if n not in readings
     }
+
+
+def test_the_real_cells_protective_field_covers_the_arms_reach_plus_s(cell, cell_context):
+    """zones in the default cell: the protective radius is at least the farthest any robot
+    capsule reaches from the J1 axis (seeded joint samples within the URDF limits) plus
+    S = K T + C with the worst-case stop in T and ISO 13855:2024's C = 1.2 m."""
+    zones = make_safeguard("zones", cell_context)
+    f = zones.fields()
+    stop = cell_context.stopping.worst_case_stop_time_s
+    assert f["iso13855_edition"] == "2024" and f["C_m"] == pytest.approx(1.2)
+    assert f["robot_stopping_time_s"] == pytest.approx(stop)
+    s = 1.6 * (f["scanner_response_time_s"] + stop + f["cycle_time_s"]) + 1.2
+    assert f["S_m"] == pytest.approx(s)
+    spec = cell.kinematics.spec
+    rng = np.random.default_rng(8)
+    qs = rng.uniform(spec.lower, spec.upper, size=(2000, spec.n_joints))
+    radii = cell.kinematics.link_radii
+    reach = max(
+        float((np.hypot(seg[:, :, 0], seg[:, :, 1]).max(axis=1) + radii).max())
+        for seg in (cell.kinematics.link_segments(q) for q in qs)
+    )
+    assert reach > 0.55  # the arm's 0.325 + 0.225 m links, and more for the capsules
+    assert f["protective_radius_m"] >= reach + s - 1e-9
+
+
+@pytest.mark.integration
+def test_under_none_a_reach_into_the_sweep_is_a_moving_contact_on_the_hand():
+    """reach_in under none: the worker stands outside the sweep and the reach itself is hit:
+    a moving contact between an arm link and the worker's hand or arm."""
+    s = episode("reach_in", "none", 8.0)
+    moving = [e for e in s["contact_events"] if e["moving"]]
+    assert moving, s["contact_events"]
+    parts = {p for e in moving for p in e["worker_links"]}
+    assert parts and all(p.startswith(("hand_", "forearm_", "upper_arm_")) for p in parts), parts
+    assert all(5.0 <= e["t_start"] <= 6.5 + 0.5 for e in moving)  # during the first reach
