@@ -7,6 +7,7 @@ status 2, no traceback.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 import math
 import sys
@@ -38,7 +39,38 @@ class SafeguardChoice(click.Choice):
         pass
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+LAZY_COMMANDS: dict[str, str] = {
+    "compare": "experiments.compare_cli:compare_command",
+    "report": "experiments.compare_cli:report_command",
+    "falsify": "experiments.falsify_cli:falsify_command",
+    "coverage": "experiments.coverage_cli:command",
+    "bench": "experiments.bench_cli:command",
+    "plot": "experiments.plots:command",
+    "render": "experiments.render:command",
+    "paper-case": "experiments.paper_case:command",
+}
+"""The subcommands kept in their own modules, imported only when invoked (or listed by
+``--help``): a command line with a bad value is refused before the simulator, numba or scipy
+is loaded (about 0.3 s instead of 1.3 s)."""
+
+
+class LazyGroup(click.Group):
+    """A click group whose :data:`LAZY_COMMANDS` are imported on first use."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*super().list_commands(ctx), *LAZY_COMMANDS})
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        command = super().get_command(ctx, cmd_name)
+        if command is None and cmd_name in LAZY_COMMANDS:
+            module, attr = LAZY_COMMANDS[cmd_name].split(":")
+            command = getattr(importlib.import_module(module), attr)
+            assert isinstance(command, click.Command) and command.name == cmd_name
+            self.add_command(command)
+        return command
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 def cli() -> None:
     """fenceless: a simulator and benchmark for safeguards in fenceless human-robot cells."""
 
@@ -248,32 +280,6 @@ def _remove_empty(folders: list[Path]) -> None:
             return
 
 
-def _register() -> None:
-    from experiments import (
-        bench_cli,
-        compare_cli,
-        coverage_cli,
-        falsify_cli,
-        paper_case,
-        plots,
-        render,
-    )
-
-    commands = (
-        paper_case.command,
-        falsify_cli.falsify_command,
-        bench_cli.command,
-        plots.command,
-        render.command,
-        compare_cli.compare_command,
-        compare_cli.report_command,
-        coverage_cli.command,
-    )
-    for command in commands:
-        if command.name not in cli.commands:
-            cli.add_command(command)
-
-
 _LINE_BREAKS = "\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029"
 """Every character ``str.splitlines`` breaks a line at."""
 
@@ -290,7 +296,6 @@ def one_line(message: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning usage and input errors into one line and exit 2."""
-    _register()
     try:
         rv = cli.main(args=argv, prog_name="fenceless", standalone_mode=False)
     except click.exceptions.NoArgsIsHelpError as exc:  # pragma: no cover - click >= 8.2

@@ -26,7 +26,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import quad, trapezoid
 
 from safety.errors import SafetyError
 
@@ -223,6 +222,8 @@ def productivity_index(
         def f(x: float) -> float:
             return float(np.asarray(speed(np.asarray(x))))
 
+        from scipy.integrate import quad
+
         return 0.5 * float(quad(f, t0, t1, limit=200)[0])
     v = np.asarray(speed, dtype=float)
     ts = np.asarray(t, dtype=float)
@@ -230,4 +231,6 @@ def productivity_index(
         raise SafetyError(f"speed {v.shape} and t {ts.shape}: expected equal shapes (n,), n >= 2")
     if not (np.all(np.isfinite(v)) and np.all(np.isfinite(ts))) or np.any(np.diff(ts) <= 0):
         raise SafetyError("sampled speeds and times must be finite, times strictly increasing")
+    from scipy.integrate import trapezoid
+
     return 0.5 * float(trapezoid(v, ts))

@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import curve_fit
 from scipy.special import ndtr
 
 from safety.errors import SafetyError
@@ -142,6 +141,8 @@ def fit_gaussians(t: np.ndarray, C: np.ndarray, k: int) -> GaussianFit:
     for p0 in _starts(tt, y, k):
         p0c = np.clip(p0, np.array(lower) + 1e-12, np.array(upper) - 1e-12)
         try:
+            from scipy.optimize import curve_fit
+
             popt, _ = curve_fit(_gauss_sum, tt, y, p0=p0c, bounds=(lower, upper), maxfev=20000)
         except RuntimeError:
             continue

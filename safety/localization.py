@@ -48,6 +48,7 @@ from safety.trilateration import (
     locate_two,
     surface_to_centre_ranges,
 )
+from safety.trilateration import warm_up as _warm_up_solver
 
 __all__ = [
     "GAUSS_NEWTON_MAX_ITERATIONS",
@@ -166,6 +167,7 @@ class RangeLocalizer:
         self._fix: WorkerFix | None = None
         self._names = tuple(s.name for s in self.specs)
         self._pairs: dict[tuple[int, int], tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
+        _warm_up_solver()  # the least-squares fallback's import, paid here, not in a cycle
 
     def forget(self) -> None:
         """Drop the cached fix (the next call recomputes even from the same readings)."""

@@ -33,7 +33,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from safety.errors import SafetyError
 
@@ -338,6 +337,8 @@ def worst_case_stop(
         return stop_profile(*on_arc(a), max_acceleration=A, max_jerk=J).path_distance_s
 
     grid = np.linspace(-a_m, a_m, _ARC_GRID)
+    from scipy.optimize import minimize_scalar  # imported when used: 0.4-0.7 s at start-up
+
     best: list[tuple[float, tuple[float, float]]] = []
     for f in (time_at, distance_at):
         values = np.array([f(float(a)) for a in grid])

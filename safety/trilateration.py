@@ -13,7 +13,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from safety import jit
 from safety.errors import SafetyError
@@ -177,6 +176,8 @@ def locate_least_squares(
         dist = np.maximum(np.hypot(diff[:, 0], diff[:, 1]), 1e-12)
         return diff / dist[:, None]
 
+    from scipy.optimize import least_squares  # imported when first used (see warm_up)
+
     sol = least_squares(residuals, x0, jac=jacobian, method="lm", xtol=1e-14, ftol=1e-14)
     res = residuals(sol.x)
     rms = float(np.sqrt(np.mean(res * res)))
@@ -317,3 +318,9 @@ def surface_to_centre_ranges(ranges: np.ndarray, body_radius: float) -> np.ndarr
     if not math.isfinite(radius) or radius < 0.0:
         raise SafetyError(f"body_radius={body_radius!r} m, expected a finite value >= 0")
     return np.asarray(ranges, dtype=float) + radius
+
+
+def warm_up() -> None:
+    """Import scipy's least-squares solver now (0.4-0.7 s), so that the first fallback fix in a
+    control cycle does not pay it; the CLI starts without it."""
+    import scipy.optimize  # noqa: F401

@@ -393,3 +393,21 @@ def test_the_console_command_gives_one_line_and_exit_2(args, tmp_path):
     _one_line_error(proc.returncode, proc.stderr)
     assert proc.stdout == ""
     assert elapsed < 10.0
+
+
+def test_a_bad_option_value_is_refused_before_the_simulator_is_loaded():
+    """`fenceless run --seed -1` ends with the one-line error without importing pybullet,
+    numba, pinocchio or scipy.optimize (the lazily registered subcommands), so it is quick."""
+    code = (
+        "import sys\n"
+        "from experiments.cli import main\n"
+        "rc = main(['run', '--seed', '-1'])\n"
+        "heavy = [m for m in ('pybullet', 'numba', 'pinocchio', 'scipy.optimize') "
+        "if m in sys.modules]\n"
+        "print(rc, heavy)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    )
+    assert out.stdout.strip() == "2 []", out.stdout + out.stderr
+    assert out.stderr.startswith("fenceless: error: Invalid value for '--seed'")
