@@ -166,6 +166,15 @@ def test_atomic_write_replaces_the_file_and_leaves_no_temporary(tmp_path: Path) 
     assert sorted(p.name for p in target.parent.iterdir()) == ["summary.json"]
 
 
+def test_an_atomically_written_file_has_the_mode_open_would_give_it(tmp_path: Path) -> None:
+    """Not mkstemp's 0600: 0666 minus the umask, like a file made by open(path, "w")."""
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    atomic = tmp_path / "atomic.txt"
+    atomic_write_text(atomic, "x")
+    assert (atomic.stat().st_mode & 0o777) == (plain.stat().st_mode & 0o777)
+
+
 def test_set_values_are_parsed_by_the_settings_type() -> None:
     """--set KEY=VALUE: each value is parsed by its config field's type (numbers, JSON lists of
     names, none, booleans; dotted keys into a layer); malformed, repeated, unknown, mistyped or
