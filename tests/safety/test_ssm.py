@@ -396,6 +396,29 @@ def test_robot_speed_bound_grows_with_faster_links(make_ssm, step, worker_legs, 
     assert g2.settings()["derived"]["robot_speed_bound_mps"] == pytest.approx(2.4)
 
 
+def test_v_r_is_the_fastest_robot_point_not_the_tool(scanner_context, step, worker_legs, robot_state):
+    """v_r bounds every robot point: with the stopping behaviour's max point speed above its
+    tool speed (the real cell: 1.98 against 1.71 m/s), or a link moving faster than the tool,
+    the bound, and so S_p, follow the faster point, not the tool."""
+    stop = scanner_context.stopping
+    faster = dataclasses.replace(stop, max_point_speed=1.8)  # tool 1.5 m/s
+    assert faster.max_tool_speed == pytest.approx(1.5)
+    context = dataclasses.replace(scanner_context, stopping=faster)
+    g = SsmSafeguard(SsmConfig(), context)
+    assert g.robot_speed_bound == pytest.approx(1.8)
+    worker = worker_legs(3.0, 0.0)
+    # links: arm 2 at 0.9 m/s, the tool at 0.72 m/s, at path speed 0.3: V = 0.9 / 0.3 = 3 m/s
+    elbow_fast = robot_state(0.0, path_speed=0.3, link_speeds=(0.15, 0.9, 0.72))
+    assert elbow_fast.tool_speed == pytest.approx(0.72)
+    tool_only = robot_state(0.0, path_speed=0.3, link_speeds=(0.15, 0.72, 0.72))
+    g_fast, g_tool = SsmSafeguard(SsmConfig(), context), SsmSafeguard(SsmConfig(), context)
+    s_fast = step(g_fast, 0.0, worker, elbow_fast).override
+    s_tool = step(g_tool, 0.0, worker, tool_only).override
+    assert g_fast.robot_speed_bound == pytest.approx(3.0)
+    assert g_tool.robot_speed_bound == pytest.approx(2.4)
+    assert s_fast < s_tool
+
+
 def test_robot_speed_bound_ignores_a_nearly_stopped_path(make_ssm, step, worker_legs, robot_state):
     """Below path speed 0.05 the ratio link speed / path speed is not used (ill-conditioned)."""
     g = make_ssm()
