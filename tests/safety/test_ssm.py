@@ -396,7 +396,9 @@ def test_robot_speed_bound_grows_with_faster_links(make_ssm, step, worker_legs, 
     assert g2.settings()["derived"]["robot_speed_bound_mps"] == pytest.approx(2.4)
 
 
-def test_v_r_is_the_fastest_robot_point_not_the_tool(scanner_context, step, worker_legs, robot_state):
+def test_v_r_is_the_fastest_robot_point_not_the_tool(
+    scanner_context, step, worker_legs, robot_state
+):
     """v_r bounds every robot point: with the stopping behaviour's max point speed above its
     tool speed (the real cell: 1.98 against 1.71 m/s), or a link moving faster than the tool,
     the bound, and so S_p, follow the faster point, not the tool."""
