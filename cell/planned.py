@@ -13,6 +13,8 @@ from typing import Protocol
 import numpy as np
 
 from cell.path import TimedPath
+from cell.planned_kernels import interpolate_rows
+from safety import jit
 
 
 class _Kinematics(Protocol):
@@ -100,10 +102,21 @@ class PathView:
         ):
             rows: np.ndarray = cached[2]
             return rows
-        rows = self.geometry.rows_at(*self.geometry._index(self._taus(dt, path_speed)))
+        rows = self._look_up(dt, path_speed)
         rows.setflags(write=False)
         self.__dict__["_last"] = (dt, path_speed, rows)
         return rows
+
+    def _look_up(self, dt: np.ndarray, path_speed: float | None) -> np.ndarray:
+        g = self.geometry
+        times = np.asarray(dt, dtype=float)
+        if jit.ENABLED and times.ndim == 1:
+            table, delta = g._table
+            s = self.path_speed if path_speed is None else float(path_speed)
+            out = np.empty((times.shape[0], table.shape[1]))
+            if interpolate_rows(table, delta, self.tau, s, times, g.duration, g.step, out):
+                return out
+        return g.rows_at(*g._index(self._taus(dt, path_speed)))
 
     def tool_positions(self, dt: np.ndarray, path_speed: float | None = None) -> np.ndarray:
         """Tool positions [m] at ``t + dt`` (``dt`` [s], (k,)) if τ̇ stays at ``path_speed``
