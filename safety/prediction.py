@@ -24,7 +24,6 @@ eqs 6-8 exactly.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +32,10 @@ from safety import jit
 from safety.errors import SafetyError
 
 _add_reduce = np.add.reduce
+
+_HISTORY_ROWS = 1024
+"""Rows of the tracker's history buffers (compacted when full; the history itself is the
+fixes of three baselines plus the smoothing window)."""
 
 
 @dataclass(frozen=True)
@@ -181,23 +184,32 @@ class MotionTracker:
     def __init__(self, settings: TrackerSettings, prediction_dt: np.ndarray) -> None:
         self.settings = settings
         self.prediction_dt = prediction_dt
-        self._history: deque[tuple[float, np.ndarray]] = deque()
+        # The history: fix times and positions in rows lo..hi-1 of two buffers (oldest first;
+        # compacted to the front when the end is reached), so an estimate reads them as arrays.
+        self._times = np.empty(_HISTORY_ROWS)
+        self._points = np.empty((_HISTORY_ROWS, 2))
+        self._lo = 0
+        self._hi = 0
         self._estimate: tuple[tuple[int, float, float], MotionEstimate] | None = None
         self._last_added: object | None = None
 
     @property
     def empty(self) -> bool:
         """True when there is no fix in the history."""
-        return not self._history
+        return self._hi == self._lo
 
     @property
     def newest_time(self) -> float:
         """Time [s] of the newest fix (``-inf`` when empty)."""
-        return self._history[-1][0] if self._history else -math.inf
+        return float(self._times[self._hi - 1]) if self._hi > self._lo else -math.inf
 
     def clear(self) -> None:
         """Forget every fix."""
-        self._history.clear()
+        self._lo = self._hi = 0
+
+    def _history(self) -> tuple[np.ndarray, np.ndarray]:
+        """The fix times (n,) and positions (n, 2), oldest first (views of the buffers)."""
+        return self._times[self._lo : self._hi], self._points[self._lo : self._hi]
 
     def add(self, t: float, position: np.ndarray, token: object | None = None) -> None:
         """Add the fix ``position`` [m], shape (2,), taken at ``t`` [s].
@@ -207,19 +219,35 @@ class MotionTracker:
         one is ignored. Fixes older than three baselines plus the smoothing window are dropped.
         """
         cfg = self.settings
-        h = self._history
-        if h and t == h[-1][0] and token is not None and token is self._last_added:
+        times = self._times
+        newest = self.newest_time
+        if t == newest and token is not None and token is self._last_added:
             return
+        p = np.asarray(position, dtype=float)
+        if p.shape != (2,):
+            raise SafetyError(f"fix position has shape {p.shape}, expected (2,) [m]")
         self._last_added = token
         self._estimate = None
-        if h and t <= h[-1][0] + 1e-9:
-            if t >= h[-1][0] - 1e-9:
-                h[-1] = (t, position)
+        if t <= newest + 1e-9:
+            if t >= newest - 1e-9:
+                times[self._hi - 1] = t
+                self._points[self._hi - 1] = p
             return
-        h.append((t, position))
+        if self._hi == times.shape[0]:  # compact: the history to the front (grown if full)
+            n = self._hi - self._lo
+            size = 2 * n if n == times.shape[0] else times.shape[0]
+            self._times = np.concatenate([times[self._lo : self._hi], np.empty(size - n)])
+            self._points = np.concatenate(
+                [self._points[self._lo : self._hi], np.empty((size - n, 2))]
+            )
+            self._lo, self._hi = 0, n
+            times = self._times
+        times[self._hi] = t
+        self._points[self._hi] = p
+        self._hi += 1
         keep = t - 3.0 * cfg.difference_dt_s - cfg.smoothing_s - 1e-9
-        while len(h) > 3 and h[1][0] < keep:
-            h.popleft()
+        while self._hi - self._lo > 3 and times[self._lo + 1] < keep:
+            self._lo += 1
 
     def _smoothed(self, times: np.ndarray, pts: np.ndarray, j: int) -> tuple[float, np.ndarray]:
         """Fix j averaged with the fixes of the preceding ``smoothing_s`` (time and position)."""
@@ -237,9 +265,9 @@ class MotionTracker:
 
     def estimate(self) -> MotionEstimate | None:
         """Velocity and acceleration at the newest fix (None when there is no fix)."""
-        if not self._history:
+        if self.empty:
             return None
-        key = (len(self._history), self._history[-1][0], self._history[0][0])
+        key = (self._hi - self._lo, self.newest_time, float(self._times[self._lo]))
         if self._estimate is not None and self._estimate[0] == key:
             return self._estimate[1]
         est = self._estimate_now()
@@ -247,10 +275,31 @@ class MotionTracker:
         return est
 
     def _estimate_now(self) -> MotionEstimate:
+        """The estimate from the history: compiled (:func:`safety.kernels.estimate_motion`,
+        the same arithmetic) unless :mod:`safety.jit` selects the numpy below."""
+        cfg = self.settings
+        times, pts = self._history()
+        if jit.ENABLED:
+            from safety import kernels
+
+            out = np.empty((3, 2))
+            kernels.estimate_motion(
+                times,
+                pts,
+                cfg.difference_dt_s,
+                cfg.smoothing_s,
+                cfg.acceleration_deadband_mps2,
+                cfg.max_acceleration_mps2,
+                cfg.max_speed_mps,
+                out,
+            )
+            return MotionEstimate(out[0], out[1], out[2])
+        return self._estimate_reference(times, pts)
+
+    def _estimate_reference(self, times: np.ndarray, pts: np.ndarray) -> MotionEstimate:
+        """:meth:`_estimate_now` in numpy (the reference)."""
         cfg = self.settings
         h = cfg.difference_dt_s
-        times = np.array([s[0] for s in self._history])
-        pts = np.array([s[1] for s in self._history])
         n = times.size
         zero = np.zeros(2)
         t0, p0 = self._smoothed(times, pts, n - 1)
@@ -293,7 +342,7 @@ class MotionTracker:
         if est is None:
             raise SafetyError("no fix in the history: nothing to predict")
         cfg = self.settings
-        lag = max(0.0, float(t) - self._history[-1][0])
+        lag = max(0.0, float(t) - self.newest_time)
         if jit.ENABLED and est.position.shape == (2,):
             from safety import kernels
 

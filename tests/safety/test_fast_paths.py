@@ -259,6 +259,75 @@ def test_prediction_kernel_equals_numpy() -> None:
         np.testing.assert_array_equal(got, ref)
 
 
+@needs_kernels
+def test_estimate_kernel_equals_numpy() -> None:
+    """The compiled motion estimate against the numpy one, bit for bit: windows of 0 to 300
+    fixes (numpy's pairwise sums: a loop below 8 terms, 8 running sums to 128, halves beyond),
+    uneven spacing, caps reached or not, one or two fixes."""
+    rng = np.random.default_rng(12)
+    for k in range(1500):
+        smoothing = [0.0, 0.25, 0.2, 1.5, 6.0][k % 5]
+        settings = TrackerSettings(
+            float(rng.uniform(0.05, 0.5)),
+            smoothing,
+            float(rng.choice([0.0, 1.0])),
+            float(rng.uniform(0.5, 3.0)),
+            float(rng.uniform(0.5, 2.5)),
+            0.5,
+        )
+        tr = MotionTracker(settings, prediction_times(2.0, 0.02))
+        t, p = 0.0, rng.normal(size=2)
+        v = rng.normal(size=2) * rng.uniform(0.0, 3.0)
+        for _ in range(int(rng.integers(1, 400 if smoothing > 1.0 else 40))):
+            # every 4th tracker on a dyadic grid: window edges fall exactly on fix times
+            t += 0.0625 if k % 4 == 3 else float(rng.uniform(0.002, 0.06))
+            v = v + rng.normal(size=2) * 0.3
+            p = p + v * 0.05 + rng.normal(size=2) * 0.02
+            tr.add(t, p.copy())
+        got = tr._estimate_now()
+        ref = tr._estimate_reference(*tr._history())
+        for x, y in zip(
+            (got.position, got.velocity, got.acceleration),
+            (ref.position, ref.velocity, ref.acceleration),
+            strict=True,
+        ):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_tracker_history_buffer_keeps_the_deque_rule() -> None:
+    """The history buffers (compacted and grown) hold what a deque with the same rule holds."""
+    from collections import deque
+
+    rng = np.random.default_rng(13)
+    settings = TrackerSettings(0.3, 0.2, 1.0, 2.5, 2.0, 0.5)
+    tr = MotionTracker(settings, prediction_times(2.0, 0.02))
+    ref: deque[tuple[float, np.ndarray]] = deque()
+    t = 0.0
+    for k in range(5000):
+        step = 1e-4 if 3000 <= k < 4500 else float(rng.choice([0.0, -0.01, 0.001, 0.02, 1e-4]))
+        t += step if k % 700 else 0.0
+        p = rng.normal(size=2)
+        tr.add(t, p)
+        if ref and t <= ref[-1][0] + 1e-9:
+            if t >= ref[-1][0] - 1e-9:
+                ref[-1] = (t, p)
+        else:
+            ref.append((t, p))
+            keep = t - 3.0 * 0.3 - 0.2 - 1e-9
+            while len(ref) > 3 and ref[1][0] < keep:
+                ref.popleft()
+        if k % 2500 == 1000:
+            tr.clear()
+            ref.clear()
+        times, pts = tr._history()
+        np.testing.assert_array_equal(times, [e[0] for e in ref])
+        np.testing.assert_array_equal(
+            pts.reshape(-1, 2), np.array([e[1] for e in ref]).reshape(-1, 2)
+        )
+        assert tr.newest_time == (ref[-1][0] if ref else -math.inf)
+    assert tr._times.shape[0] > 1024  # grown
+
+
 # ------------------------------------------------------------------------------ localization
 
 
