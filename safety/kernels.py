@@ -390,3 +390,44 @@ def estimate_motion(
     out[1, 1] = vy + ay * lead
     out[2, 0] = ax
     out[2, 1] = ay
+
+
+@numba.njit(
+    types.void(
+        _F2, _F2, _F2, _F1, types.float64, types.float64, types.Array(types.float64, 3, "C")
+    ),
+    **_OPTS,
+)
+def fov_excess_many(
+    points: np.ndarray,
+    positions: np.ndarray,
+    bores: np.ndarray,
+    half_angles: np.ndarray,
+    body_radius: float,
+    margin: float,
+    out: np.ndarray,
+) -> None:
+    """:meth:`safety.localization.RangeLocalizer.fov_excess` of every point (p, 2) for every
+    sensor (positions and unit boresights (k, 2), half-angles (k,)) into ``out`` (p, k, 2):
+    its arithmetic per pair, the dot product by ``np.dot`` as ``v @ boresight`` (BLAS)."""
+    v = np.empty(2)
+    bore = np.empty(2)
+    for a in range(points.shape[0]):
+        for j in range(positions.shape[0]):
+            v[0] = points[a, 0] - positions[j, 0]
+            v[1] = points[a, 1] - positions[j, 1]
+            dist = math.hypot(v[0], v[1])
+            if dist < 1e-9:
+                out[a, j, 0] = math.inf
+                out[a, j, 1] = math.inf
+                continue
+            bore[0] = bores[j, 0]
+            bore[1] = bores[j, 1]
+            c = np.dot(v, bore) / dist
+            c = c if c < 1.0 else 1.0  # max(-1.0, min(1.0, c)), NaN included
+            c = c if c > -1.0 else -1.0
+            centre = math.acos(c) - half_angles[j]
+            s = body_radius / dist
+            s = s if s < 1.0 else 1.0  # min(1.0, s)
+            out[a, j, 0] = centre
+            out[a, j, 1] = centre - math.asin(s) - margin

@@ -30,9 +30,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
+from safety import jit
 from safety.errors import SafetyError
 from safety.geometry import points_near_capsules
 from safety.perception import Perception
@@ -166,6 +168,12 @@ class RangeLocalizer:
         self._fix: WorkerFix | None = None
         self._names = tuple(s.name for s in self.specs)
         self._pairs: dict[tuple[int, int], tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
+        # Per set of seeing sensors: their positions, boresights and half-angles stacked (for
+        # _fov_many).
+        self._views: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.fast = True
+        """Compiled field-of-view tests (:meth:`_fov_many`; False: :meth:`fov_excess` per
+        sensor and point, the reference they are tested against)."""
 
     def forget(self) -> None:
         """Drop the cached fix (the next call recomputes even from the same readings)."""
@@ -225,6 +233,29 @@ class RangeLocalizer:
         centre = ang - g.half_angle
         return centre, centre - math.asin(min(1.0, self.body_radius_m / dist)) - self.fov_margin_rad
 
+    def _fov_many(self, idx: list[int], points: np.ndarray) -> list[list[tuple[float, float]]]:
+        """``[[self.fov_excess(i, p) for i in idx] for p in points]`` (points (k, 2)) in one
+        call of the compiled :func:`safety.kernels.fov_excess_many` (the same arithmetic), unless
+        :mod:`safety.jit` or ``fast`` selects the reference."""
+        if not (self.fast and jit.ENABLED):
+            return [[self.fov_excess(i, p) for i in idx] for p in points]
+        key = tuple(idx)
+        stacked = self._views.get(key)
+        if stacked is None:
+            g = [self.geometry[i] for i in idx]
+            stacked = (
+                np.array([x.position_xy for x in g]),
+                np.array([x.boresight_xy for x in g]),
+                np.array([x.half_angle for x in g]),
+            )
+            self._views[key] = stacked
+        positions, bores, half = stacked
+        out = np.empty((points.shape[0], len(idx), 2))
+        _kernels().fov_excess_many(
+            points, positions, bores, half, self.body_radius_m, self.fov_margin_rad, out
+        )
+        return [[(float(e[0]), float(e[1])) for e in row] for row in out.tolist()]
+
     def locate(
         self,
         seeing: list[tuple[int, float]],
@@ -266,7 +297,7 @@ class RangeLocalizer:
         roots = self._roots(idx[a], float(r[a]), idx[b], float(r[b]))
         views: list[tuple[float, float]] | None = None
         if roots:
-            root_views = [[self.fov_excess(i, p) for i in idx] for p in roots]
+            root_views = self._fov_many(idx, np.array(roots))
             excess = [max(e[1] for e in v) for v in root_views]
             inside = [p for p, e in zip(roots, excess, strict=True) if e <= 0.0]
             if len(inside) == 2:
@@ -286,7 +317,7 @@ class RangeLocalizer:
                 f"range residual {residual:.3g} m > max_residual_m={self.max_residual_m}"
             )
         if views is None or position is not start:
-            views = [self.fov_excess(i, position) for i in idx]
+            views = self._fov_many(idx, np.asarray(position, dtype=float)[None, :])[0]
         if max(e[1] for e in views) > 0.0:
             raise InconsistentFixError("fix outside a seeing sensor's field of view")
         if max(e[0] for e in views) > 0.0:
@@ -341,10 +372,24 @@ class RangeLocalizer:
             fix = locate_least_squares(S, r, initial_guess=start)
             return fix.position, fix.residual
         res = np.hypot(S[:, 0] - x[0], S[:, 1] - x[1]) - r
-        return x, float(np.sqrt(np.mean(res * res)))
+        # np.mean's arithmetic (the sum, one division) without its wrapper; sqrt is exact
+        return x, math.sqrt(float(np.add.reduce(res * res)) / res.shape[0])
 
     def echo_arc(self, i: int, range_m: float) -> np.ndarray:
         """Body centres [m], shape (n_rays, 2), that could have sent sensor i's echo at
         ``range_m`` (to the surface): ``position + (range + body radius) * direction``."""
         g = self.geometry[i]
         return g.position_xy[None, :] + (range_m + self.body_radius_m) * g.arc_xy
+
+
+def _kernels() -> ModuleType:
+    """:mod:`safety.kernels`, imported (compiled or loaded) at the first use."""
+    global _KERNELS
+    if _KERNELS is None:
+        from safety import kernels
+
+        _KERNELS = kernels
+    return _KERNELS
+
+
+_KERNELS: ModuleType | None = None
