@@ -89,7 +89,8 @@ def warm_up() -> None:
     if not ENABLED:
         return
     import safety.collision.kernels
-    import safety.kernels  # noqa: F401
+    import safety.kernels
+    import safety.localization_kernels  # noqa: F401
 
 
 def compiled(fn: Callable[..., Any]) -> Callable[..., Any]:

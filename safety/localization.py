@@ -171,9 +171,14 @@ class RangeLocalizer:
         # Per set of seeing sensors: their positions, boresights and half-angles stacked (for
         # _fov_many).
         self._views: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        # Every sensor's position, boresight and half-angle stacked (for locate's kernel).
+        self._positions = np.array([g.position_xy for g in self.geometry]).reshape(-1, 2)
+        self._bores = np.array([g.boresight_xy for g in self.geometry]).reshape(-1, 2)
+        self._half_angles = np.array([g.half_angle for g in self.geometry], dtype=float)
+        self._out = np.empty(3)
         self.fast = True
-        """Compiled field-of-view tests (:meth:`_fov_many`; False: :meth:`fov_excess` per
-        sensor and point, the reference they are tested against)."""
+        """Compiled fixes (:meth:`_locate_compiled`) and field-of-view tests
+        (:meth:`_fov_many`); False: the Python code, the reference they are tested against."""
 
     def forget(self) -> None:
         """Drop the cached fix (the next call recomputes even from the same readings)."""
@@ -235,7 +240,8 @@ class RangeLocalizer:
 
     def _fov_many(self, idx: list[int], points: np.ndarray) -> list[list[tuple[float, float]]]:
         """``[[self.fov_excess(i, p) for i in idx] for p in points]`` (points (k, 2)) in one
-        call of the compiled :func:`safety.kernels.fov_excess_many` (the same arithmetic), unless
+        call of the compiled :func:`safety.localization_kernels.fov_excess_many` (the same
+        arithmetic), unless
         :mod:`safety.jit` or ``fast`` selects the reference."""
         if not (self.fast and jit.ENABLED):
             return [[self.fov_excess(i, p) for i in idx] for p in points]
@@ -281,6 +287,12 @@ class RangeLocalizer:
         key = tuple((names[i], times[names[i]]) for i, _ in seeing)
         if key == self._key and self._fix is not None:
             return self._fix
+        if self.fast and jit.ENABLED:
+            compiled = self._locate_compiled(seeing)
+            if compiled is not None:
+                if not isinstance(compiled, np.ndarray):
+                    return None  # _PARTLY: the body is only partly in a cone
+                return self._keep(key, seeing, times, compiled, float(self._out[2]))
         idx = [i for i, _ in seeing]
         r = np.array([rng for _, rng in seeing]) + self.body_radius_m
         if len(idx) == 2:
@@ -322,11 +334,58 @@ class RangeLocalizer:
             raise InconsistentFixError("fix outside a seeing sensor's field of view")
         if max(e[0] for e in views) > 0.0:
             return None  # the body is only partly in a cone: its range is biased, no fix
-        used = tuple(names[i] for i in idx)
+        return self._keep(key, seeing, times, np.asarray(position, dtype=float), float(residual))
+
+    def _keep(
+        self,
+        key: tuple[tuple[str, float], ...],
+        seeing: list[tuple[int, float]],
+        times: Mapping[str, float],
+        position: np.ndarray,
+        residual: float,
+    ) -> WorkerFix:
+        """The fix at ``position``, its time the mean of the used readings' (cached)."""
+        used = tuple(self._names[i] for i, _ in seeing)
         t_fix = float(np.add.reduce(np.array([times[n] for n in used])) / len(used))  # np.mean
         self._key = key
-        self._fix = WorkerFix(t_fix, np.asarray(position, dtype=float), used, float(residual))
+        self._fix = WorkerFix(t_fix, position, used, residual)
         return self._fix
+
+    def _locate_compiled(self, seeing: list[tuple[int, float]]) -> np.ndarray | object | None:
+        """:meth:`locate`'s fix by :func:`safety.localization_kernels.locate_fix` (the same
+        arithmetic): the position, ``_PARTLY`` (no fix) or None where the kernel leaves the
+        case to the Python code (both roots in view, no root, no Gauss-Newton convergence).
+
+        Raises:
+            InconsistentFixError: as :meth:`locate`.
+        """
+        k = _kernels()
+        out = self._out
+        status = k.locate_fix(
+            np.array([i for i, _ in seeing], dtype=np.int64),
+            np.array([rng for _, rng in seeing], dtype=float),
+            self._positions,
+            self._bores,
+            self._half_angles,
+            self.body_radius_m,
+            self.fov_margin_rad,
+            TANGENT_TOLERANCE,
+            self.max_residual_m,
+            GAUSS_NEWTON_MAX_ITERATIONS,
+            GAUSS_NEWTON_STEP_M,
+            out,
+        )
+        if status == k.FIX:
+            return np.array([out[0], out[1]])
+        if status == k.PARTLY_IN_VIEW:
+            return _PARTLY
+        if status == k.RESIDUAL:
+            raise InconsistentFixError(
+                f"range residual {out[2]:.3g} m > max_residual_m={self.max_residual_m}"
+            )
+        if status == k.OUT_OF_VIEW:
+            raise InconsistentFixError("fix outside a seeing sensor's field of view")
+        return None
 
     def _pair(self, i: int, j: int) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
         """Sensors i, j's baseline ``S_j - S_i``, its length, unit vector and left normal (the
@@ -382,13 +441,17 @@ class RangeLocalizer:
         return g.position_xy[None, :] + (range_m + self.body_radius_m) * g.arc_xy
 
 
+_PARTLY = object()
+"""``_locate_compiled``'s answer for a body only partly in a cone (no fix)."""
+
+
 def _kernels() -> ModuleType:
-    """:mod:`safety.kernels`, imported (compiled or loaded) at the first use."""
+    """:mod:`safety.localization_kernels`, imported (compiled or loaded) at the first use."""
     global _KERNELS
     if _KERNELS is None:
-        from safety import kernels
+        from safety import localization_kernels
 
-        _KERNELS = kernels
+        _KERNELS = localization_kernels
     return _KERNELS
 
 

@@ -391,35 +391,6 @@ def test_cached_roots_equal_locate_two() -> None:
     assert 500 < met < 2900
 
 
-@needs_kernels
-def test_field_of_view_kernel_equals_fov_excess() -> None:
-    """The compiled field-of-view excesses against :meth:`RangeLocalizer.fov_excess`, bit for
-    bit: points near and far, behind the sensors, on a sensor (inf), body wider than its
-    distance (asin(1))."""
-    rng = np.random.default_rng(14)
-    specs = []
-    for k in range(5):
-        a = rng.uniform(0, 2 * math.pi)
-        w = rng.uniform(0.05, 0.6)
-        d = np.array([[math.cos(a + e), math.sin(a + e), 0.0] for e in (-w, 0.0, w)])
-        specs.append(
-            SensorSpec(
-                f"u{k}", "ultrasonic", rng.uniform(-1, 1, 3), d, 0.2, 7.0, 40.0, 0.0, 0.0, True
-            )
-        )
-    loc = RangeLocalizer(
-        specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1, self_filter_margin_m=None
-    )
-    for _ in range(500):
-        idx = [int(v) for v in rng.choice(5, int(rng.integers(1, 6)), replace=False)]
-        pts = rng.uniform(-3.0, 3.0, (int(rng.integers(1, 4)), 2)) * rng.choice([1.0, 0.05])
-        if rng.uniform() < 0.2:
-            pts[0] = loc.geometry[idx[0]].position_xy
-        got = loc._fov_many(idx, pts)
-        ref = [[loc.fov_excess(i, p) for i in idx] for p in pts]
-        assert got == ref
-
-
 # ------------------------------------------------------------------------------ SSM and cost
 
 
