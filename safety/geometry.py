@@ -61,6 +61,44 @@ def segment_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndar
     return _segment_distances(points, segments)
 
 
+def distances_to_robot(
+    points: np.ndarray, tool_xy: np.ndarray, segments_xy: np.ndarray, links: bool
+) -> np.ndarray:
+    """Distance [m] from planar points (k, 2) to the tool point (2,), or (``links``) to the
+    nearest of the tool point and the planar link axes (m, 2, 2), shape (k,).
+
+    Float64 arrays of these shapes run the compiled :func:`safety.kernels.distances_to_robot`
+    (the same arithmetic) unless :mod:`safety.jit` selects the numpy below.
+    """
+    if (
+        jit.ENABLED
+        and isinstance(points, np.ndarray)
+        and points.dtype == np.float64
+        and points.ndim == 2
+        and points.shape[1] == 2
+        and isinstance(tool_xy, np.ndarray)
+        and tool_xy.dtype == np.float64
+        and tool_xy.shape == (2,)
+        and isinstance(segments_xy, np.ndarray)
+        and segments_xy.dtype == np.float64
+        and segments_xy.ndim == 3
+        and segments_xy.shape[1:] == (2, 2)
+    ):
+        global _KERNELS
+        if _KERNELS is None:
+            from safety import kernels
+
+            _KERNELS = kernels
+        out = np.empty(points.shape[0])
+        _KERNELS.distances_to_robot(points, tool_xy, segments_xy, links, _DEGENERATE, out)
+        return out
+    d = np.hypot(points[:, 0] - tool_xy[0], points[:, 1] - tool_xy[1])
+    if links and segments_xy.shape[0]:
+        dl, _ = segment_distances(points, segments_xy)  # the same segments for every point
+        d = np.minimum(d, dl.min(axis=1))
+    return d
+
+
 def _segment_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`segment_distances` in numpy (the reference)."""
     a = segments[..., 0, :]

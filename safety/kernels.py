@@ -390,3 +390,54 @@ def estimate_motion(
     out[1, 1] = vy + ay * lead
     out[2, 0] = ax
     out[2, 1] = ay
+
+
+@numba.njit(
+    types.void(_F2, _F1, _F3, types.boolean, types.float64, types.Array(types.float64, 1, "C")),
+    **_OPTS,
+)
+def distances_to_robot(
+    points: np.ndarray,
+    tool: np.ndarray,
+    segments: np.ndarray,
+    links: bool,
+    degenerate: float,
+    out: np.ndarray,
+) -> None:
+    """:func:`safety.geometry.distances_to_robot` into ``out`` (k,): ``np.hypot`` to the tool
+    point, then (``links``) the minimum with every planar segment's distance (m, 2, 2),
+    :func:`segment_distances`' arithmetic; NaN propagates as in ``np.minimum``."""
+    for i in range(points.shape[0]):
+        px = points[i, 0]
+        py = points[i, 1]
+        d = math.hypot(px - tool[0], py - tool[1])
+        if links:
+            for j in range(segments.shape[0]):
+                len2 = 0.0
+                dot = 0.0
+                ax = segments[j, 0, 0]
+                bx = segments[j, 1, 0] - ax
+                len2 += bx * bx
+                dot += (px - ax) * bx
+                ay = segments[j, 0, 1]
+                by = segments[j, 1, 1] - ay
+                len2 += by * by
+                dot += (py - ay) * by
+                u = dot / len2 if len2 > degenerate else 0.0
+                if u == u:
+                    u = min(max(u, 0.0), 1.0)
+                ex = px - (ax + u * (segments[j, 1, 0] - ax))
+                ey = py - (ay + u * (segments[j, 1, 1] - ay))
+                dl = math.sqrt(0.0 + ex * ex + ey * ey)
+                if not (d <= dl or d != d):  # np.minimum: a NaN on either side wins
+                    d = dl
+        out[i] = d
+
+
+@numba.njit([types.boolean(_F2), types.boolean(_F4)], **_OPTS)
+def all_finite(a: np.ndarray) -> bool:
+    """``np.all(np.isfinite(a))`` (2-D or 4-D)."""
+    for v in a.flat:  # noqa: SIM110 (a generator in all() is not compiled)
+        if not math.isfinite(v):
+            return False
+    return True

@@ -176,6 +176,9 @@ class RangeLocalizer:
         self._bores = np.array([g.boresight_xy for g in self.geometry]).reshape(-1, 2)
         self._half_angles = np.array([g.half_angle for g in self.geometry], dtype=float)
         self._out = np.empty(3)
+        self._origins = np.array([s.position_in_world for s in self.specs], dtype=float)
+        self._seeing_index = np.empty(len(self.specs), dtype=np.int64)
+        self._seeing_range = np.empty(len(self.specs))
         self.fast = True
         """Compiled fixes (:meth:`_locate_compiled`) and field-of-view tests
         (:meth:`_fov_many`); False: the Python code, the reference they are tested against."""
@@ -200,6 +203,24 @@ class RangeLocalizer:
             return out
         idx = seen.sensor_index
         if robot_capsules is None or self.self_filter_margin_m is None:
+            if (
+                self.fast
+                and jit.ENABLED
+                and points.ndim == 2
+                and points.shape[1] == 3
+                and points.dtype == np.float64
+                and idx.dtype == np.int64
+            ):
+                count = _kernels().seeing_ranges(
+                    points, idx, self._origins, self._seeing_index, self._seeing_range
+                )
+                return list(
+                    zip(
+                        self._seeing_index[:count].tolist(),
+                        self._seeing_range[:count].tolist(),
+                        strict=True,
+                    )
+                )
             # Only each sensor's first point counts: find it once for all sensors.
             first = {i: k for k, i in reversed(list(enumerate(idx.tolist())))}
             for i, spec in enumerate(self.specs):

@@ -269,3 +269,44 @@ def locate_fix(
     if worst_c > 0.0:
         return PARTLY_IN_VIEW
     return FIX
+
+
+@numba.njit(
+    types.int64(
+        _F2,
+        types.Array(types.int64, 1, "A", readonly=True),
+        _F2,
+        types.Array(types.int64, 1, "C"),
+        _OUT1,
+    ),
+    **_OPTS,
+)
+def seeing_ranges(
+    points: np.ndarray,
+    index: np.ndarray,
+    origins: np.ndarray,
+    out_index: np.ndarray,
+    out_range: np.ndarray,
+) -> int:
+    """:meth:`safety.localization.RangeLocalizer.seeing` without the self-filter: for every
+    sensor (origins (s, 3)) with a point (points (n, 3), their sensor ``index`` (n,)), its index
+    and the distance from its origin to its first point, ``sqrt(v . v)`` (the dot by
+    ``np.dot``, as ``v.dot(v)``), in sensor order into ``out_index``, ``out_range`` (s,).
+    Returns how many sensors have a point."""
+    s = origins.shape[0]
+    first = np.full(s, -1, dtype=np.int64)
+    for k in range(points.shape[0]):
+        i = index[k]
+        if 0 <= i < s and first[i] < 0:
+            first[i] = k
+    v = np.empty(3)
+    count = 0
+    for i in range(s):
+        k = first[i]
+        if k >= 0:
+            for c in range(3):
+                v[c] = points[k, c] - origins[i, c]
+            out_index[count] = i
+            out_range[count] = math.sqrt(np.dot(v, v))
+            count += 1
+    return count

@@ -117,12 +117,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from safety import jit
 from safety.base import Safeguard, SafeguardContext
 from safety.collision import HorizonCheck, Shape
 from safety.cost import cost, speed_override, state_vector
 from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
-from safety.geometry import segment_distances
+from safety.geometry import distances_to_robot
 from safety.localization import InconsistentFixError, RangeLocalizer, WorkerFix
 from safety.perception import ForegroundFilter, Perception
 from safety.prediction import MotionTracker, TrackerSettings, prediction_times
@@ -178,8 +179,12 @@ class Assessment:
 
 
 def _all_finite(a: np.ndarray) -> bool:
-    """``np.all(np.isfinite(a))``: a finite sum has no NaN or inf term (one reduction); the full
-    test only for a sum that is not finite (a NaN, an inf or an overflow)."""
+    """``np.all(np.isfinite(a))``: compiled for float64 (2-D, 4-D); else a finite sum has no
+    NaN or inf term (one reduction), the full test only for a sum that is not finite."""
+    if jit.ENABLED and a.dtype == np.float64 and a.ndim in (2, 4):
+        from safety import kernels
+
+        return bool(kernels.all_finite(a))
     return math.isfinite(float(a.sum())) or bool(np.all(np.isfinite(a)))
 
 
@@ -398,11 +403,7 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         self, points: np.ndarray, tool_xy: np.ndarray, segs_xy: np.ndarray
     ) -> np.ndarray:
         """D from worker centres (k, 2) to the tool point or the nearest part, shape (k,)."""
-        d = np.hypot(points[:, 0] - tool_xy[0], points[:, 1] - tool_xy[1])
-        if self.config.distance_to == "robot" and segs_xy.shape[0]:
-            dl, _ = segment_distances(points, segs_xy)  # the same segments for every point
-            d = np.minimum(d, dl.min(axis=1))
-        return d
+        return distances_to_robot(points, tool_xy, segs_xy, self.config.distance_to == "robot")
 
     def _partial_distance(
         self,

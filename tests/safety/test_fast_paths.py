@@ -22,6 +22,7 @@ import pytest
 
 from safety import jit
 from safety.cost import speed_override
+from safety.geometry import distances_to_robot
 from safety.localization import RangeLocalizer, gauss_newton_fix, locate_least_squares, locate_two
 from safety.perception import ForegroundFilter, Perception
 from safety.prediction import MotionTracker, TrackerSettings, prediction_times
@@ -389,6 +390,47 @@ def test_cached_roots_equal_locate_two() -> None:
             np.testing.assert_array_equal(g, e)
         met += bool(ref)
     assert 500 < met < 2900
+
+
+@needs_kernels
+def test_distances_to_robot_kernel_equals_numpy() -> None:
+    """The compiled distances to the robot against numpy, bit for bit: tool only or links,
+    degenerate links, strided link views, a NaN point or link."""
+    rng = np.random.default_rng(17)
+    for k in range(2000):
+        pts = rng.uniform(-3, 3, (int(rng.integers(1, 4)), 2))
+        if k % 50 == 0:
+            pts[0, k % 2] = math.nan
+        tool = rng.uniform(-1, 1, 2)
+        segs3 = rng.uniform(-1, 1, (int(rng.integers(0, 5)), 2, 3))
+        if k % 7 == 0 and segs3.shape[0]:
+            segs3[0, 1] = segs3[0, 0] + [0.0, 1e-10][k % 2]  # a point, or nearly one
+        if k % 50 == 25 and segs3.shape[0]:
+            segs3[-1, 0, 1] = math.nan
+        segs = segs3[:, :, :2]  # a strided view, as the safeguard passes it
+        links = bool(k % 3)
+        got = distances_to_robot(pts, tool, segs, links)
+        with jit.reference():
+            ref = distances_to_robot(pts, tool, segs, links)
+        np.testing.assert_array_equal(got, ref)
+
+
+@needs_kernels
+def test_all_finite_kernel() -> None:
+    from safety import kernels
+
+    rng = np.random.default_rng(18)
+    for k in range(500):
+        a = rng.normal(size=(int(rng.integers(1, 30)), 27))
+        if k % 2:
+            a[int(rng.integers(a.shape[0])), int(rng.integers(27))] = [
+                math.nan,
+                math.inf,
+                -math.inf,
+            ][k % 3]
+        tool, links = a[:, :3], a[:, 3:].reshape(a.shape[0], 4, 2, 3)
+        for x in (tool, links):
+            assert kernels.all_finite(x) == bool(np.all(np.isfinite(x)))
 
 
 # ------------------------------------------------------------------------------ SSM and cost

@@ -12,6 +12,7 @@ import pytest
 
 from safety import jit
 from safety.localization import RangeLocalizer
+from safety.perception import Perception
 from safety.sensing import SensorSpec
 
 needs_kernels = pytest.mark.skipif(not jit.enabled(), reason="the kernels are switched off")
@@ -102,3 +103,37 @@ def test_locate_kernel_equals_the_python_fix() -> None:
             kind = "none" if ref is None else "error" if isinstance(ref[0], type) else "fix"
             outcomes[kind] = outcomes.get(kind, 0) + 1
     assert min(outcomes.values()) > 200, outcomes
+
+
+@needs_kernels
+def test_seeing_kernel_equals_the_python_loop() -> None:
+    """Each sensor's first point and its range, bit for bit: points in any sensor order,
+    sensors with no point, indices of no sensor (ignored)."""
+    rng = np.random.default_rng(16)
+    specs = [
+        SensorSpec(
+            f"u{k}",
+            "ultrasonic",
+            rng.uniform(-2, 2, 3),
+            np.array([[1.0, 0.0, 0.0]]),
+            0.2,
+            7.0,
+            40.0,
+            0.0,
+            0.0,
+            True,
+        )
+        for k in range(6)
+    ]
+    loc = RangeLocalizer(
+        specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1, self_filter_margin_m=None
+    )
+    for _ in range(2000):
+        n = int(rng.integers(0, 30))
+        index = rng.integers(0, 8, n).astype(np.intp)
+        points = rng.uniform(-4, 4, (n, 3)) * rng.choice([1.0, 1e-3, 1e3])
+        seen = Perception(points, index, tuple(s.name for s in specs), (), 0.0)
+        loc.fast = True
+        got = loc.seeing(seen, None)
+        loc.fast = False
+        assert got == loc.seeing(seen, None)
