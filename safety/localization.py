@@ -30,9 +30,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
+from safety import jit
 from safety.errors import SafetyError
 from safety.geometry import points_near_capsules
 from safety.perception import Perception
@@ -168,6 +170,20 @@ class RangeLocalizer:
         self._names = tuple(s.name for s in self.specs)
         self._pairs: dict[tuple[int, int], tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
         _warm_up_solver()  # the least-squares fallback's import, paid here, not in a cycle
+        # Per set of seeing sensors: their positions, boresights and half-angles stacked (for
+        # _fov_many).
+        self._views: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        # Every sensor's position, boresight and half-angle stacked (for locate's kernel).
+        self._positions = np.array([g.position_xy for g in self.geometry]).reshape(-1, 2)
+        self._bores = np.array([g.boresight_xy for g in self.geometry]).reshape(-1, 2)
+        self._half_angles = np.array([g.half_angle for g in self.geometry], dtype=float)
+        self._out = np.empty(3)
+        self._origins = np.array([s.position_in_world for s in self.specs], dtype=float)
+        self._seeing_index = np.empty(len(self.specs), dtype=np.int64)
+        self._seeing_range = np.empty(len(self.specs))
+        self.fast = True
+        """Compiled fixes (:meth:`_locate_compiled`) and field-of-view tests
+        (:meth:`_fov_many`); False: the Python code, the reference they are tested against."""
 
     def forget(self) -> None:
         """Drop the cached fix (the next call recomputes even from the same readings)."""
@@ -189,6 +205,24 @@ class RangeLocalizer:
             return out
         idx = seen.sensor_index
         if robot_capsules is None or self.self_filter_margin_m is None:
+            if (
+                self.fast
+                and jit.ENABLED
+                and points.ndim == 2
+                and points.shape[1] == 3
+                and points.dtype == np.float64
+                and idx.dtype == np.int64
+            ):
+                count = _kernels().seeing_ranges(
+                    points, idx, self._origins, self._seeing_index, self._seeing_range
+                )
+                return list(
+                    zip(
+                        self._seeing_index[:count].tolist(),
+                        self._seeing_range[:count].tolist(),
+                        strict=True,
+                    )
+                )
             # Only each sensor's first point counts: find it once for all sensors.
             first = {i: k for k, i in reversed(list(enumerate(idx.tolist())))}
             for i, spec in enumerate(self.specs):
@@ -227,6 +261,30 @@ class RangeLocalizer:
         centre = ang - g.half_angle
         return centre, centre - math.asin(min(1.0, self.body_radius_m / dist)) - self.fov_margin_rad
 
+    def _fov_many(self, idx: list[int], points: np.ndarray) -> list[list[tuple[float, float]]]:
+        """``[[self.fov_excess(i, p) for i in idx] for p in points]`` (points (k, 2)) in one
+        call of the compiled :func:`safety.localization_kernels.fov_excess_many` (the same
+        arithmetic), unless
+        :mod:`safety.jit` or ``fast`` selects the reference."""
+        if not (self.fast and jit.ENABLED):
+            return [[self.fov_excess(i, p) for i in idx] for p in points]
+        key = tuple(idx)
+        stacked = self._views.get(key)
+        if stacked is None:
+            g = [self.geometry[i] for i in idx]
+            stacked = (
+                np.array([x.position_xy for x in g]),
+                np.array([x.boresight_xy for x in g]),
+                np.array([x.half_angle for x in g]),
+            )
+            self._views[key] = stacked
+        positions, bores, half = stacked
+        out = np.empty((points.shape[0], len(idx), 2))
+        _kernels().fov_excess_many(
+            points, positions, bores, half, self.body_radius_m, self.fov_margin_rad, out
+        )
+        return [[(float(e[0]), float(e[1])) for e in row] for row in out.tolist()]
+
     def locate(
         self,
         seeing: list[tuple[int, float]],
@@ -252,6 +310,12 @@ class RangeLocalizer:
         key = tuple((names[i], times[names[i]]) for i, _ in seeing)
         if key == self._key and self._fix is not None:
             return self._fix
+        if self.fast and jit.ENABLED:
+            compiled = self._locate_compiled(seeing)
+            if compiled is not None:
+                if not isinstance(compiled, np.ndarray):
+                    return None  # _PARTLY: the body is only partly in a cone
+                return self._keep(key, seeing, times, compiled, float(self._out[2]))
         idx = [i for i, _ in seeing]
         r = np.array([rng for _, rng in seeing]) + self.body_radius_m
         if len(idx) == 2:
@@ -268,7 +332,7 @@ class RangeLocalizer:
         roots = self._roots(idx[a], float(r[a]), idx[b], float(r[b]))
         views: list[tuple[float, float]] | None = None
         if roots:
-            root_views = [[self.fov_excess(i, p) for i in idx] for p in roots]
+            root_views = self._fov_many(idx, np.array(roots))
             excess = [max(e[1] for e in v) for v in root_views]
             inside = [p for p, e in zip(roots, excess, strict=True) if e <= 0.0]
             if len(inside) == 2:
@@ -288,16 +352,63 @@ class RangeLocalizer:
                 f"range residual {residual:.3g} m > max_residual_m={self.max_residual_m}"
             )
         if views is None or position is not start:
-            views = [self.fov_excess(i, position) for i in idx]
+            views = self._fov_many(idx, np.asarray(position, dtype=float)[None, :])[0]
         if max(e[1] for e in views) > 0.0:
             raise InconsistentFixError("fix outside a seeing sensor's field of view")
         if max(e[0] for e in views) > 0.0:
             return None  # the body is only partly in a cone: its range is biased, no fix
-        used = tuple(names[i] for i in idx)
+        return self._keep(key, seeing, times, np.asarray(position, dtype=float), float(residual))
+
+    def _keep(
+        self,
+        key: tuple[tuple[str, float], ...],
+        seeing: list[tuple[int, float]],
+        times: Mapping[str, float],
+        position: np.ndarray,
+        residual: float,
+    ) -> WorkerFix:
+        """The fix at ``position``, its time the mean of the used readings' (cached)."""
+        used = tuple(self._names[i] for i, _ in seeing)
         t_fix = float(np.add.reduce(np.array([times[n] for n in used])) / len(used))  # np.mean
         self._key = key
-        self._fix = WorkerFix(t_fix, np.asarray(position, dtype=float), used, float(residual))
+        self._fix = WorkerFix(t_fix, position, used, residual)
         return self._fix
+
+    def _locate_compiled(self, seeing: list[tuple[int, float]]) -> np.ndarray | object | None:
+        """:meth:`locate`'s fix by :func:`safety.localization_kernels.locate_fix` (the same
+        arithmetic): the position, ``_PARTLY`` (no fix) or None where the kernel leaves the
+        case to the Python code (both roots in view, no root, no Gauss-Newton convergence).
+
+        Raises:
+            InconsistentFixError: as :meth:`locate`.
+        """
+        k = _kernels()
+        out = self._out
+        status = k.locate_fix(
+            np.array([i for i, _ in seeing], dtype=np.int64),
+            np.array([rng for _, rng in seeing], dtype=float),
+            self._positions,
+            self._bores,
+            self._half_angles,
+            self.body_radius_m,
+            self.fov_margin_rad,
+            TANGENT_TOLERANCE,
+            self.max_residual_m,
+            GAUSS_NEWTON_MAX_ITERATIONS,
+            GAUSS_NEWTON_STEP_M,
+            out,
+        )
+        if status == k.FIX:
+            return np.array([out[0], out[1]])
+        if status == k.PARTLY_IN_VIEW:
+            return _PARTLY
+        if status == k.RESIDUAL:
+            raise InconsistentFixError(
+                f"range residual {out[2]:.3g} m > max_residual_m={self.max_residual_m}"
+            )
+        if status == k.OUT_OF_VIEW:
+            raise InconsistentFixError("fix outside a seeing sensor's field of view")
+        return None
 
     def _pair(self, i: int, j: int) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
         """Sensors i, j's baseline ``S_j - S_i``, its length, unit vector and left normal (the
@@ -343,10 +454,28 @@ class RangeLocalizer:
             fix = locate_least_squares(S, r, initial_guess=start)
             return fix.position, fix.residual
         res = np.hypot(S[:, 0] - x[0], S[:, 1] - x[1]) - r
-        return x, float(np.sqrt(np.mean(res * res)))
+        # np.mean's arithmetic (the sum, one division) without its wrapper; sqrt is exact
+        return x, math.sqrt(float(np.add.reduce(res * res)) / res.shape[0])
 
     def echo_arc(self, i: int, range_m: float) -> np.ndarray:
         """Body centres [m], shape (n_rays, 2), that could have sent sensor i's echo at
         ``range_m`` (to the surface): ``position + (range + body radius) * direction``."""
         g = self.geometry[i]
         return g.position_xy[None, :] + (range_m + self.body_radius_m) * g.arc_xy
+
+
+_PARTLY = object()
+"""``_locate_compiled``'s answer for a body only partly in a cone (no fix)."""
+
+
+def _kernels() -> ModuleType:
+    """:mod:`safety.localization_kernels`, imported (compiled or loaded) at the first use."""
+    global _KERNELS
+    if _KERNELS is None:
+        from safety import localization_kernels
+
+        _KERNELS = localization_kernels
+    return _KERNELS
+
+
+_KERNELS: ModuleType | None = None
