@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 import cell.cell as cell_module
+import cell.worker_steps as worker_steps_module
 from cell import Cell
 from experiments.episode import EpisodeConfig, run_episode
 from experiments.errors import ScenarioError
@@ -216,14 +217,14 @@ def _breakdown_targets(cell: Cell, sg: Safeguard[Any]) -> list[tuple[str, object
         ("cell step (rest)", cell, "advance"),
         ("path timer", cell.timer, "step"),
         ("path sample", cell.path, "sample_many"),
-        ("worker motion", cell_module, "motion_states"),
+        ("worker motion", worker_steps_module, "motion_states"),
         ("exact distances", cell, "_link_distances"),
         ("ground truth (no query)", cell.truth, "skip"),
         ("ground truth (no query)", cell.truth, "threshold"),
         ("tool speed (table)", cell.path_kinematics, "tool_speed"),
-        ("broad phase", cell, "_lower_bounds"),
+        ("broad phase", cell._separation, "lower_bounds"),
         ("ground truth queries", cell.truth, "measure"),
-        ("simulator sync (resets, collision detection)", cell, "_sync"),
+        ("simulator sync (resets, collision detection)", cell._separation, "sync"),
         ("sensors", cell_module, "sense_many"),
         ("sensor faults", cell.faults, "apply"),
         ("observe (rest)", cell, "observe"),

@@ -46,7 +46,8 @@ from typing import Any
 
 import numpy as np
 
-from cell.cell import Cell, CellConfig
+from cell.cell import Cell
+from cell.config import CellConfig
 from cell.layout import Layout
 from cell.program import VELOCITY_SCALE
 from experiments.coverage_probe import STAND_TOL_M, CoverageProbe

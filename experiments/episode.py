@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from cell import Cell, CellConfig, CellError
-from cell.cell import Worker
+from cell.config import Worker
 from cell.faults import FaultSpec
 from cell.motion import BuildContext, CsvTrack, WorkerMotion, build_motion
 from cell.reach import Reach, ReachSchedule

@@ -1,0 +1,84 @@
+"""How to build a cell: :class:`CellConfig` and the people in it (:class:`Worker`,
+:func:`cell_people`)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from cell.errors import CellError
+from cell.layout import Layout
+from cell.motion import Parked, WorkerMotion
+from cell.program import VELOCITY_SCALE
+from cell.reach import ReachSchedule
+
+SENSOR_MODELS = ("analytic", "rays")
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """How to build a cell.
+
+    Attributes:
+        time_step_s: physics time step [s], in (0, 0.1].
+        gui: open PyBullet's GUI (needs a display).
+        oracle: ablation: sensors see only the workers, with no noise or dropout.
+        layout: the sensor layout (:data:`cell.layout.LAYOUTS` has the named ones).
+        velocity_scale: share of the catalogue joint speeds the program runs at, in (0, 1].
+        sensor_model: ``"analytic"`` (workers from their geometry, fixtures from a static ray
+            background: :class:`cell.sensor_sim.AnalyticSensorSim`) or ``"rays"`` (every
+            update casts the spec's PyBullet rays: the sparse model, kept for comparison).
+        exhaustive_truth: the reference ground truth: every step asks the simulator for the
+            contacts and the closest points within ``max_distance`` (no broad phase, no
+            exact static distances, no caches); about 200 µs a step. Tests and
+            ``tools/check_truth.py`` compare the fast path with it.
+    """
+
+    time_step_s: float = 1e-3
+    gui: bool = False
+    oracle: bool = False
+    layout: Layout = field(default_factory=Layout)
+    velocity_scale: float = VELOCITY_SCALE
+    sensor_model: str = "analytic"
+    exhaustive_truth: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.time_step_s) and 0.0 < self.time_step_s <= 0.1):
+            raise CellError(f"time_step_s={self.time_step_s} s, expected in (0, 0.1]")
+        if not (math.isfinite(self.velocity_scale) and 0.0 < self.velocity_scale <= 1.0):
+            raise CellError(f"velocity_scale={self.velocity_scale}, expected in (0, 1]")
+        if self.sensor_model not in SENSOR_MODELS:
+            raise CellError(f"sensor_model={self.sensor_model!r}, expected one of {SENSOR_MODELS}")
+
+
+@dataclass(frozen=True)
+class Worker:
+    """One person in the cell.
+
+    Attributes:
+        motion: where the body goes (a :mod:`cell.motion` model).
+        reaches: what the arms do (none: they hang).
+    """
+
+    motion: WorkerMotion
+    reaches: ReachSchedule = field(default_factory=ReachSchedule)
+
+
+def cell_people(
+    worker: WorkerMotion | None, reaches: ReachSchedule | None, workers: Sequence[Worker] | None
+) -> tuple[Worker, ...]:
+    """The people of a :class:`cell.cell.Cell` from its arguments: ``workers``, or the one
+    ``worker`` with its ``reaches``; one parked when there is nobody (a body is always built).
+
+    Raises:
+        CellError: both ``worker`` and ``workers`` given.
+    """
+    if workers is not None and worker is not None:
+        raise CellError("give worker= or workers=, not both")
+    if workers is None:
+        motion = Parked() if worker is None else worker
+        workers = [Worker(motion, reaches or ReachSchedule())]
+    if not workers:
+        workers = [Worker(Parked())]
+    return tuple(workers)
