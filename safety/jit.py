@@ -32,7 +32,26 @@ import os
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import Any, Literal, TypedDict
+
+
+class NjitOptions(TypedDict):
+    """The ``numba.njit`` options of the safety library's kernel modules."""
+
+    cache: bool
+    fastmath: bool
+    error_model: Literal["python", "numpy"]
+    nogil: bool
+
+
+NJIT_OPTIONS: NjitOptions = {
+    "cache": True,
+    "fastmath": False,
+    "error_model": "numpy",
+    "nogil": True,
+}
+"""On-disk cache, IEEE arithmetic (no fast-math: the kernels match their references bit for
+bit), numpy's error model, no GIL."""
 
 ENV_VAR = "FENCELESS_NO_JIT"
 """Set to a non-empty value other than ``0`` to run the numpy references instead of the kernels."""

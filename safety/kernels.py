@@ -15,11 +15,12 @@ them from numba's on-disk cache (``cache=True``).
 from __future__ import annotations
 
 import math
-from typing import Literal, TypedDict
 
 import numba
 import numpy as np
 from numba import types
+
+from safety import jit
 
 _F2 = types.Array(types.float64, 2, "A", readonly=True)
 _F4 = types.Array(types.float64, 4, "A", readonly=True)
@@ -29,14 +30,7 @@ _B1 = types.Array(types.boolean, 1, "C")
 _OUT = types.Tuple((types.Array(types.float64, 2, "C"), types.Array(types.float64, 3, "C")))
 
 
-class _Options(TypedDict):
-    cache: bool
-    fastmath: bool
-    error_model: Literal["python", "numpy"]
-    nogil: bool
-
-
-_OPTS: _Options = {"cache": True, "fastmath": False, "error_model": "numpy", "nogil": True}
+_OPTS = jit.NJIT_OPTIONS
 
 
 @numba.njit(_OUT(_F2, _F4, types.float64), **_OPTS)
