@@ -5,15 +5,16 @@ primitive of its URDF is a box or a cylinder whose z axis is along its link's z 
 joint state each is an upright prism (a rectangle or a circle swept vertically). A worker whose
 arms hang is upright boxes too. The distance between two upright prisms is exact in closed form:
 ``sqrt(gap_z² + gap_xy²)``, with ``gap_z`` the gap between their height intervals and ``gap_xy``
-the distance between their footprints (two rectangles: the nearest vertex-edge pair when they do
-not overlap; a circle and a rectangle: centre to rectangle minus radius).
+the distance between their footprints (:mod:`cell.prism_kernels`).
 
 :class:`UprightRobot` checks that the robot qualifies (else the cell keeps PyBullet's queries)
 and gives, per moving link, the distance to a set of upright boxes and a witness point on the
 link (its point nearest to the worker, where the moving test takes the point speed). PyBullet's
 GJK reports the same distances to within 1 mm (box-box 0.8 mm at most over 800 random
-placements; a test cross-checks recorded states). The kernels are compiled by numba unless
-:mod:`safety.jit` is off.
+placements; a test cross-checks recorded states). The chain's kernels here (its forward
+kinematics and point speeds) and the prism kernels are compiled by numba unless :mod:`safety.jit`
+is off; numba's cache checks a kernel against its own file only, so after editing
+:mod:`cell.prism_kernels` clear this module's cached kernels (``__pycache__/*.nbi``, ``*.nbc``).
 """
 
 from __future__ import annotations
@@ -26,207 +27,14 @@ import numpy as np
 import pinocchio as pin
 
 from cell.kinematics import Kinematics
+from cell.prism_kernels import BOX, CYLINDER, link_distances, world_shapes
 from safety import jit
 
 _jit = jit.compiled  # numba unless FENCELESS_NO_JIT (then the same code, interpreted)
 
 
-BOX, CYLINDER = 0, 1
-"""Shape kinds in the arrays of :class:`UprightRobot`."""
-
 UPRIGHT_TOL = 1e-9
 """A z axis within this of the world's (component-wise) counts as upright."""
-
-
-@_jit
-def _interval_gap(a0: float, a1: float, b0: float, b1: float) -> float:
-    return max(0.0, max(a0, b0) - min(a1, b1))
-
-
-@_jit
-def _point_rect(
-    px: float, py: float, cx: float, cy: float, co: float, si: float, hx: float, hy: float
-) -> tuple[float, float, float]:
-    """Distance [m] from a point to a rectangle (centre, yaw cosine/sine, half sides), and the
-    rectangle's point nearest to it (x, y)."""
-    dx = px - cx
-    dy = py - cy
-    u = co * dx + si * dy
-    v = -si * dx + co * dy
-    uc = min(hx, max(-hx, u))
-    vc = min(hy, max(-hy, v))
-    ex = u - uc
-    ey = v - vc
-    return math.sqrt(ex * ex + ey * ey), cx + co * uc - si * vc, cy + si * uc + co * vc
-
-
-@_jit
-def _seg_point_2d(
-    px: float, py: float, ax: float, ay: float, bx: float, by: float
-) -> tuple[float, float, float]:
-    """Distance from point p to segment a-b, and the segment's nearest point."""
-    dx = bx - ax
-    dy = by - ay
-    a = dx * dx + dy * dy
-    s = 0.0 if a <= 1e-18 else min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / a))
-    qx = ax + s * dx
-    qy = ay + s * dy
-    ex = px - qx
-    ey = py - qy
-    return math.sqrt(ex * ex + ey * ey), qx, qy
-
-
-@_jit
-def _corners(
-    out: np.ndarray, cx: float, cy: float, co: float, si: float, hx: float, hy: float
-) -> None:
-    for k in range(4):
-        a = 1.0 if k == 0 or k == 3 else -1.0
-        b = 1.0 if k < 2 else -1.0
-        out[k, 0] = cx + a * hx * co - b * hy * si
-        out[k, 1] = cy + a * hx * si + b * hy * co
-
-
-@_jit
-def _separated(A: np.ndarray, B: np.ndarray, ux: float, uy: float) -> bool:
-    lo_a = math.inf
-    hi_a = -math.inf
-    lo_b = math.inf
-    hi_b = -math.inf
-    for k in range(4):
-        pa = A[k, 0] * ux + A[k, 1] * uy
-        pb = B[k, 0] * ux + B[k, 1] * uy
-        lo_a = min(lo_a, pa)
-        hi_a = max(hi_a, pa)
-        lo_b = min(lo_b, pb)
-        hi_b = max(hi_b, pb)
-    return hi_a < lo_b or hi_b < lo_a
-
-
-@_jit
-def _rect_rect(
-    A: np.ndarray,
-    B: np.ndarray,
-    a: np.ndarray,
-    b: np.ndarray,
-) -> tuple[float, float, float]:
-    """Footprint distance between rectangle ``a`` and ``b`` (rows cx, cy, cos, sin, hx, hy),
-    and the point of ``a`` nearest to ``b`` (x, y). ``A``, ``B``: corner work space (4, 2).
-    Disjoint rectangles: the nearest vertex-edge pair (separating axes decide overlap)."""
-    _corners(A, a[0], a[1], a[2], a[3], a[4], a[5])
-    _corners(B, b[0], b[1], b[2], b[3], b[4], b[5])
-    if not (
-        _separated(A, B, a[2], a[3])
-        or _separated(A, B, -a[3], a[2])
-        or _separated(A, B, b[2], b[3])
-        or _separated(A, B, -b[3], b[2])
-    ):
-        _, wx, wy = _point_rect(b[0], b[1], a[0], a[1], a[2], a[3], a[4], a[5])
-        return 0.0, wx, wy
-    best = math.inf
-    wx = a[0]
-    wy = a[1]
-    for k in range(4):
-        k2 = (k + 1) % 4
-        for j in range(4):
-            # a's vertex j to b's edge k: the witness on a is the vertex
-            d, _, _ = _seg_point_2d(A[j, 0], A[j, 1], B[k, 0], B[k, 1], B[k2, 0], B[k2, 1])
-            if d < best:
-                best = d
-                wx = A[j, 0]
-                wy = A[j, 1]
-            # b's vertex j to a's edge k: the witness on a is the edge point
-            d, qx, qy = _seg_point_2d(B[j, 0], B[j, 1], A[k, 0], A[k, 1], A[k2, 0], A[k2, 1])
-            if d < best:
-                best = d
-                wx = qx
-                wy = qy
-    return best, wx, wy
-
-
-@_jit
-def link_distances(
-    shapes: np.ndarray, link_of_shape: np.ndarray, n_links: int, boxes: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per link: the distance [m] from its shapes to the boxes, and its witness point [m].
-
-    Args:
-        shapes: upright robot shapes in the world, (s, 9): kind (``BOX`` or ``CYLINDER``),
-            centre x, y, z, yaw cosine, sine, then half sides x, y and half height for a box,
-            or radius, radius, half height for a cylinder.
-        link_of_shape: each shape's link index, (s,).
-        n_links: number of links.
-        boxes: upright worker boxes, (b, 8): centre x, y, z, yaw cosine, sine, half extents.
-
-    Returns:
-        distances (n_links,) (inf for a link with no shape), witnesses (n_links, 3).
-    """
-    dist = np.full(n_links, math.inf)
-    wit = np.zeros((n_links, 3))
-    A = np.empty((4, 2))
-    B = np.empty((4, 2))
-    ra = np.empty(6)
-    rb = np.empty(6)
-    for i in range(shapes.shape[0]):
-        s = shapes[i]
-        link = link_of_shape[i]
-        z0 = s[3] - s[8]
-        z1 = s[3] + s[8]
-        for j in range(boxes.shape[0]):
-            bx = boxes[j]
-            w0 = bx[2] - bx[7]
-            w1 = bx[2] + bx[7]
-            gz = _interval_gap(z0, z1, w0, w1)
-            if gz >= dist[link]:
-                continue
-            # cull by the footprints' bounding circles
-            ddx = s[1] - bx[0]
-            ddy = s[2] - bx[1]
-            reach = math.sqrt(s[6] * s[6] + s[7] * s[7]) + math.sqrt(bx[5] * bx[5] + bx[6] * bx[6])
-            lo = math.sqrt(ddx * ddx + ddy * ddy) - reach
-            if lo > 0.0 and gz * gz + lo * lo >= dist[link] * dist[link]:
-                continue
-            if s[0] == CYLINDER:
-                d, nx, ny = _point_rect(s[1], s[2], bx[0], bx[1], bx[3], bx[4], bx[5], bx[6])
-                r = s[6]
-                if d <= r:
-                    gxy = 0.0
-                    wx = nx
-                    wy = ny
-                    if d == 0.0:
-                        wx = s[1]
-                        wy = s[2]
-                else:
-                    gxy = d - r
-                    wx = s[1] + (nx - s[1]) * r / d
-                    wy = s[2] + (ny - s[2]) * r / d
-            else:
-                ra[0] = s[1]
-                ra[1] = s[2]
-                ra[2] = s[4]
-                ra[3] = s[5]
-                ra[4] = s[6]
-                ra[5] = s[7]
-                rb[0] = bx[0]
-                rb[1] = bx[1]
-                rb[2] = bx[3]
-                rb[3] = bx[4]
-                rb[4] = bx[5]
-                rb[5] = bx[6]
-                gxy, wx, wy = _rect_rect(A, B, ra, rb)
-            d3 = math.sqrt(gz * gz + gxy * gxy)
-            if d3 < dist[link]:
-                dist[link] = d3
-                wit[link, 0] = wx
-                wit[link, 1] = wy
-                # the witness height: the shape's end nearest the box, or where they overlap
-                if z1 < w0:
-                    wit[link, 2] = z1
-                elif z0 > w1:
-                    wit[link, 2] = z0
-                else:
-                    wit[link, 2] = 0.5 * (max(z0, w0) + min(z1, w1))
-    return dist, wit
 
 
 @_jit
@@ -576,39 +384,3 @@ class UprightRobot:
         """Per moving link (:attr:`link_names`): the exact distance [m] to the upright
         ``boxes`` (b, 8) and the link's witness point [m] (n, 3)."""
         return link_distances(self.shapes(q), self._link_of, len(self.link_names), boxes)
-
-
-@_jit
-def world_shapes(local: np.ndarray, link_of: np.ndarray, poses: np.ndarray) -> np.ndarray:
-    """Shapes (s, 9) in the world from their link-frame rows (s, 8: kind, x, y, z, yaw, half
-    sides) and the links' poses (n, 5: x, y, z, cos yaw, sin yaw)."""
-    out = np.empty((local.shape[0], 9))
-    for i in range(local.shape[0]):
-        p = poses[link_of[i]]
-        c = p[3]
-        s = p[4]
-        lx = local[i, 1]
-        ly = local[i, 2]
-        cy = math.cos(local[i, 4])
-        sy = math.sin(local[i, 4])
-        out[i, 0] = local[i, 0]
-        out[i, 1] = p[0] + c * lx - s * ly
-        out[i, 2] = p[1] + s * lx + c * ly
-        out[i, 3] = p[2] + local[i, 3]
-        out[i, 4] = c * cy - s * sy
-        out[i, 5] = s * cy + c * sy
-        out[i, 6] = local[i, 5]
-        out[i, 7] = local[i, 6]
-        out[i, 8] = local[i, 7]
-    return out
-
-
-def upright_boxes(centers: np.ndarray, rotations: np.ndarray, halves: np.ndarray) -> np.ndarray:
-    """Worker boxes as rows (cx, cy, cz, cos, sin, hx, hy, hz) for :func:`link_distances`
-    (their z axes must be vertical)."""
-    out = np.empty((centers.shape[0], 8))
-    out[:, 0:3] = centers
-    out[:, 3] = rotations[:, 0, 0]
-    out[:, 4] = rotations[:, 1, 0]
-    out[:, 5:8] = halves
-    return out
