@@ -18,7 +18,7 @@ from typing import Self
 import numpy as np
 
 from cell.assets import FIXTURES_URDF, ROBOT_URDF, asset_path
-from cell.beam_geometry import OrientedBoxes
+from cell.beam_shapes import OrientedBoxes
 from cell.broadphase import RobotBounds
 from cell.config import CellConfig, Worker, cell_people
 from cell.errors import CellError

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cell.beam_geometry import OrientedBoxes
+from cell.beam_shapes import OrientedBoxes
 from cell.errors import CellError
 from safety.sensing import SensorReading, SensorSpec
 

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from cell.assets import WORKER_URDF, asset_path
-from cell.beam_geometry import OrientedBoxes
+from cell.beam_shapes import OrientedBoxes
 from cell.config import Worker
 from cell.motion import PARKED_XY
 from cell.reach import ReachSchedule

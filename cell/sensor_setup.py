@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from cell.beam_geometry import OrientedBoxes
+from cell.beam_shapes import OrientedBoxes
 from cell.errors import CellError
 from cell.sensor_sim import AnalyticSensorSim, OracleSensorSim, RangeSensorSim, static_ranges
 from cell.world import World

@@ -24,12 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from cell.beam_geometry import (
-    Beam,
-    OrientedBoxes,
     nearest_range_in_beam,
     ray_box_ranges,
     warm_up,
 )
+from cell.beam_shapes import Beam, OrientedBoxes
 from cell.bullet import RayHit
 from cell.errors import CellError
 from cell.world import World

@@ -23,7 +23,7 @@ from cell.arm import (
     worker_arm,
 )
 from cell.assets import WORKER_URDF, asset_path
-from cell.beam_geometry import OrientedBoxes
+from cell.beam_shapes import OrientedBoxes
 from cell.errors import CellError
 from cell.urdf import _load, read_frames
 
@@ -162,7 +162,7 @@ class WorkerGeometry:
         heading_rad: float,
         arm_angles: np.ndarray | None = None,
     ) -> OrientedBoxes:
-        """:meth:`boxes` as :class:`~cell.beam_geometry.OrientedBoxes`."""
+        """:meth:`boxes` as :class:`~cell.beam_shapes.OrientedBoxes`."""
         return OrientedBoxes(*self.boxes(position_xy, heading_rad, arm_angles))
 
 

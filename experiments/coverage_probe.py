@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from cell.beam_geometry import OrientedBoxes
+from cell.beam_shapes import OrientedBoxes
 from cell.cell import Cell
 from cell.sensor_sim import AnalyticSensorSim
 from experiments.errors import ScenarioError

@@ -21,12 +21,11 @@ from cell.sensors import scanner_angles, sensor_pose, ultrasonic_sensor
 from scipy.spatial.transform import Rotation
 
 from cell.beam_geometry import (
-    Beam,
-    OrientedBoxes,
     nearest_range_in_beam,
     nearest_ranges_in_beams,
     ray_box_ranges,
 )
+from cell.beam_shapes import Beam, OrientedBoxes
 from cell.world import World
 
 # A worker, feet frame at the origin, facing +x: (centre, size) [m] of legs, torso, upper arms,

@@ -149,7 +149,8 @@ def _same_beam(a: float, b: float) -> None:
 
 def per_call(calls: int) -> None:
     from cell import Cell
-    from cell.beam_geometry import Beam, OrientedBoxes, nearest_range_in_beam, ray_box_ranges
+    from cell.beam_geometry import nearest_range_in_beam, ray_box_ranges
+    from cell.beam_shapes import Beam, OrientedBoxes
     from cell.sensor_kinds import sensor_pose
     from cell.sensor_sim import AnalyticSensorSim
     from cell.world import quiet_stdout

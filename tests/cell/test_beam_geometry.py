@@ -18,13 +18,12 @@ from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
 from cell.beam_geometry import (
-    Beam,
-    OrientedBoxes,
     _in_beam,
     nearest_range_in_beam,
     nearest_ranges_in_beams,
     ray_box_ranges,
 )
+from cell.beam_shapes import Beam, OrientedBoxes
 from cell.errors import CellError
 from cell.sensor_kinds import scanner_angles, sensor_pose
 from cell.world import World

@@ -27,12 +27,11 @@ from scipy.spatial.transform import Rotation
 
 import cell.beam_geometry as bg
 from cell.beam_geometry import (
-    Beam,
-    OrientedBoxes,
     nearest_range_in_beam,
     nearest_ranges_in_beams,
     ray_box_ranges,
 )
+from cell.beam_shapes import Beam, OrientedBoxes
 from cell.errors import CellError
 from cell.sensor_kinds import scanner_angles, sensor_pose
 from safety import jit
@@ -327,7 +326,8 @@ def test_environment_variable_selects_the_reference_at_import(value: str, kernel
     code = (
         "import sys, numpy as np\n"
         "from safety import jit\n"
-        "from cell.beam_geometry import OrientedBoxes, ray_box_ranges\n"
+        "from cell.beam_geometry import ray_box_ranges\n"
+        "from cell.beam_shapes import OrientedBoxes\n"
         "b = OrientedBoxes.axis_aligned([[3.0, 0, 0]], [[0.5, 1, 1]])\n"
         "r = ray_box_ranges(np.zeros(3), np.eye(3), b, 5.0)\n"
         "print(jit.enabled(), 'cell.kernels' in sys.modules, r[0])\n"
