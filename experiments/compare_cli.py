@@ -139,13 +139,8 @@ def compare_command(
 ) -> int:
     """Run scenarios x safeguards x seeds; write results.parquet/.csv and report.md."""
     from experiments.api import build_grid, compare
-    from experiments.report import (
-        fault_free,
-        fault_hits_text,
-        fault_table,
-        has_faults,
-        overall_table,
-    )
+    from experiments.report_faults import fault_free, fault_hits_text, fault_table, has_faults
+    from experiments.report_tables import overall_table
     from experiments.results import RESULTS_CSV, RESULTS_PARQUET
     from experiments.settings import parse_set_option
 
@@ -206,7 +201,9 @@ def compare_command(
 @click.argument("out_dir", type=click.Path(file_okay=False, path_type=Path))
 def report_command(out_dir: Path) -> None:
     """Rebuild OUT_DIR/report.md and its figures from OUT_DIR/results.parquet."""
-    from experiments.report import fault_free, overall_table, write_report
+    from experiments.report import write_report
+    from experiments.report_faults import fault_free
+    from experiments.report_tables import overall_table
     from experiments.results import load_results
 
     table = load_results(out_dir)

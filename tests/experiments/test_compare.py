@@ -20,7 +20,8 @@ import pytest
 from experiments import load_results, run_grid, run_one
 from experiments.api import build_grid, compare
 from experiments.cli import main
-from experiments.report import mean_interval, render
+from experiments.report import render
+from experiments.report_tables import mean_interval
 from experiments.results import TIMING_COLUMNS
 from experiments.scenarios import Scenario, WorkerSpec
 from safety.base import Safeguard, SafeguardConfig

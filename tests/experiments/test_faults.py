@@ -35,7 +35,8 @@ from experiments.faultsets import (
     resolve_fault_sets,
 )
 from experiments.grid import Grid, to_jsonable
-from experiments.report import fault_hits, fault_table, render
+from experiments.report import render
+from experiments.report_faults import fault_hits, fault_table
 from experiments.results import TIMING_COLUMNS
 from experiments.scenarios import load_scenario, scenario_from_mapping
 from safety.sensing import SensorReading
