@@ -222,7 +222,7 @@ class CellAssembly:
             cycle_time_s=cycle_time_s,
         )
 
-    # ------------------------------------------------------------------ the control cycle
+    # ------------------------------------------------------------------ time and sensors
 
     @property
     def t(self) -> float:
@@ -246,6 +246,7 @@ class CellAssembly:
         self._rays_active = any(not isinstance(s, AnalyticSensorSim) for s in self.active_sensors)
 
     def _sync_bodies(self) -> None:
+        """Bring the simulator's worker bodies to the people's poses now."""
         self._people_state.sync_bodies(self._steps)
 
     # ------------------------------------------------------------------ kinematics helpers
@@ -274,7 +275,7 @@ class CellAssembly:
     def nominal_productivity(self, duration_s: float) -> float:
         """Eq 16 for the same path with nobody in the cell: override 1 throughout [m].
 
-        Uses a fresh path timer and the same tool-speed computation as :meth:`step`, so an
+        Uses a fresh path timer and the same tool-speed computation as a step, so an
         episode whose override stays 1 gives exactly this value; computed once per process for
         each path, time step and duration.
         """
