@@ -146,7 +146,6 @@ class CellAssembly:
         self.timer = PathTimer(self.timer_config)
         self.latest: dict[str, SensorReading] = {}
         self._last: StepResult | None = None
-        self._steps = 0
         self.bounds = RobotBounds(self.geometry, self.kinematics, self.worker_geometry)
         self._separation = SeparationBounds(
             robot=self.robot,
@@ -155,7 +154,6 @@ class CellAssembly:
             people=self._people_state,
             exhaustive=self.config.exhaustive_truth,
             gui=self.config.gui,
-            sync_bodies=self._sync_bodies,
         )
 
     def place_worker(
@@ -186,9 +184,9 @@ class CellAssembly:
         """Every worker's collision boxes now (cached until a body moves), from the body poses
         and arm angles (:class:`cell.worker_geometry.WorkerGeometry`: no simulator query)."""
         ps = self._people_state
-        key = (self._steps, ps.pose_version)
+        key = (ps.steps, ps.pose_version)
         if key != self._boxes_key:
-            parts = ps.boxes(self._steps)
+            parts = ps.boxes()
             occ = self.faults.occluders(self.t) if self._faults_on else None
             if occ is not None:
                 parts.append((occ.centers, occ.rotations, occ.half_extents))
@@ -203,7 +201,7 @@ class CellAssembly:
         saved = self._people_state.park()
         self.world.client.performCollisionDetection()
         ref = record_background(self.sensors, n_sweeps=n_sweeps)
-        self._people_state.restore(saved, self._steps)
+        self._people_state.restore(saved)
         self._separation.slack.invalidate()
         self.world.client.performCollisionDetection()
         return ref
@@ -227,7 +225,7 @@ class CellAssembly:
     @property
     def t(self) -> float:
         """Time [s] (0 before the first step)."""
-        return self._steps * self.world.time_step
+        return self._people_state.steps * self.world.time_step
 
     def use_sensors(self, names: Sequence[str] | None) -> None:
         """Simulate only the named sensors from now on (None: all); the others do not fire.
@@ -245,15 +243,11 @@ class CellAssembly:
         self._next_due = next_due(self.active_sensors)
         self._rays_active = any(not isinstance(s, AnalyticSensorSim) for s in self.active_sensors)
 
-    def _sync_bodies(self) -> None:
-        """Bring the simulator's worker bodies to the people's poses now."""
-        self._people_state.sync_bodies(self._steps)
-
     # ------------------------------------------------------------------ kinematics helpers
 
     def hand_positions(self) -> np.ndarray:
         """Every worker's fingertips (left, right) in the world now [m], shape (k, 2, 3)."""
-        return self._people_state.hands(self._steps)
+        return self._people_state.hands()
 
     def tool_speed(self, q: np.ndarray, qd: np.ndarray) -> float:
         """Tool speed [m/s] at joints ``q`` moving at ``qd`` (Pinocchio)."""

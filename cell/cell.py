@@ -70,7 +70,8 @@ class Cell(CellAssembly):
             raise CellError(f"advance: n={n}, expected at least one step")
         self.timer.set_override(override)
         dt = self.world.time_step
-        k0 = self._steps
+        ps = self._people_state
+        k0 = ps.steps
         ts = (k0 + np.arange(1, n + 1)) * dt
         states = self.timer.step_many(n)
         taus, tau_dots = states[:, 0], states[:, 1]
@@ -79,7 +80,6 @@ class Cell(CellAssembly):
         tools = self.path_kinematics.tool_speeds(taus, tau_dots)
         # Per-step worker quantities (positions, headings, reach windows) and how far each
         # step may close the gap (robot points at most V τ̇ dt, the workers' parts more).
-        ps = self._people_state
         pos_l, vel_l, heads, reach, reach_change, closing = worker_steps(
             ps, ts, dt, self.bounds, self.stopping.max_point_speed * dt * tau_dots
         )
@@ -123,8 +123,7 @@ class Cell(CellAssembly):
                     truth.skip_steps(m)
                     i += m
                     if i == n:  # the chunk ends in a skipped run: its last step's values
-                        self._steps = k0 + n
-                        ps.set_step(pos_l, vel_l, heads, reach, n - 1)
+                        ps.set_step(k0 + n, pos_l, vel_l, heads, reach, n - 1)
                         lb0, lbm0 = sep.lb
                         in_contact, separation, separation_moving = truth.last_skip(
                             lb0 - sep.slack.spent, lbm0 - sep.slack.spent
@@ -133,8 +132,7 @@ class Cell(CellAssembly):
                             separation_moving = truth.max_distance
                         fired = {}
                     continue
-            self._steps = k0 + i + 1
-            ps.set_step(pos_l, vel_l, heads, reach, i)
+            ps.set_step(k0 + i + 1, pos_l, vel_l, heads, reach, i)
             t = ts_l[i]
             tau_dot = tau_dots_l[i]
             # Some robot point may move faster than the moving-contact speed (V τ̇ bounds every

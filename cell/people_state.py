@@ -43,6 +43,7 @@ class PeopleState:
         hanging_body: a body's boxes with the arms hanging in the body frame (centres (m, 3),
             yaws (m,), half extents (m, 3)).
         pose_version: counts the placements outside the step sequence (a key of the poses).
+        steps: the physics step the state is at (steps since t = 0: the cell's clock).
     """
 
     def __init__(self, world: World, workers: Sequence[Worker], geometry: WorkerGeometry) -> None:
@@ -59,6 +60,7 @@ class PeopleState:
         self._arm_rates: list[np.ndarray | None] = [None] * n
         self._arms_at = -1
         self.pose_version = 0
+        self.steps = 0
         self.fixed_arms: list[np.ndarray | None] = [None] * n
         for k, b in enumerate(self.bodies):
             b.set_state(parked_xy(k), np.zeros(2))
@@ -73,6 +75,7 @@ class PeopleState:
 
     def set_step(
         self,
+        steps: int,
         positions: list[list[list[float]]],
         velocities: list[list[list[float]]],
         headings: list[list[float]],
@@ -80,7 +83,8 @@ class PeopleState:
         i: int,
     ) -> None:
         """Put every person's state at step ``i`` of a chunk
-        (:class:`cell.worker_steps.WorkerSteps`' lists)."""
+        (:class:`cell.worker_steps.WorkerSteps`' lists), ``steps`` since t = 0."""
+        self.steps = steps
         xy, vel, heading, now = self.xy, self.vel, self.heading, self.reaching
         for k in range(self._n):
             xy[k, 0], xy[k, 1] = positions[k][i]
@@ -88,9 +92,10 @@ class PeopleState:
             heading[k] = headings[k][i]
             now[k] = reaching[k][i]
 
-    def arm_angles(self, k: int, steps: int) -> np.ndarray | None:
-        """Person ``k``'s six arm angles at step ``steps`` [rad] (None: hanging); reach poses
-        are computed once per step, when something needs them."""
+    def arm_angles(self, k: int) -> np.ndarray | None:
+        """Person ``k``'s six arm angles now [rad] (None: hanging); reach poses are computed
+        once per step, when something needs them."""
+        steps = self.steps
         if self.fixed_arms[k] is not None:
             return self.fixed_arms[k]
         if not self.reaching[k]:
@@ -113,30 +118,29 @@ class PeopleState:
                 self._arms[k], self._arm_rates[k] = pose
         return self._arms[k]
 
-    def boxes(self, steps: int) -> list[Boxes]:
-        """Every person's collision boxes at step ``steps`` (no simulator query)."""
+    def boxes(self) -> list[Boxes]:
+        """Every person's collision boxes now (no simulator query)."""
         g = self.geometry
         return [
-            g.boxes(self.xy[k], float(self.heading[k]), self.arm_angles(k, steps))
-            for k in range(self._n)
+            g.boxes(self.xy[k], float(self.heading[k]), self.arm_angles(k)) for k in range(self._n)
         ]
 
-    def hands(self, steps: int) -> np.ndarray:
+    def hands(self) -> np.ndarray:
         """Every person's fingertips (left, right) in the world [m], shape (k, 2, 3)."""
         g = self.geometry
         return np.array(
             [
-                g.hands(self.xy[k], float(self.heading[k]), self.arm_angles(k, steps))
+                g.hands(self.xy[k], float(self.heading[k]), self.arm_angles(k))
                 for k in range(self._n)
             ]
         )
 
-    def sync_bodies(self, steps: int) -> None:
-        """Bring the simulator's bodies to the poses and arms at step ``steps``."""
+    def sync_bodies(self) -> None:
+        """Bring the simulator's bodies to the poses and arms now."""
         for k, body in enumerate(self.bodies):
             body.set_pose(self.xy[k], self.vel[k], float(self.heading[k]))
             if self.reaching[k] or self.fixed_arms[k] is not None:
-                angles = self.arm_angles(k, steps)
+                angles = self.arm_angles(k)
                 rates = None if self.fixed_arms[k] is not None else self._arm_rates[k]
                 body.set_arms(angles, rates)
             else:
@@ -171,10 +175,10 @@ class PeopleState:
         self.pose_version += 1
         return saved
 
-    def restore(self, saved: tuple[np.ndarray, np.ndarray, np.ndarray], steps: int) -> None:
-        """Back to the state :meth:`park` saved (the bodies too, at step ``steps``)."""
+    def restore(self, saved: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """Back to the state :meth:`park` saved (the bodies too)."""
         self.xy[...], self.vel[...], self.heading[...] = saved
-        self.sync_bodies(steps)
+        self.sync_bodies()
         self.pose_version += 1
 
 

@@ -29,10 +29,10 @@ class SeparationBounds:
         robot: the simulated robot (set to the step's joints when a query needs it).
         bounds: the capsule bounds.
         upright: the exact distances' robot chain.
-        people: the people's state (read: its poses, reach flags and hand-placed arms).
+        people: the people's state (its poses, reach flags and hand-placed arms; its bodies
+            synced).
         exhaustive: the reference ground truth (no exact distances).
         gui: the simulator is brought to every step's poses (the view follows).
-        sync_bodies: brings the simulator's worker bodies to the current poses.
 
     Attributes:
         slack: how much the last bound may have shrunk since it was evaluated.
@@ -50,7 +50,6 @@ class SeparationBounds:
         people: PeopleState,
         exhaustive: bool,
         gui: bool,
-        sync_bodies: Callable[[], None],
     ) -> None:
         self.robot = robot
         self.bounds = bounds
@@ -64,7 +63,7 @@ class SeparationBounds:
         self._n_people = len(people.reaching)
         self._exhaustive = exhaustive
         self._gui = gui
-        self._sync_bodies = sync_bodies
+        self._sync_bodies = people.sync_bodies
         self.slack = Slack()
         self.lb = (math.inf, math.inf)
         self.static_separation: float | None = None
