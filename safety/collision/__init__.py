@@ -7,9 +7,8 @@
   backends ``"sampled"`` (at the samples), ``"swept"`` (the default: areas swept between samples,
   :mod:`~safety.collision.swept`, numpy) and ``"fcl"`` (the same through python-fcl,
   :mod:`~safety.collision.fcl_swept`: the reference);
-* :mod:`~safety.collision.kernels`: the compiled ``"sampled"`` and ``"swept"`` backends, with
-  their helpers :mod:`~safety.collision.overlap_kernels` (shape tests, overlap ratios) and
-  :mod:`~safety.collision.distance_kernels` (point-segment distances).
+* :mod:`~safety.collision.kernels`: the compiled ``"sampled"`` and ``"swept"`` backends, and
+  :mod:`~safety.collision.overlap_kernels`: their overlap ratios (compiled).
 
 python-fcl is used in this package only.
 """

@@ -32,9 +32,10 @@ Backends (``HorizonCheck(..., backend=...)``):
 * ``"fcl"``: the same swept sets as python-fcl objects (:mod:`~safety.collision.fcl_swept`), the
   reference (milliseconds per call); the part and ``S_c`` as for ``"swept"``.
 
-Kernels: ``"sampled"`` and ``"swept"`` run compiled (numba, :mod:`~safety.collision.kernels`),
-with bit-identical results, unless :mod:`safety.jit` selects the numpy reference below
-(``FENCELESS_NO_JIT=1``); ``"fcl"`` always runs in Python.
+Kernels: ``"sampled"`` and ``"swept"`` run compiled (numba, :mod:`~safety.collision.kernels`,
+the ratios :mod:`~safety.collision.overlap_kernels`), with bit-identical results, unless
+:mod:`safety.jit` selects the numpy reference below (``FENCELESS_NO_JIT=1``); ``"fcl"`` always
+runs in Python.
 
 Known limit of the sampled link rule: it measures from the worker's tracked point, ignoring
 ``worker_shape.offset`` (zero in the predictive safeguard); the swept backends use the worker
@@ -80,6 +81,7 @@ for _a in (_NO_LINKS, _NO_RADII):
     _a.setflags(write=False)
 _NO_TRIG = np.zeros(0)  # (the kernels' trig values are typed writable; this one is empty)
 _KERNELS: ModuleType | None = None
+_OVERLAP: ModuleType | None = None
 
 
 def _kernels() -> ModuleType:
@@ -90,6 +92,16 @@ def _kernels() -> ModuleType:
 
         _KERNELS = kernels
     return _KERNELS
+
+
+def _overlap() -> ModuleType:
+    """:mod:`safety.collision.overlap_kernels` (the ratios), imported at the first use."""
+    global _OVERLAP
+    if _OVERLAP is None:
+        from safety.collision import overlap_kernels
+
+        _OVERLAP = overlap_kernels
+    return _OVERLAP
 
 
 @dataclass(frozen=True)
@@ -202,21 +214,21 @@ class HorizonCheck:
                 PREFILTER_SLACK_M,
                 _DEGENERATE if self.backend == "swept" else _POINT_SEGMENT_DEGENERATE,
             )
+        o = _overlap()
         P = 1 + rad.size
         if self._jobs.shape[0] < P:  # scratch for the ratio jobs and their trig arguments
-            self._jobs = np.zeros((P, k.JOB_COLUMNS))
-            self._asin = np.zeros(k.ASIN_PER_JOB * P)
-            self._acos = np.zeros(k.ACOS_PER_JOB * P)
+            self._jobs = np.zeros((P, o.JOB_COLUMNS))
+            self._asin = np.zeros(o.ASIN_PER_JOB * P)
+            self._acos = np.zeros(o.ACOS_PER_JOB * P)
         run = k.horizon_swept if self.backend == "swept" else k.horizon_sampled
-        status, index, n_jobs, n_asin, n_acos = run(
-            tool, links, rad, worker, self._params, self._jobs, self._asin, self._acos
-        )
+        status, index, n_jobs = run(tool, links, rad, worker, self._params, self._jobs)
         if status != k.HIT:
             return None if status == k.NONE else _REFERENCE
+        n_asin, n_acos = o.collect(self._jobs, n_jobs, self._asin, self._acos, self._params)
         # numpy's own arcsin/arccos (its SIMD routines), as the reference's overlap ratios
         asin = np.arcsin(self._asin[:n_asin]) if n_asin else _NO_TRIG
         acos = np.arccos(self._acos[:n_acos]) if n_acos else _NO_TRIG
-        part, ratio = k.select(self._jobs, n_jobs, asin, acos, self._params)
+        part, ratio = o.select(self._jobs, n_jobs, asin, acos, self._params)
         return HorizonHit(int(index), "tool" if part == 0 else f"link{part - 1}", ratio)
 
     def _reference(

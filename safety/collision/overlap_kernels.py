@@ -1,15 +1,17 @@
-"""Compiled overlap tests and overlap ratios (numba) of two centred planar shapes, for the
+"""Compiled overlap ratios (numba) of two centred planar shapes, the second step of the
 horizon kernels (:mod:`safety.collision.kernels`).
 
-:func:`shape_hit` is ``shapes.overlap_mask`` for one pair; a ratio (intersection over union,
-``shapes.overlap_ratios`` with the closed-form areas of ``intersection_areas``) runs in two
-steps so that its ``arcsin``/``arccos`` are numpy's own (numpy's SIMD routines are 1-2 ulp from
-the C library's that numba would call): a kernel lists the ratio *jobs* (:func:`job`: the parts
-to compare and their shapes) and :func:`collect` stores the argument of every trig evaluation
-they need (the area formulas' control flow does not depend on those values); the caller
-evaluates them with ``np.arcsin``/``np.arccos`` and :func:`select` computes the ratios with
-these values and picks the part. Every formula is the reference's arithmetic in the
-reference's order (bit-identical).
+A ratio is ``shapes.overlap_ratios`` (intersection over union, the closed-form areas of
+``shapes.intersection_areas``), in the reference's arithmetic and order (bit-identical). Its
+``arcsin``/``arccos`` are numpy's own (numpy's SIMD routines are 1-2 ulp from the C library's
+that numba would call), so it runs in two steps: a horizon kernel lists the ratio *jobs* (rows
+of :data:`JOB_COLUMNS`: the parts to compare and their shapes); :func:`collect` stores the
+argument of every trig evaluation they need (the area formulas' control flow does not depend on
+those values); the caller evaluates them with ``np.arcsin``/``np.arccos`` and :func:`select`
+computes the ratios with these values and picks the part.
+
+Self-contained (numba's cache checks a kernel against its own file only); the shape kinds
+:data:`CIRCLE` and :data:`SQUARE` are compiled into the horizon kernels too.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from numba import types
 
 from safety import jit
 
+_OPTS = jit.NJIT_OPTIONS
 _F1 = types.Array(types.float64, 1, "A", readonly=True)
 _W1 = types.Array(types.float64, 1, "C")
 _W2 = types.Array(types.float64, 2, "C")
@@ -32,40 +35,11 @@ JOB_COLUMNS = 10
 ASIN_PER_JOB, ACOS_PER_JOB = 8, 2
 """The most ``arcsin``/``arccos`` evaluations one ratio needs (square-circle; circle-circle)."""
 
-
-_OPTS = jit.NJIT_OPTIONS
-
 CIRCLE, SQUARE = 0.0, 1.0
-"""Shape kinds (as in :func:`safety.collision.kernels.params`)."""
+"""Shape kinds (in :func:`safety.collision.kernels.params` and the jobs)."""
 
 
 # ------------------------------------------------------------------------------ areas
-
-
-@numba.njit(**_OPTS)
-def shape_hit(
-    ka: float,
-    sa: float,
-    ax: float,
-    ay: float,
-    kb: float,
-    sb: float,
-    bx: float,
-    by: float,
-    tol: float,
-) -> bool:
-    """``shapes.overlap_mask`` for one pair of centred shapes (kind, size, centre)."""
-    if ka == CIRCLE and kb == SQUARE:  # _ordered: the square first
-        ka, sa, ax, ay, kb, sb, bx, by = kb, sb, bx, by, ka, sa, ax, ay
-    dx = bx - ax
-    dy = by - ay
-    if ka == SQUARE and kb == SQUARE:
-        h = 0.5 * sa + 0.5 * sb
-        return h - abs(dx) > tol and h - abs(dy) > tol
-    if ka == CIRCLE:
-        return math.hypot(dx, dy) < sa + sb - tol
-    half = 0.5 * sa
-    return math.hypot(max(abs(dx) - half, 0.0), max(abs(dy) - half, 0.0)) < sb - tol
 
 
 @numba.njit(inline="always", **_OPTS)
@@ -169,38 +143,16 @@ def _clip01(x: float) -> float:
     return x if x < 1.0 else 1.0
 
 
-# ------------------------------------------------------------------------------ ratio jobs
+# ------------------------------------------------------------------------------ ratios
 
 
-@numba.njit(inline="always", **_OPTS)
-def job(
-    jobs: np.ndarray,
-    n: int,
-    part: int,
-    zero: bool,
-    ka: float,
-    sa: float,
-    ax: float,
-    ay: float,
-    kb: float,
-    sb: float,
-    bx: float,
-    by: float,
-) -> int:
-    """Append a ratio job (see :data:`JOB_COLUMNS`) as row n; the number of jobs after it."""
-    jobs[n, 0] = part
-    jobs[n, 1] = 1.0 if zero else 0.0
-    jobs[n, 2], jobs[n, 3], jobs[n, 4], jobs[n, 5] = ka, sa, ax, ay
-    jobs[n, 6], jobs[n, 7], jobs[n, 8], jobs[n, 9] = kb, sb, bx, by
-    return n + 1
-
-
-@numba.njit(**_OPTS)
+@numba.njit(types.UniTuple(types.int64, 2)(_W2, types.int64, _W1, _W1, _F1), **_OPTS)
 def collect(
-    jobs: np.ndarray, n_jobs: int, s_io: np.ndarray, c_io: np.ndarray, two: float
+    jobs: np.ndarray, n_jobs: int, s_io: np.ndarray, c_io: np.ndarray, prm: np.ndarray
 ) -> tuple[int, int]:
     """Store the arguments of the jobs' ``arcsin``/``arccos`` evaluations in order; their
-    numbers."""
+    numbers. ``prm``: :func:`safety.collision.kernels.params`."""
+    two = prm[13]
     cnt = np.zeros(2, dtype=np.int64)
     for i in range(n_jobs):
         if jobs[i, 1] == 0.0:
