@@ -12,9 +12,9 @@ models), :mod:`cell.worker_body`, :mod:`cell.people_state` (where the people are
 :mod:`cell.worker_steps` (their steps over a chunk), :mod:`cell.sensor_kinds`,
 :mod:`cell.sensor_sim`, :mod:`cell.sensor_setup`, :mod:`cell.layout` (sensors),
 :mod:`cell.beam_shapes` and :mod:`cell.beam_geometry` (the analytic sensors' boxes, beams and
-ranges), :mod:`cell.exact_distance` and :mod:`cell.prism_kernels` (exact robot-worker distances),
-:mod:`cell.ground_truth`, :mod:`cell.separation` (the bounds that let it skip queries),
-:mod:`cell.world` (one ``BulletClient`` per world).
+ranges), :mod:`cell.exact_distance` and :mod:`cell.exact_distance_kernels` (exact robot-worker
+distances), :mod:`cell.ground_truth`, :mod:`cell.separation` (the bounds that let it skip
+queries), :mod:`cell.world` (one ``BulletClient`` per world).
 """
 
 from cell.cell import Cell

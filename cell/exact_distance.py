@@ -5,16 +5,15 @@ primitive of its URDF is a box or a cylinder whose z axis is along its link's z 
 joint state each is an upright prism (a rectangle or a circle swept vertically). A worker whose
 arms hang is upright boxes too. The distance between two upright prisms is exact in closed form:
 ``sqrt(gap_z² + gap_xy²)``, with ``gap_z`` the gap between their height intervals and ``gap_xy``
-the distance between their footprints (:mod:`cell.prism_kernels`).
+the distance between their footprints.
 
 :class:`UprightRobot` checks that the robot qualifies (else the cell keeps PyBullet's queries)
 and gives, per moving link, the distance to a set of upright boxes and a witness point on the
 link (its point nearest to the worker, where the moving test takes the point speed). PyBullet's
 GJK reports the same distances to within 1 mm (box-box 0.8 mm at most over 800 random
-placements; a test cross-checks recorded states). The chain's kernels here (its forward
-kinematics and point speeds) and the prism kernels are compiled by numba unless :mod:`safety.jit`
-is off; numba's cache checks a kernel against its own file only, so after editing
-:mod:`cell.prism_kernels` clear this module's cached kernels (``__pycache__/*.nbi``, ``*.nbc``).
+placements; a test cross-checks recorded states). The kernels (the prisms' distances, the
+chain's forward kinematics and point speeds: :mod:`cell.exact_distance_kernels`) are compiled by
+numba unless :mod:`safety.jit` is off.
 """
 
 from __future__ import annotations
@@ -26,138 +25,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from cell.exact_distance_kernels import (
+    BOX,
+    CYLINDER,
+    link_distances,
+    worker_link_distances,
+    world_shapes,
+)
 from cell.kinematics import Kinematics
-from cell.prism_kernels import BOX, CYLINDER, link_distances, world_shapes
-from safety import jit
-
-_jit = jit.compiled  # numba unless FENCELESS_NO_JIT (then the same code, interpreted)
-
 
 UPRIGHT_TOL = 1e-9
 """A z axis within this of the world's (component-wise) counts as upright."""
-
-
-@_jit
-def chain_poses(
-    q: np.ndarray, joints: np.ndarray, frames: np.ndarray
-) -> np.ndarray:  # pragma: no cover - compiled
-    return _chain_poses(q, joints, frames)[0]
-
-
-@_jit
-def _chain_poses(
-    q: np.ndarray, joints: np.ndarray, frames: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
-    """Forward kinematics of an upright chain: each frame's pose (x, y, z, cos yaw, sin yaw).
-
-    Args:
-        q: joint positions, (nq,).
-        joints: per joint in model order, rows (parent, kind 0 revolute / 1 prismatic, sign,
-            idx_q, x, y, z, yaw) of its placement in the parent joint frame, (nj, 8); the
-            universe is joint 0 (its row is ignored).
-        frames: per wanted frame, rows (parent joint, x, y, z, yaw) of its placement, (f, 5).
-    """
-    nj = joints.shape[0]
-    P = np.zeros((nj, 4))  # x, y, z, yaw of each joint frame in the world
-    for j in range(1, nj):
-        par = int(joints[j, 0])
-        px, py, pz, pt = P[par, 0], P[par, 1], P[par, 2], P[par, 3]
-        c = math.cos(pt)
-        s = math.sin(pt)
-        x = px + c * joints[j, 4] - s * joints[j, 5]
-        y = py + s * joints[j, 4] + c * joints[j, 5]
-        z = pz + joints[j, 6]
-        th = pt + joints[j, 7]
-        v = joints[j, 2] * q[int(joints[j, 3])]
-        if joints[j, 1] == 0.0:
-            th += v
-        else:
-            z += v
-        P[j, 0] = x
-        P[j, 1] = y
-        P[j, 2] = z
-        P[j, 3] = th
-    out = np.empty((frames.shape[0], 5))
-    for f in range(frames.shape[0]):
-        par = int(frames[f, 0])
-        c = math.cos(P[par, 3])
-        s = math.sin(P[par, 3])
-        out[f, 0] = P[par, 0] + c * frames[f, 1] - s * frames[f, 2]
-        out[f, 1] = P[par, 1] + s * frames[f, 1] + c * frames[f, 2]
-        out[f, 2] = P[par, 2] + frames[f, 3]
-        th = P[par, 3] + frames[f, 4]
-        out[f, 3] = math.cos(th)
-        out[f, 4] = math.sin(th)
-    return out, P
-
-
-@_jit
-def _point_speed(
-    px: float,
-    py: float,
-    f: int,
-    qd: np.ndarray,
-    joints: np.ndarray,
-    P: np.ndarray,
-    ancestors: np.ndarray,
-) -> float:  # pragma: no cover - compiled
-    """Speed [m/s] of the material point (px, py, ·) of frame ``f`` for joint velocities ``qd``:
-    each ancestor joint adds ``s q̇ ẑ × (p - o)`` (revolute) or ``s q̇ ẑ`` (prismatic)."""
-    vx = 0.0
-    vy = 0.0
-    vz = 0.0
-    for j in range(1, joints.shape[0]):
-        if not ancestors[f, j]:
-            continue
-        w = joints[j, 2] * qd[int(joints[j, 3])]
-        if joints[j, 1] == 0.0:
-            vx -= w * (py - P[j, 1])
-            vy += w * (px - P[j, 0])
-        else:
-            vz += w
-    return math.sqrt(vx * vx + vy * vy + vz * vz)
-
-
-@_jit
-def worker_link_distances(
-    q: np.ndarray,
-    qd: np.ndarray,
-    joints: np.ndarray,
-    frames: np.ndarray,
-    ancestors: np.ndarray,
-    local: np.ndarray,
-    link_of: np.ndarray,
-    centers_body: np.ndarray,
-    yaw_body: np.ndarray,
-    halves: np.ndarray,
-    x: float,
-    y: float,
-    heading: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
-    """:func:`link_distances` for a worker with hanging arms at (x, y) facing ``heading``
-    (its boxes given in the body frame: centres (b, 3), yaws (b,), half extents (b, 3)), the
-    robot at joints ``q`` moving at ``qd`` (:func:`chain_poses`), in one call; also the speed
-    [m/s] of each link's witness point, (n,)."""
-    poses, P = _chain_poses(q, joints, frames)
-    shapes = world_shapes(local, link_of, poses)
-    c = math.cos(heading)
-    s = math.sin(heading)
-    b = centers_body.shape[0]
-    boxes = np.empty((b, 8))
-    for j in range(b):
-        boxes[j, 0] = x + c * centers_body[j, 0] - s * centers_body[j, 1]
-        boxes[j, 1] = y + s * centers_body[j, 0] + c * centers_body[j, 1]
-        boxes[j, 2] = centers_body[j, 2]
-        boxes[j, 3] = math.cos(heading + yaw_body[j])
-        boxes[j, 4] = math.sin(heading + yaw_body[j])
-        boxes[j, 5] = halves[j, 0]
-        boxes[j, 6] = halves[j, 1]
-        boxes[j, 7] = halves[j, 2]
-    d, w = link_distances(shapes, link_of, frames.shape[0], boxes)
-    speeds = np.empty(frames.shape[0])
-    for f in range(frames.shape[0]):
-        speeds[f] = _point_speed(w[f, 0], w[f, 1], f, qd, joints, P, ancestors)
-    return d, w, speeds
 
 
 def _yaw_upright(R: np.ndarray) -> float | None:
@@ -169,7 +47,7 @@ def _yaw_upright(R: np.ndarray) -> float | None:
 
 
 def _chain(model: Any, fids: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
-    """The rows of :func:`chain_poses` for ``model``, or None if a joint is not a rotation
+    """The rows of :func:`~cell.exact_distance_kernels.chain_poses` for ``model``, or None if a joint is not a rotation
     about or a slide along the vertical."""
     rows = [[0.0] * 8]
     for j in range(1, model.njoints):

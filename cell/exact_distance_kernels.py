@@ -1,5 +1,5 @@
-"""Exact distances between upright prisms (compiled unless :mod:`safety.jit` is off): the
-footprint kernels behind :mod:`cell.exact_distance`.
+"""The compiled kernels (numba unless :mod:`safety.jit` is off) of :mod:`cell.exact_distance`:
+exact distances between upright prisms, and the upright robot chain's poses and point speeds.
 
 Two upright prisms (a rectangle or a circle swept vertically) are ``sqrt(gap_z² + gap_xy²)``
 apart, with ``gap_z`` the gap between their height intervals and ``gap_xy`` the distance
@@ -7,7 +7,10 @@ between their footprints: two rectangles, the nearest vertex-edge pair when they
 (separating axes decide); a circle and a rectangle, centre to rectangle minus radius.
 :func:`link_distances` gives each robot link's distance to a set of upright boxes and its
 witness point; :func:`world_shapes` and :func:`upright_boxes` put shapes and boxes in its row
-formats.
+formats; :func:`chain_poses` is the chain's forward kinematics and
+:func:`worker_link_distances` the whole query for one worker with hanging arms, in one call.
+Every kernel and helper is in this module (numba's cache checks a kernel against its own file
+only).
 """
 
 from __future__ import annotations
@@ -249,3 +252,129 @@ def upright_boxes(centers: np.ndarray, rotations: np.ndarray, halves: np.ndarray
     out[:, 4] = rotations[:, 1, 0]
     out[:, 5:8] = halves
     return out
+
+
+# ------------------------------------------------------------------------------ the chain
+
+
+@_jit
+def chain_poses(
+    q: np.ndarray, joints: np.ndarray, frames: np.ndarray
+) -> np.ndarray:  # pragma: no cover - compiled
+    return _chain_poses(q, joints, frames)[0]
+
+
+@_jit
+def _chain_poses(
+    q: np.ndarray, joints: np.ndarray, frames: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """Forward kinematics of an upright chain: each frame's pose (x, y, z, cos yaw, sin yaw).
+
+    Args:
+        q: joint positions, (nq,).
+        joints: per joint in model order, rows (parent, kind 0 revolute / 1 prismatic, sign,
+            idx_q, x, y, z, yaw) of its placement in the parent joint frame, (nj, 8); the
+            universe is joint 0 (its row is ignored).
+        frames: per wanted frame, rows (parent joint, x, y, z, yaw) of its placement, (f, 5).
+    """
+    nj = joints.shape[0]
+    P = np.zeros((nj, 4))  # x, y, z, yaw of each joint frame in the world
+    for j in range(1, nj):
+        par = int(joints[j, 0])
+        px, py, pz, pt = P[par, 0], P[par, 1], P[par, 2], P[par, 3]
+        c = math.cos(pt)
+        s = math.sin(pt)
+        x = px + c * joints[j, 4] - s * joints[j, 5]
+        y = py + s * joints[j, 4] + c * joints[j, 5]
+        z = pz + joints[j, 6]
+        th = pt + joints[j, 7]
+        v = joints[j, 2] * q[int(joints[j, 3])]
+        if joints[j, 1] == 0.0:
+            th += v
+        else:
+            z += v
+        P[j, 0] = x
+        P[j, 1] = y
+        P[j, 2] = z
+        P[j, 3] = th
+    out = np.empty((frames.shape[0], 5))
+    for f in range(frames.shape[0]):
+        par = int(frames[f, 0])
+        c = math.cos(P[par, 3])
+        s = math.sin(P[par, 3])
+        out[f, 0] = P[par, 0] + c * frames[f, 1] - s * frames[f, 2]
+        out[f, 1] = P[par, 1] + s * frames[f, 1] + c * frames[f, 2]
+        out[f, 2] = P[par, 2] + frames[f, 3]
+        th = P[par, 3] + frames[f, 4]
+        out[f, 3] = math.cos(th)
+        out[f, 4] = math.sin(th)
+    return out, P
+
+
+@_jit
+def _point_speed(
+    px: float,
+    py: float,
+    f: int,
+    qd: np.ndarray,
+    joints: np.ndarray,
+    P: np.ndarray,
+    ancestors: np.ndarray,
+) -> float:  # pragma: no cover - compiled
+    """Speed [m/s] of the material point (px, py, ·) of frame ``f`` for joint velocities ``qd``:
+    each ancestor joint adds ``s q̇ ẑ × (p - o)`` (revolute) or ``s q̇ ẑ`` (prismatic)."""
+    vx = 0.0
+    vy = 0.0
+    vz = 0.0
+    for j in range(1, joints.shape[0]):
+        if not ancestors[f, j]:
+            continue
+        w = joints[j, 2] * qd[int(joints[j, 3])]
+        if joints[j, 1] == 0.0:
+            vx -= w * (py - P[j, 1])
+            vy += w * (px - P[j, 0])
+        else:
+            vz += w
+    return math.sqrt(vx * vx + vy * vy + vz * vz)
+
+
+@_jit
+def worker_link_distances(
+    q: np.ndarray,
+    qd: np.ndarray,
+    joints: np.ndarray,
+    frames: np.ndarray,
+    ancestors: np.ndarray,
+    local: np.ndarray,
+    link_of: np.ndarray,
+    centers_body: np.ndarray,
+    yaw_body: np.ndarray,
+    halves: np.ndarray,
+    x: float,
+    y: float,
+    heading: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """:func:`link_distances` for a worker with hanging arms at (x, y) facing ``heading``
+    (its boxes given in the body frame: centres (b, 3), yaws (b,), half extents (b, 3)), the
+    robot at joints ``q`` moving at ``qd`` (:func:`chain_poses`), in one call; also the speed
+    [m/s] of each link's witness point, (n,)."""
+    poses, P = _chain_poses(q, joints, frames)
+    shapes = world_shapes(local, link_of, poses)
+    c = math.cos(heading)
+    s = math.sin(heading)
+    b = centers_body.shape[0]
+    boxes = np.empty((b, 8))
+    for j in range(b):
+        boxes[j, 0] = x + c * centers_body[j, 0] - s * centers_body[j, 1]
+        boxes[j, 1] = y + s * centers_body[j, 0] + c * centers_body[j, 1]
+        boxes[j, 2] = centers_body[j, 2]
+        boxes[j, 3] = math.cos(heading + yaw_body[j])
+        boxes[j, 4] = math.sin(heading + yaw_body[j])
+        boxes[j, 5] = halves[j, 0]
+        boxes[j, 6] = halves[j, 1]
+        boxes[j, 7] = halves[j, 2]
+    d, w = link_distances(shapes, link_of, frames.shape[0], boxes)
+    speeds = np.empty(frames.shape[0])
+    for f in range(frames.shape[0]):
+        speeds[f] = _point_speed(w[f, 0], w[f, 1], f, qd, joints, P, ancestors)
+    return d, w, speeds
