@@ -47,8 +47,8 @@ def _yaw_upright(R: np.ndarray) -> float | None:
 
 
 def _chain(model: Any, fids: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
-    """The rows of :func:`~cell.exact_distance_kernels.chain_poses` for ``model``, or None if a joint is not a rotation
-    about or a slide along the vertical."""
+    """The rows of :func:`~cell.exact_distance_kernels.chain_poses` for ``model``, or None if
+    a joint is not a rotation about or a slide along the vertical."""
     rows = [[0.0] * 8]
     for j in range(1, model.njoints):
         jm = model.joints[j]
