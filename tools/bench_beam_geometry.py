@@ -20,12 +20,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from cell.beam_geometry import (
-    Beam,
-    OrientedBoxes,
     nearest_range_in_beam,
     nearest_ranges_in_beams,
     ray_box_ranges,
 )
+from cell.beam_shapes import Beam, OrientedBoxes
 from cell.sensor_kinds import scanner_angles, sensor_pose, ultrasonic_sensor
 from cell.world import World
 

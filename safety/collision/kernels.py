@@ -11,53 +11,40 @@ Every decision uses the reference's arithmetic in the reference's order (the poi
 distances, bounds and thresholds are elementwise there too), so the results are bit-identical:
 the same sample or interval, the same part, the same overlap ratio. The ratio's ``arcsin`` and
 ``arccos`` are numpy's own: numpy evaluates them with its SIMD routines, 1-2 ulp from the C
-library's that numba would call, so the kernels run in two steps. :func:`horizon_sampled` /
+library's that numba would call, so the ratios are a second step: :func:`horizon_sampled` /
 :func:`horizon_swept` find the hit and list the ratio jobs (the parts to compare and their
-shapes), collecting the arguments of every ``arcsin``/``arccos`` the ratios need (the area
-formulas' control flow does not depend on those values); the caller evaluates them with
-``np.arcsin``/``np.arccos`` (one call each, only when there is a hit) and :func:`select`
-computes the ratios with these values and picks the part. Tolerances and shape parameters
-are passed in (:func:`params`), never copied into this module.
+shapes); the caller, only when there is a hit, has
+:func:`~safety.collision.overlap_kernels.collect` gather the arguments of every
+``arcsin``/``arccos`` the ratios need, evaluates them with ``np.arcsin``/``np.arccos`` (one call
+each) and has :func:`~safety.collision.overlap_kernels.select` compute the ratios with these
+values and pick the part (:mod:`safety.collision.overlap_kernels`). Tolerances and shape
+parameters are passed in (:func:`params`), never copied into this module.
 
 Importing this module compiles the kernels, or loads them from numba's on-disk cache
 (``cache=True``). Array arguments are typed read-only with any layout (one compiled version
-for every caller, no copies).
+for every caller, no copies). The kernels and their helpers are in this module (numba's cache
+checks a kernel against its own file only); only the shape-kind codes come from
+:mod:`~safety.collision.overlap_kernels`.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Literal, TypedDict
 
 import numba
 import numpy as np
 from numba import types
 
+from safety import jit
+from safety.collision.overlap_kernels import CIRCLE, SQUARE
+
 _F1 = types.Array(types.float64, 1, "A", readonly=True)
 _F2 = types.Array(types.float64, 2, "A", readonly=True)
 _F4 = types.Array(types.float64, 4, "A", readonly=True)
-_W1 = types.Array(types.float64, 1, "C")
 _W2 = types.Array(types.float64, 2, "C")
-_RESULT = types.UniTuple(types.int64, 5)
-_SIG = _RESULT(_F2, _F4, _F1, _F2, _F1, _W2, _W1, _W1)
-JOB_COLUMNS = 10
-"""A ratio job: part (0 = tool, 1 + j = link j), zero (1: ratio 0 by rule), then shape a
-(kind, size, centre x, y) and shape b (kind, size, centre x, y)."""
-ASIN_PER_JOB, ACOS_PER_JOB = 8, 2
-"""The most ``arcsin``/``arccos`` evaluations one ratio needs (square-circle; circle-circle)."""
-
-
-class _Options(TypedDict):
-    cache: bool
-    fastmath: bool
-    error_model: Literal["python", "numpy"]
-    nogil: bool
-
-
-_OPTS: _Options = {"cache": True, "fastmath": False, "error_model": "numpy", "nogil": True}
-
-CIRCLE, SQUARE = 0.0, 1.0
-"""Shape kinds in :func:`params`."""
+_RESULT = types.UniTuple(types.int64, 3)
+_SIG = _RESULT(_F2, _F4, _F1, _F2, _F1, _W2)
+_OPTS = jit.NJIT_OPTIONS
 
 NONE, HIT, BAD_TOOL, BAD_WORKER, BAD_VALUES = 0, 1, 2, 3, 4
 """Kernel status: no overlap; an overlap; (sampled) non-finite tool or worker points;
@@ -98,7 +85,7 @@ def params(
         overlap_tolerance: ``OVERLAP_TOLERANCE_M`` [m]; prefilter_slack: ``PREFILTER_SLACK_M``
             [m]; degenerate: the squared length below which a segment is a point [m²].
 
-    The last entry is 2.0, the exponent of a circle's area (see ``_ratio``).
+    The last entry is 2.0, the exponent of a circle's area (see ``overlap_kernels._ratio``).
     """
     kinds = {"circle": CIRCLE, "square": SQUARE}
     p = np.array(
@@ -114,7 +101,7 @@ def params(
             overlap_tolerance,
             prefilter_slack,
             degenerate,
-            2.0,  # the exponent of a circle's area, at run time (see _ratio)
+            2.0,  # the exponent of a circle's area, at run time (see overlap_kernels._ratio)
         ],
         dtype=float,
     )
@@ -122,7 +109,7 @@ def params(
     return p
 
 
-# ------------------------------------------------------------------------------ areas
+# ------------------------------------------------------------------------------ helpers
 
 
 @numba.njit(**_OPTS)
@@ -152,107 +139,27 @@ def _shape_hit(
 
 
 @numba.njit(inline="always", **_OPTS)
-def _trig(x: float, io: np.ndarray, cnt: np.ndarray, which: int, use: bool) -> float:
-    """One ``arcsin`` (which = 0) or ``arccos`` (1) evaluation: while collecting (not ``use``),
-    store its argument ``x`` in ``io`` and return 0; when using, return the value numpy
-    computed there. ``cnt[which]`` counts the evaluations in order."""
-    i = cnt[which]
-    cnt[which] = i + 1
-    if use:
-        return io[i]
-    io[i] = x
-    return 0.0
-
-
-@numba.njit(**_OPTS)
-def _half_disc(
-    x1: float, x2: float, r: float, s_io: np.ndarray, cnt: np.ndarray, use: bool
-) -> float:
-    """``shapes._column_half_disc``: ∫_{x1}^{x2} sqrt(r² - X²) dX."""
-    u = min(max(x2, -r), r)
-    g2 = 0.5 * (u * math.sqrt(max(r * r - u * u, 0.0)) + r * r * _trig(u / r, s_io, cnt, 0, use))
-    u = min(max(x1, -r), r)
-    g1 = 0.5 * (u * math.sqrt(max(r * r - u * u, 0.0)) + r * r * _trig(u / r, s_io, cnt, 0, use))
-    return max(g2 - g1, 0.0)
-
-
-@numba.njit(**_OPTS)
-def _cap(
-    x1: float, x2: float, c: float, r: float, s_io: np.ndarray, cnt: np.ndarray, use: bool
-) -> float:
-    """``shapes._column_cap``: the disc above Y = c (c >= 0) within x1 <= X <= x2."""
-    w = math.sqrt(max(r * r - c * c, 0.0))
-    lo = max(x1, -w)
-    hi = min(x2, w)
-    area = _half_disc(lo, max(hi, lo), r, s_io, cnt, use) - c * max(hi - lo, 0.0)
-    return max(area, 0.0) if hi > lo else 0.0
-
-
-@numba.njit(**_OPTS)
-def _below(
-    x1: float, x2: float, y: float, r: float, s_io: np.ndarray, cnt: np.ndarray, use: bool
-) -> float:
-    """``shapes._disc_below``: the disc within x1 <= X <= x2 and Y <= y (numpy's ``where``
-    evaluates both branches: so does this, for the same trig evaluations)."""
-    cap = _cap(x1, x2, abs(y), r, s_io, cnt, use)
-    full = 2.0 * _half_disc(x1, x2, r, s_io, cnt, use) - cap
-    return full if y >= 0.0 else cap
-
-
-@numba.njit(**_OPTS)
-def _ratio(
-    job: np.ndarray, s_io: np.ndarray, c_io: np.ndarray, cnt: np.ndarray, use: bool, two: float
-) -> float:
-    """``shapes.overlap_ratios`` (intersection over union) of one job's two centred shapes, and
-    the ``intersection_areas`` closed forms it uses.
-
-    ``two`` = 2.0, passed at run time: a circle's area is ``math.pi * r**2`` in the reference,
-    Python's ``**`` (the C library's ``pow``, which differs from ``r * r`` in the last bit for
-    about 0.1 % of values); ``math.pow(r, two)`` calls the same ``pow``, where a literal 2 would
-    be folded into ``r * r`` by the compiler.
-    """
-    ka, sa, ax, ay = job[2], job[3], job[4], job[5]
-    kb, sb, bx, by = job[6], job[7], job[8], job[9]
-    area_a = sa * sa if ka == SQUARE else math.pi * math.pow(sa, two)
-    area_b = sb * sb if kb == SQUARE else math.pi * math.pow(sb, two)
-    if ka == CIRCLE and kb == SQUARE:  # _ordered: the square first
-        ka, sa, ax, ay, kb, sb, bx, by = kb, sb, bx, by, ka, sa, ax, ay
-    if ka == SQUARE and kb == SQUARE:
-        ha, hb = 0.5 * sa, 0.5 * sb
-        ox = max(min(ax + ha, bx + hb) - max(ax - ha, bx - hb), 0.0)
-        oy = max(min(ay + ha, by + hb) - max(ay - ha, by - hb), 0.0)
-        inter = ox * oy
-    elif ka == CIRCLE:  # the lens of two discs
-        d = math.hypot(bx - ax, by - ay)
-        r1, r2 = sa, sb
-        if d <= abs(r1 - r2):
-            inter = math.pi * math.pow(min(r1, r2), two)
-        elif d < r1 + r2:
-            c1 = min(max((d * d + r1 * r1 - r2 * r2) / (2.0 * d * r1), -1.0), 1.0)
-            c2 = min(max((d * d + r2 * r2 - r1 * r1) / (2.0 * d * r2), -1.0), 1.0)
-            k = (-d + r1 + r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2)
-            a1 = _trig(c1, c_io, cnt, 1, use)
-            a2 = _trig(c2, c_io, cnt, 1, use)
-            inter = r1 * r1 * a1 + r2 * r2 * a2 - 0.5 * math.sqrt(max(k, 0.0))
-        else:
-            inter = 0.0
-    else:  # square ∩ disc, in the disc's frame
-        half = 0.5 * sa
-        x1, x2 = ax - half - bx, ax + half - bx
-        upper = _below(x1, x2, ay + half - by, sb, s_io, cnt, use)
-        lower = _below(x1, x2, ay - half - by, sb, s_io, cnt, use)
-        inter = max(upper - lower, 0.0)
-    return inter / (area_a + area_b - inter)
-
-
-@numba.njit(**_OPTS)
-def _clip01(x: float) -> float:
-    """``min(1.0, max(0.0, x))`` as Python evaluates it."""
-    x = x if x > 0.0 else 0.0
-    return x if x < 1.0 else 1.0
-
-
-# ------------------------------------------------------------------------------ distances
+def _job(
+    jobs: np.ndarray,
+    n: int,
+    part: int,
+    zero: bool,
+    ka: float,
+    sa: float,
+    ax: float,
+    ay: float,
+    kb: float,
+    sb: float,
+    bx: float,
+    by: float,
+) -> int:
+    """Append a ratio job (``overlap_kernels.JOB_COLUMNS``) as row n; the number of jobs
+    after it."""
+    jobs[n, 0] = part
+    jobs[n, 1] = 1.0 if zero else 0.0
+    jobs[n, 2], jobs[n, 3], jobs[n, 4], jobs[n, 5] = ka, sa, ax, ay
+    jobs[n, 6], jobs[n, 7], jobs[n, 8], jobs[n, 9] = kb, sb, bx, by
+    return n + 1
 
 
 @numba.njit(**_OPTS)
@@ -343,69 +250,6 @@ def _fill_row(
             v[4 + i, c] = worker_c[k + i, c]
 
 
-# ------------------------------------------------------------------------------ ratio jobs
-
-
-@numba.njit(inline="always", **_OPTS)
-def _job(
-    jobs: np.ndarray,
-    n: int,
-    part: int,
-    zero: bool,
-    ka: float,
-    sa: float,
-    ax: float,
-    ay: float,
-    kb: float,
-    sb: float,
-    bx: float,
-    by: float,
-) -> int:
-    """Append a ratio job (see :data:`JOB_COLUMNS`) as row n; the number of jobs after it."""
-    jobs[n, 0] = part
-    jobs[n, 1] = 1.0 if zero else 0.0
-    jobs[n, 2], jobs[n, 3], jobs[n, 4], jobs[n, 5] = ka, sa, ax, ay
-    jobs[n, 6], jobs[n, 7], jobs[n, 8], jobs[n, 9] = kb, sb, bx, by
-    return n + 1
-
-
-@numba.njit(**_OPTS)
-def _collect(
-    jobs: np.ndarray, n_jobs: int, s_io: np.ndarray, c_io: np.ndarray, two: float
-) -> tuple[int, int]:
-    """Store the arguments of the jobs' ``arcsin``/``arccos`` evaluations in order; their
-    numbers."""
-    cnt = np.zeros(2, dtype=np.int64)
-    for i in range(n_jobs):
-        if jobs[i, 1] == 0.0:
-            _ratio(jobs[i], s_io, c_io, cnt, False, two)
-    return cnt[0], cnt[1]
-
-
-@numba.njit(
-    types.Tuple((types.int64, types.float64))(_W2, types.int64, _W1, _W1, _F1),
-    **_OPTS,
-)
-def select(
-    jobs: np.ndarray, n_jobs: int, asin_values: np.ndarray, acos_values: np.ndarray, prm: np.ndarray
-) -> tuple[int, float]:
-    """The part with the largest ratio among the jobs (the first on a tie) and its ratio
-    clipped to [0, 1], from numpy's ``arcsin``/``arccos`` of the collected arguments (the
-    rule of ``HorizonCheck._sampled_at`` and ``_between``: ``r > best`` from ``best = -1``);
-    ``prm``: :func:`params`."""
-    two = prm[13]
-    cnt = np.zeros(2, dtype=np.int64)
-    best = -1.0
-    part = -1
-    for i in range(n_jobs):
-        r = 0.0
-        if jobs[i, 1] == 0.0:
-            r = _ratio(jobs[i], asin_values, acos_values, cnt, True, two)
-        if r > best:
-            best, part = r, int(jobs[i, 0])
-    return part, _clip01(best)
-
-
 # ------------------------------------------------------------------------------ kernels
 
 
@@ -417,22 +261,18 @@ def horizon_sampled(
     worker: np.ndarray,
     prm: np.ndarray,
     jobs: np.ndarray,
-    asin_io: np.ndarray,
-    acos_io: np.ndarray,
-) -> tuple[int, int, int, int, int]:
+) -> tuple[int, int, int]:
     """``HorizonCheck.first_overlap`` with ``backend="sampled"``, up to the ratios: the first
     sample with an overlap and the ratio jobs of the parts overlapping there.
 
     Args:
         tool, worker: tracked points [m], (n, 2); links: link axes [m], (n, m, 2, 2) (unused
             when ``radii`` is empty); radii: link radii [m], (m,); prm: :func:`params`.
-        jobs: out, ratio jobs, (>= 1 + m, :data:`JOB_COLUMNS`); asin_io, acos_io: out, the
-            arguments of their trig evaluations, (>= :data:`ASIN_PER_JOB` (1 + m),) and
-            (>= :data:`ACOS_PER_JOB` (1 + m),).
+        jobs: out, ratio jobs, (>= 1 + m, ``overlap_kernels.JOB_COLUMNS``).
 
     Returns:
-        (status, index, jobs, arcsin evaluations, arccos evaluations): status :data:`NONE`,
-        :data:`HIT`, :data:`BAD_TOOL` or :data:`BAD_WORKER`.
+        (status, index, jobs): status :data:`NONE`, :data:`HIT`, :data:`BAD_TOOL` or
+        :data:`BAD_WORKER`.
     """
     n, m = tool.shape[0], radii.shape[0]
     tk, ts, tox, toy = prm[0], prm[1], prm[2], prm[3]
@@ -440,10 +280,10 @@ def horizon_sampled(
     reach, tol, degenerate = prm[9], prm[10], prm[12]
     for i in range(n):  # overlap_mask's as_planar_points: finite points
         if not (math.isfinite(tool[i, 0]) and math.isfinite(tool[i, 1])):
-            return BAD_TOOL, -1, 0, 0, 0
+            return BAD_TOOL, -1, 0
     for i in range(n):
         if not (math.isfinite(worker[i, 0]) and math.isfinite(worker[i, 1])):
-            return BAD_WORKER, -1, 0, 0, 0
+            return BAD_WORKER, -1, 0
     near = np.empty((m, 3))  # distance, nearest x, y per link at the sample
     for i in range(n):
         wx, wy = worker[i, 0], worker[i, 1]
@@ -483,9 +323,8 @@ def horizon_sampled(
                     wx + wox,
                     wy + woy,
                 )
-        n_asin, n_acos = _collect(jobs, n_jobs, asin_io, acos_io, prm[13])
-        return HIT, i, n_jobs, n_asin, n_acos
-    return NONE, -1, 0, 0, 0
+        return HIT, i, n_jobs
+    return NONE, -1, 0
 
 
 @numba.njit(_SIG, **_OPTS)
@@ -496,9 +335,7 @@ def horizon_swept(
     worker: np.ndarray,
     prm: np.ndarray,
     jobs: np.ndarray,
-    asin_io: np.ndarray,
-    acos_io: np.ndarray,
-) -> tuple[int, int, int, int, int]:
+) -> tuple[int, int, int]:
     """``HorizonCheck.first_overlap`` with ``backend="swept"``, up to the ratios: the first
     interval whose swept areas overlap (one sample: the sampled rule) and the ratio jobs.
 
@@ -570,7 +407,7 @@ def horizon_swept(
     for j in range(m):
         bad_radius = bad_radius or not radii[j] >= 0.0
     if not math.isfinite(total) or bad_radius:  # one sum sees any NaN/inf, as the reference
-        return BAD_VALUES, -1, 0, 0, 0
+        return BAD_VALUES, -1, 0
     # the sampled rule
     tool_hit = np.empty(n, dtype=np.bool_)
     sampled_hit = np.empty(n, dtype=np.bool_)
@@ -616,7 +453,7 @@ def horizon_swept(
         if k < 0 and sure:
             k = limit
     if k < 0:
-        return NONE, -1, 0, 0, 0
+        return NONE, -1, 0
     n_jobs = 0
     for j in (k, k + 1):  # the sampled rule at the interval's start, else its end
         if j < n and sampled_hit[j]:
@@ -640,8 +477,7 @@ def horizon_swept(
                         wx,
                         wy,
                     )
-            n_asin, n_acos = _collect(jobs, n_jobs, asin_io, acos_io, prm[13])
-            return HIT, k, n_jobs, n_asin, n_acos
+            return HIT, k, n_jobs
     # between the samples: the closest approach of the swept sets over interval k
     dist_p = np.empty(P)
     off = np.empty((P, 2))
@@ -661,5 +497,4 @@ def horizon_swept(
             n_jobs = _job(
                 jobs, n_jobs, p, zero, ka, sa, 0.0, 0.0, wk, ws, off[p, 0] + 0.0, off[p, 1] + 0.0
             )
-    n_asin, n_acos = _collect(jobs, n_jobs, asin_io, acos_io, prm[13])
-    return HIT, k, n_jobs, n_asin, n_acos
+    return HIT, k, n_jobs
