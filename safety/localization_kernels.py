@@ -9,6 +9,13 @@ RMS residual, the Gauss-Newton iteration of :mod:`safety.kernels`, the clamps an
 ``argmin`` with Python's and numpy's tie and NaN rules. So the fixes are the same bits
 (``tests/safety/test_fast_paths.py``). Importing this module compiles the kernels or loads them
 from numba's on-disk cache (``cache=True``).
+
+Cache caveat: :func:`locate_fix` calls two compiled helpers of :mod:`safety.kernels`
+(``gauss_newton_fix``, ``_pairwise_sum``; they are shared with the motion estimate and the
+trilateration's own fix, so they live there). numba invalidates this module's cache entries only
+when THIS file changes: after editing those helpers, touch this file (or delete
+``safety/__pycache__/localization_kernels*.nb*``), else the old helper stays compiled in here.
+The kernel-vs-reference tests catch a stale helper.
 """
 
 from __future__ import annotations
