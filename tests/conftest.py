@@ -402,3 +402,124 @@ def default_none_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Pa
         scenario=load_scenario("default"), safeguard="none", duration_s=DEFAULT_EPISODE_S
     )
     return run_episode(cfg, out), out
+
+
+@pytest.fixture
+def posed_cell(cell: Cell) -> Iterator[Cell]:
+    """The shared cell for a test that moves its first worker and the robot's joints (with
+    ``place_worker`` and ``robot.set_joint_state``): both are put back afterwards."""
+    xy, heading = cell.worker.position_xy, cell.worker.heading
+    q, qd = cell.robot.joint_state()
+    yield cell
+    cell.robot.set_joint_state(q, qd)
+    cell.place_worker(0, xy, heading)
+
+
+def random_near_pose(
+    cell: Cell, rng: np.random.Generator, reach: tuple[float, float] = (0.15, 1.1)
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Joints uniform within the URDF limits, and a worker floor position and heading drawn so
+    that it often stands near or in the arm's sweep: its distance from the J1 axis uniform in
+    ``reach`` [m], direction and heading uniform."""
+    q = rng.uniform(cell.spec.lower, cell.spec.upper)
+    r, a = rng.uniform(*reach), rng.uniform(-math.pi, math.pi)
+    return q, np.array([r * math.cos(a), r * math.sin(a)]), float(rng.uniform(-math.pi, math.pi))
+
+
+@pytest.fixture(scope="session")
+def near_pose() -> Callable[..., tuple[np.ndarray, np.ndarray, float]]:
+    """``near_pose(cell, rng, reach=(0.15, 1.1))``: random joints within the limits and a worker
+    (x, y) [m], heading [rad] at ``reach`` from the J1 axis (often touching the robot)."""
+    return random_near_pose
+
+
+def bullet_distances(cell: Cell, q: np.ndarray, xy: np.ndarray, heading: float, arm_angles=None):
+    """Put the robot at joints ``q`` (at rest) and worker 0 at ``xy``, ``heading`` (arms at
+    ``arm_angles``, default hanging), run the collision detection and return PyBullet's
+    distance [m] from each robot link to the worker (``getClosestPoints``; negative:
+    penetration), keyed by link name."""
+    c = cell.world.client
+    cell.robot.set_joint_state(q, np.zeros_like(q))
+    cell.place_worker(0, xy, heading, arm_angles)
+    c.performCollisionDetection()
+    names = {i: n for n, i in cell.robot.link_index.items()}
+    out: dict[str, float] = {}
+    for p in c.getClosestPoints(cell.robot.body, cell.worker.body_id, distance=10.0):
+        name = names[p[3]]
+        out[name] = min(out.get(name, math.inf), float(p[8]))
+    return out
+
+
+@pytest.fixture(scope="session")
+def bullet_link_distances() -> Callable[..., dict[str, float]]:
+    """``bullet_link_distances(cell, q, xy, heading, arm_angles=None)``: poses the cell (use
+    ``posed_cell``) and gives PyBullet's closest-point distance [m] per robot link."""
+    return bullet_distances
+
+
+def box_surface(center: np.ndarray, R: np.ndarray, half: np.ndarray, h: float) -> np.ndarray:
+    """Points [m] on the surface of a box (centre (3,), rotation R_world_box (3, 3), half
+    extents (3,)), on a grid no coarser than ``h`` [m] on every face (edges included), (k, 3):
+    every surface point is within ``h / sqrt(2)`` of one."""
+    pts = []
+    for axis in range(3):
+        u, v = [i for i in range(3) if i != axis]
+        gu = np.linspace(-half[u], half[u], math.ceil(2 * half[u] / h) + 1)
+        gv = np.linspace(-half[v], half[v], math.ceil(2 * half[v] / h) + 1)
+        U, V = np.meshgrid(gu, gv, indexing="ij")
+        for sign in (-1.0, 1.0):
+            p = np.zeros((U.size, 3))
+            p[:, axis] = sign * half[axis]
+            p[:, u], p[:, v] = U.ravel(), V.ravel()
+            pts.append(p)
+    return np.concatenate(pts) @ np.asarray(R).T + np.asarray(center)
+
+
+def cylinder_surface(T_world_shape: np.ndarray, radius: float, length: float, h: float):
+    """Points [m] on the surface of a cylinder (axis along the shape frame's z, centred) placed
+    by ``T_world_shape`` (4, 4), no coarser than ``h`` [m] apart, (k, 3)."""
+    n_ang = math.ceil(2 * math.pi * radius / h)
+    ang = np.linspace(0.0, 2 * math.pi, n_ang, endpoint=False)
+    z = np.linspace(-0.5 * length, 0.5 * length, math.ceil(length / h) + 1)
+    A, Z = np.meshgrid(ang, z, indexing="ij")
+    side = np.stack([radius * np.cos(A).ravel(), radius * np.sin(A).ravel(), Z.ravel()], 1)
+    caps = []
+    for r in np.linspace(0.0, radius, math.ceil(radius / h) + 1):
+        k = max(1, math.ceil(2 * math.pi * r / h))
+        a = np.linspace(0.0, 2 * math.pi, k, endpoint=False)
+        for zc in (-0.5 * length, 0.5 * length):
+            caps.append(np.stack([r * np.cos(a), r * np.sin(a), np.full(k, zc)], 1))
+    local = np.concatenate([side, *caps])
+    return local @ T_world_shape[:3, :3].T + T_world_shape[:3, 3]
+
+
+@pytest.fixture(scope="session")
+def surface_points() -> dict[str, Callable[..., np.ndarray]]:
+    """Dense surface samplers: ``["box"](center, R, half, h)`` and
+    ``["cylinder"](T_world_shape, radius, length, h)`` (points [m], (k, 3), spacing <= h)."""
+    return {"box": box_surface, "cylinder": cylinder_surface}
+
+
+def point_box_distance(
+    points: np.ndarray, center: np.ndarray, R: np.ndarray, half: np.ndarray
+) -> np.ndarray:
+    """Exact distances [m] from points (k, 3) to a solid box (0 inside), (k,)."""
+    local = (np.atleast_2d(points) - center) @ np.asarray(R)
+    return np.linalg.norm(np.maximum(np.abs(local) - half, 0.0), axis=1)
+
+
+@pytest.fixture(scope="session")
+def point_to_box() -> Callable[..., np.ndarray]:
+    """``point_to_box(points, center, R_world_box, half)``: exact point-box distances [m]."""
+    return point_box_distance
+
+
+@pytest.fixture(scope="session")
+def hanging_body(cell: Cell) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The worker's boxes with the arms hanging, in the body frame, as
+    ``UprightRobot.worker_distances`` takes them: centres [m] (k, 3), yaws [rad] (k,), half
+    extents [m] (k, 3)."""
+    g = cell.worker_geometry
+    centers, rots = g.body_boxes(None)
+    yaws = np.arctan2(rots[:, 1, 0], rots[:, 0, 0])
+    return np.ascontiguousarray(centers), yaws, np.ascontiguousarray(g.half_extents)
