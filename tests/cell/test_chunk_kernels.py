@@ -1,0 +1,132 @@
+"""The per-chunk kernels of Cell.advance (cell.chunk_kernels) give the same bits as the numpy
+code they replaced and as the per-step code beside them.
+
+The kernels are compiled with :func:`safety.jit.compiled` (numba, or the same code interpreted
+under ``FENCELESS_NO_JIT``): there is no switchable reference, so each test restates the numpy
+formulation the kernel replaced (vectorised, operation for operation) and compares with
+``np.array_equal``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cell import Cell
+from cell.chunk_kernels import path_samples, piecewise_states, tool_speeds
+from cell.motion.base import PiecewiseLinear
+
+
+def _path_times(cell: Cell, rng: np.random.Generator) -> np.ndarray:
+    """Path times [s] that exercise the lookup: random over several cycles (negative too),
+    every knot, the float just below every knot, knots one cycle later, around 0."""
+    path = cell.path
+    d = path.duration
+    return np.concatenate(
+        [
+            rng.uniform(-d, 3.0 * d, 2000),
+            path.times,
+            np.nextafter(path.times, -np.inf),
+            path.times + d,
+            [-1e-20, -0.0, 0.0, 1e-300, d, 2.0 * d, -d],
+        ]
+    )
+
+
+def test_path_samples_equal_the_numpy_lookup_bit_for_bit(cell: Cell) -> None:
+    """``TimedPath.sample_many`` (the compiled kernel) gives q, q', q'' with the same bits as the
+    vectorised numpy lookup of the path tables it replaced."""
+    path = cell.path
+    taus = _path_times(cell, np.random.default_rng(31))
+    q, dq, ddq = path.sample_many(taus)
+    p = np.mod(taus, path.duration)
+    i = np.clip(np.searchsorted(path.times, p, side="right") - 1, 0, path.n_intervals - 1)
+    s = (p - path.times[i])[:, None]
+    q0, v0, a0, j = path.q_table[i], path.dq_table[i], path.ddq_table[i], path.jerk_table[i]
+    assert np.array_equal(ddq, a0 + j * s)
+    assert np.array_equal(dq, v0 + s * (a0 + 0.5 * j * s))
+    assert np.array_equal(q, q0 + s * (v0 + s * (0.5 * a0 + j * s / 6.0)))
+    # the kernel itself, with the coefficients restated from the public tables
+    coef = np.ascontiguousarray(
+        np.stack(
+            [path.q_table[:-1], path.dq_table[:-1], path.ddq_table[:-1], path.jerk_table], axis=1
+        )
+    )
+    for a, b in zip(path_samples(path.times, coef, path.duration, taus), (q, dq, ddq), strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_tool_speeds_equal_the_numpy_lookup_and_the_per_step_tool_speed_bit_for_bit(
+    cell: Cell,
+) -> None:
+    """``PathKinematics.tool_speeds`` (the kernel) equals the vectorised numpy Hermite lookup it
+    replaced and the per-step ``tool_speed`` (which the nominal productivity sums) exactly."""
+    rng = np.random.default_rng(32)
+    pk = cell.path_kinematics
+    taus = _path_times(cell, rng)
+    speeds = rng.uniform(0.0, 1.0, taus.size)
+    speeds[:50], speeds[50:100] = 0.0, 1.0
+    got = pk.tool_speeds(taus, speeds)
+    t = np.asarray(cell.path.times)
+    x = np.mod(taus, pk.duration)
+    i = np.minimum(np.searchsorted(t, x, side="right") - 1, t.size - 2)
+    h = t[i + 1] - t[i]
+    s = ((x - t[i]) / h)[:, None]
+    s2 = s * s
+    s3 = s2 * s
+    u, du = pk.unit_velocities, pk.unit_accelerations
+    v = (
+        (2 * s3 - 3 * s2 + 1) * u[i]
+        + ((s3 - 2 * s2 + s) * h[:, None]) * du[i]
+        + (-2 * s3 + 3 * s2) * u[i + 1]
+        + ((s3 - s2) * h[:, None]) * du[i + 1]
+    )
+    assert np.array_equal(got, np.abs(speeds) * np.sqrt(np.sum(v * v, axis=1)))
+    per_step = np.array([pk.tool_speed(a, b) for a, b in zip(taus, speeds, strict=True)])
+    assert np.array_equal(got, per_step)
+    assert np.array_equal(got, tool_speeds(t, u, du, pk.duration, taus, speeds))
+    assert got.max() > 0.5  # a real path, moving
+
+
+def _piecewise_reference(track: PiecewiseLinear, t: np.ndarray):
+    """The vectorised numpy lookup ``PiecewiseLinear.states`` had before the kernel."""
+    times = track.times
+    i = np.searchsorted(times, t, side="right") - 1
+    last = len(times) - 1
+    inside = (i >= 0) & (i < last)
+    j = np.clip(i, 0, max(last - 1, 0))
+    v = np.where(inside[:, None], track.velocities[j], 0.0)
+    pos = np.where(
+        inside[:, None],
+        track.positions[j] + track.velocities[j] * (t - times[j])[:, None],
+        np.where((i < 0)[:, None], track.positions[0], track.positions[-1]),
+    )
+    return pos, v
+
+
+def test_piecewise_states_equal_the_numpy_lookup_and_the_per_step_state_bit_for_bit() -> None:
+    """Worker tracks (random knots, repeated knot times among them): the kernel's positions and
+    velocities equal the numpy lookup it replaced and ``state`` at every time, before, at,
+    between and after the knots."""
+    rng = np.random.default_rng(33)
+    for n in (2, 3, 7, 40):
+        times = np.sort(rng.uniform(0.0, 20.0, n))
+        if n > 3:
+            times[2] = times[1]  # a zero-length segment (a jump), never selected
+        track = PiecewiseLinear(times, rng.uniform(-3.0, 3.0, (n, 2)))
+        ts = np.concatenate(
+            [
+                rng.uniform(-2.0, 22.0, 500),
+                times,
+                np.nextafter(times, -np.inf),
+                np.nextafter(times, np.inf),
+            ]
+        )
+        pos, vel = track.states(ts)
+        ref_pos, ref_vel = _piecewise_reference(track, ts)
+        assert np.array_equal(pos, ref_pos) and np.array_equal(vel, ref_vel)
+        for k, t in enumerate(ts):
+            p, v = track.state(t)
+            assert np.array_equal(p, pos[k]) and np.array_equal(v, vel[k])
+        kernel = piecewise_states(track.times, track.positions, track.velocities, ts)
+        assert np.array_equal(kernel[0], pos) and np.array_equal(kernel[1], vel)
+        assert np.any(vel != 0.0)
