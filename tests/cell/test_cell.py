@@ -3,6 +3,7 @@ control cycle (step, observe, close)."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -10,8 +11,12 @@ import pytest
 
 from cell import Cell, CellConfig, CellError, StepResult
 from cell.assets import FIXTURES_URDF, asset_path
+from cell.cell import Worker
+from cell.faults import FaultSpec
+from cell.motion import ScriptedWaypoints
 from cell.planned import PathView
 from cell.program import STATIONS
+from cell.reach import Reach, ReachSchedule
 from cell.timer import PathTimer
 from safety.robot import robot_geometry
 
@@ -281,3 +286,140 @@ def test_the_worker_is_where_its_motion_model_says(stepped) -> None:
     assert all(not s.in_contact for s in steps)
     assert all(s.separation_m > 10.0 - 1e-9 for s in steps)
     np.testing.assert_allclose(steps[-1].worker_position_xy, [50.0, 50.0])
+
+
+# ---------------------------------------------------------------- chunks against single steps
+
+ADVANCE_PLAN = (
+    (1.0, 7), (1.0, 10), (0.4, 43), (0.0, 150), (1.0, 200), (math.nan, 40), (1.0, 500),
+    (0.7, 1), *[(1.0, 10)] * 120, *[(0.5, 20)] * 30, (1.0, 777), *[(0.0, 10)] * 60, (0.0, 500),
+)  # fmt: skip
+"""(override, steps) of the chunks, 4.65 s: full speed, slowing, a stop, restarts, a NaN, one
+step, safety cycles, long chunks, a stop at the end. A worker touches the arm (about 0.5 s)
+and leaves; another reaches toward the arm (1.5-1.9 s) and leaves; a third stands 0.4 m from
+the stopped arm and reaches into it (4.0 s). From about 2.8 s most steps need no ground-truth
+query (the cell skips them)."""
+
+
+def _advance_workers() -> list[Worker]:
+    """The three workers of ADVANCE_PLAN."""
+    a = ScriptedWaypoints(
+        np.array([[0.6, 1.2], [0.15, 0.62], [1.2, 1.8]]),
+        np.array([1.5, 1.5]),
+        pauses=np.array([0.0, 0.1, 0.0]),
+    )
+    b = ScriptedWaypoints(
+        np.array([[0.6, -1.8], [0.2, -0.75], [0.8, -1.8]]),
+        np.array([1.0, 1.5]),
+        start_time=0.3,
+        pauses=np.array([0.0, 1.0, 0.0]),
+    )
+    reach_b = ReachSchedule((Reach("right", np.array([0.0, -0.45, 1.0]), 1.5, 1.9, 2.0),))
+    c = ScriptedWaypoints(np.array([[-0.065, -2.6], [-0.065, -1.12]]), np.array([1.0]), 1.5)
+    reach_c = ReachSchedule((Reach("right", np.array([0.122, -0.42, 1.1]), 4.0, 4.45, 2.0),))
+    return [Worker(a), Worker(b, reach_b), Worker(c, reach_c)]
+
+
+NEVER = FaultSpec("dies", ("*",), start_s=100.0, end_s=101.0)
+"""A fault that never becomes active: a cell with faults measures every step (no skipping),
+and this one changes no reading."""
+
+
+@functools.cache
+def _advance_run(mode: str, sensors: bool, exact_last: bool) -> tuple[list[dict], int]:
+    """The state after each chunk of ADVANCE_PLAN, advanced in one call (``"chunks"``), step by
+    step (``"steps"``: the last step of each chunk through ``advance(.., 1, exact_last)``), or
+    in chunks by a cell that skips no step (``"unskipped"``); and how many steps were skipped."""
+    out = []
+    faults = (NEVER,) if mode == "unskipped" else ()
+    with Cell(rng=np.random.default_rng(3), workers=_advance_workers(), faults=faults) as c:
+        if not sensors:
+            c.use_sensors(())
+        skipped: list[int] = []
+        skip_steps = c.truth.skip_steps
+
+        def counting(m: int) -> None:
+            skipped.append(m)
+            skip_steps(m)
+
+        c.truth.skip_steps = counting  # type: ignore[method-assign]
+        for override, n in ADVANCE_PLAN:
+            if mode == "steps":
+                steps = [c.step(override) for _ in range(n - 1)]
+                chunk = c.advance(override, 1, exact_last=exact_last)
+                tools = np.array([s.tool_speed for s in steps] + [chunk.tool_speeds[0]])
+                speeds = np.array([s.path_speed for s in steps] + [chunk.path_speeds[0]])
+            else:
+                chunk = c.advance(override, n, exact_last=exact_last)
+                tools, speeds = chunk.tool_speeds, chunk.path_speeds
+            out.append(
+                {
+                    "last": chunk.last,
+                    "tools": tools,
+                    "speeds": speeds,
+                    "timer": c.timer.state,
+                    "events": [e.as_dict() for e in c.truth.events],
+                    "minima": (c.truth.min_separation, c.truth.min_separation_moving),
+                    "latest": {k: (r.t, r.ranges.copy()) for k, r in c.latest.items()},
+                }
+            )
+    return out, sum(skipped)
+
+
+def _same_scores(a: dict, b: dict) -> None:
+    """Contacts, running minima (1e-9 m) and the newest readings agree."""
+    assert a["last"].in_contact == b["last"].in_contact
+    assert a["events"] == b["events"]
+    np.testing.assert_allclose(a["minima"], b["minima"], rtol=0.0, atol=1e-9)
+    assert sorted(a["last"].readings) == sorted(b["last"].readings)
+    assert a["latest"].keys() == b["latest"].keys()
+    for k, (t, r) in a["latest"].items():
+        assert t == b["latest"][k][0]
+        np.testing.assert_array_equal(r, b["latest"][k][1])
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize(("sensors", "exact_last"), [(True, True), (False, False)])
+def test_a_chunk_of_steps_ends_where_as_many_single_steps_end(sensors, exact_last) -> None:
+    """``advance(override, n)`` ends in the state of n single steps, chunk after chunk through
+    override changes, contacts and reaches, with sensors simulated or not: time, path state,
+    joints, tool speeds, workers, contacts, readings identical (path quantities to 1e-12: the
+    timer's closed form rounds otherwise), separations and running minima to 1e-9 (exact
+    ones, when the last step asks for them)."""
+    chunked, skipped = _advance_run("chunks", sensors, exact_last)
+    single, _ = _advance_run("steps", sensors, exact_last)
+    for a, b in zip(chunked, single, strict=True):
+        x, y = a["last"], b["last"]
+        assert x.t == y.t
+        for name in ("tau", "path_speed", "path_acceleration", "tool_speed"):
+            assert getattr(x, name) == pytest.approx(getattr(y, name), rel=0.0, abs=1e-12), name
+        np.testing.assert_allclose(a["timer"], b["timer"], rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(x.q, y.q, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(x.qd, y.qd, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(a["tools"], b["tools"], rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(a["speeds"], b["speeds"], rtol=0.0, atol=1e-12)
+        for name in ("worker_position_xy", "worker_velocity_xy", "workers_xy"):
+            np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
+        np.testing.assert_array_equal(x.workers_velocity_xy, y.workers_velocity_xy)
+        _same_scores(a, b)
+        if exact_last:
+            assert x.separation_m == pytest.approx(y.separation_m, abs=1e-9)
+            assert x.separation_moving_m == pytest.approx(y.separation_moving_m, abs=1e-9)
+    final = chunked[-1]
+    # the walk-in touched the still arm 2 (the quill moved), the last reach the stopped arm
+    assert [e["worker"] for e in final["events"]] == [0, 2]
+    assert final["minima"][0] == 0.0 and 0.0 < final["minima"][1] < 0.3
+    assert bool(final["latest"]) == sensors
+    assert skipped > 1000  # most steps after 2.8 s
+
+
+@pytest.mark.integration
+def test_the_steps_a_cell_skips_change_no_contact_minimum_or_reading() -> None:
+    """Chunks of a cell that skips the steps that need nothing give the contacts, running
+    minima and sensor readings of a cell that measures every step."""
+    skipping, skipped = _advance_run("chunks", True, True)
+    reference, none = _advance_run("unskipped", True, True)
+    assert skipped > 1000 and none == 0
+    for a, b in zip(skipping, reference, strict=True):
+        assert a["last"].t == b["last"].t
+        _same_scores(a, b)
