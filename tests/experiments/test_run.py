@@ -199,20 +199,26 @@ def test_monitor_only_records_the_safeguard_without_acting():
 
 
 @pytest.fixture(scope="module")
-def quick_bench(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, dict]:
-    """`fenceless bench --quick` with 0.5 s episodes and 20 evaluations: exit status and the
-    JSON it wrote with --out."""
+def quick_bench(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, dict, str]:
+    """`fenceless bench --quick --json` with 0.5 s episodes and 20 evaluations, in a process of
+    its own (so pybullet's C-level prints would reach its stdout): exit status, the JSON it
+    wrote with --out and what it printed on stdout."""
     out = tmp_path_factory.mktemp("bench") / "bench.json"
-    args = ["bench", "--quick", "--duration", "0.5", "--evaluations", "20", "--out", str(out)]
-    status = main(args)
-    return status, json.loads(out.read_text()) if out.exists() else {}
+    args = ["bench", "--quick", "--json", "--duration", "0.5", "--evaluations", "20"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "experiments.cli", *args, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    return proc.returncode, json.loads(out.read_text()) if out.exists() else {}, proc.stdout
 
 
 @pytest.mark.integration
 def test_bench_quick_measures_every_figure_for_every_safeguard(quick_bench) -> None:
     """`fenceless bench --quick` gives every documented figure, for every registered safeguard,
     as positive numbers; the tables render from the JSON."""
-    status, result = quick_bench
+    status, result, _ = quick_bench
     assert status == 0
     assert set(result) >= set(JSON_KEYS)
     assert set(result["eval_p99_us"]) == set(safeguard_names())
@@ -233,10 +239,70 @@ def test_bench_quick_measures_every_figure_for_every_safeguard(quick_bench) -> N
 def test_bench_quick_times_the_bare_step(quick_bench) -> None:
     """The bare step (no sensor, no safeguard) is timed: a positive cost, a finite full/bare
     ratio, and the cell step's own row in the breakdown."""
-    _, result = quick_bench
+    _, result, _ = quick_bench
     assert math.isfinite(result["bare_step_us"]) and result["bare_step_us"] > 0.0
     assert math.isfinite(result["step_ratio"]) and result["step_ratio"] > 0.0
     assert "cell step (rest)" in result["breakdown_us"]
+
+
+# The public keys of `fenceless bench --json` as the issue "Performance" spells them, restated
+# on purpose (the test holds the spec, not a copy of experiments.bench.JSON_KEYS).
+BENCH_PUBLIC_KEYS = {
+    "eval_p99_us", "eval_median_us", "eval_p99_us_by_horizon", "bare_step_us", "full_step_us",
+    "step_ratio", "real_time_factor", "episodes_per_s", "speedup_2", "breakdown_us",
+}  # fmt: skip
+
+
+def _finite_positive(value: object) -> bool:
+    return isinstance(value, int | float) and math.isfinite(value) and value > 0.0
+
+
+@pytest.mark.integration
+def test_bench_quick_json_prints_one_object_with_every_public_key_finite_and_positive(
+    quick_bench,
+) -> None:
+    """`--json` prints exactly one JSON object (nothing else on stdout: the --out file's
+    content), with every public key; the latency dicts cover every registered safeguard, the
+    horizon one 50/200/800 intervals, the throughput 1 and 2 processes, and every figure is a
+    finite positive number (the breakdown's remainder row, clamped at 0, non-negative)."""
+    status, written, stdout = quick_bench
+    assert status == 0
+    printed = json.loads(stdout)  # the whole of stdout is one JSON document
+    assert isinstance(printed, dict) and printed == written
+    assert set(printed) >= BENCH_PUBLIC_KEYS
+    names = set(safeguard_names())
+    for key in ("eval_p99_us", "eval_median_us", "real_time_factor"):
+        assert set(printed[key]) == names, key
+        assert all(_finite_positive(v) for v in printed[key].values()), key
+    assert set(printed["eval_p99_us_by_horizon"]) == {"50", "200", "800"}
+    assert all(_finite_positive(v) for v in printed["eval_p99_us_by_horizon"].values())
+    assert set(printed["episodes_per_s"]) == {"1", "2"}
+    assert all(_finite_positive(v) for v in printed["episodes_per_s"].values())
+    for key in ("bare_step_us", "full_step_us", "step_ratio", "speedup_2"):
+        assert _finite_positive(printed[key]), key
+    assert printed["step_ratio"] == pytest.approx(printed["full_step_us"] / printed["bare_step_us"])
+    parts = printed["breakdown_us"]
+    rest = "loop rest (recorder, trace rows, loop)"
+    assert {"total", rest, "cell step (rest)", "ground truth queries"} <= set(parts)
+    assert all(_finite_positive(v) for k, v in parts.items() if k != rest), parts
+    assert math.isfinite(parts[rest]) and parts[rest] >= 0.0
+
+
+@pytest.mark.integration
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "experiments/bench.py times ('exact distances', cell, '_link_distances'), a method "
+        "Cell no longer has (the exact distances are Cell._exact_distances since bfe9098); "
+        "wrap_all skips a missing attribute silently, so the row never appears and the exact "
+        "distances' time is counted in 'broad phase'"
+    ),
+)
+def test_bench_breakdown_times_the_exact_distances_on_their_own_row(quick_bench) -> None:
+    """The breakdown has its documented 'exact distances' row (the default scenario's worker
+    stands with hanging arms, where the cell computes them)."""
+    _, result, _ = quick_bench
+    assert "exact distances" in result["breakdown_us"]
 
 
 @pytest.mark.integration
