@@ -218,7 +218,7 @@ def _breakdown_targets(cell: Cell, sg: Safeguard[Any]) -> list[tuple[str, object
         ("path timer", cell.timer, "step"),
         ("path sample", cell.path, "sample_many"),
         ("worker motion", worker_steps_module, "motion_states"),
-        ("exact distances", cell, "_link_distances"),
+        ("exact distances", cell._separation, "exact_distances"),
         ("ground truth (no query)", cell.truth, "skip"),
         ("ground truth (no query)", cell.truth, "threshold"),
         ("tool speed (table)", cell.path_kinematics, "tool_speed"),

@@ -289,15 +289,6 @@ def test_bench_quick_json_prints_one_object_with_every_public_key_finite_and_pos
 
 
 @pytest.mark.integration
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "experiments/bench.py times ('exact distances', cell, '_link_distances'), a method "
-        "Cell no longer has (the exact distances are Cell._exact_distances since bfe9098); "
-        "wrap_all skips a missing attribute silently, so the row never appears and the exact "
-        "distances' time is counted in 'broad phase'"
-    ),
-)
 def test_bench_breakdown_times_the_exact_distances_on_their_own_row(quick_bench) -> None:
     """The breakdown has its documented 'exact distances' row (the default scenario's worker
     stands with hanging arms, where the cell computes them)."""
