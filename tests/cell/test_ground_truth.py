@@ -23,6 +23,17 @@ from experiments.scenarios import BUILTIN, load_scenario
 SEPARATION_TOL_M = 1.5e-3
 """How far the fast separations may be from PyBullet's [m]."""
 
+UNMEASURED_MINIMA = pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "with nobody within reach every step of the fast ground truth is skipped (the bound is "
+        "above the threshold), so its running minima stay inf and the summary reports "
+        "min_separation_m = min_separation_moving_m = None, where the exhaustive reference (and "
+        "GroundTruth's documented max_distance cap) reports 10.0"
+    ),
+)
+"""The fast ground truth's minima of a cell nobody comes near (a bug, reported)."""
+
 
 def _scores(scenario: str, safeguard: str, duration_s: float, exhaustive: bool, monkeypatch):
     """The scored summary keys of one episode, with the exhaustive ground truth or the fast one
@@ -97,10 +108,33 @@ def test_fast_ground_truth_scores_short_episodes_as_the_exhaustive_reference(
     assert sep_moving is not None and (sep_moving == 0.0) == bool(contacts_moving)
 
 
+@pytest.mark.integration
+@UNMEASURED_MINIMA
+def test_a_cell_nobody_comes_near_reports_the_capped_minima_like_the_reference() -> None:
+    """Nobody in the cell for 0.3 s: the fast ground truth's summary gives the same contacts and
+    minimum separations (capped at max_distance, 10 m) as the exhaustive reference."""
+    out = []
+    for exhaustive in (False, True):
+        with Cell(CellConfig(exhaustive_truth=exhaustive), rng=np.random.default_rng(0)) as c:
+            c.use_sensors(())
+            for _ in range(30):
+                c.advance(1.0, 10)
+            s = c.truth.summary()
+            out.append((s["contacts"], s["min_separation_m"], s["min_separation_moving_m"]))
+    assert out[1] == (0, 10.0, 10.0)  # the reference: the 10 m cap
+    assert out[0] == out[1]
+
+
 @pytest.mark.slow
 @pytest.mark.integration
 @pytest.mark.parametrize("safeguard", ["none", "zones", "ssm", "predictive"])
-@pytest.mark.parametrize("scenario", sorted(BUILTIN))
+@pytest.mark.parametrize(
+    "scenario",
+    [
+        pytest.param(name, marks=UNMEASURED_MINIMA) if name == "empty" else name
+        for name in sorted(BUILTIN)
+    ],
+)
 def test_fast_ground_truth_scores_every_library_scenario_as_the_exhaustive_reference(
     scenario: str, safeguard: str, monkeypatch
 ) -> None:
