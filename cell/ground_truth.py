@@ -419,6 +419,9 @@ class GroundTruth:
         """Ground-truth part of ``summary.json``."""
 
         def rounded(x: float) -> float | None:
+            # A minimum never measured stayed above every query threshold, and the first
+            # threshold is max_distance: it is reported as that cap, like the reference's.
+            x = min(x, self.max_distance)
             return round(x, 6) if math.isfinite(x) else None
 
         return {

@@ -7,7 +7,8 @@ tool's exact mode (every recorded summary value and the trace's bits); the episo
 deterministic across processes and across the order they run in (checked when the set was
 recorded), so no tolerance is needed. Two scenarios run by default, all four under ``slow``.
 
-A change meant to alter results re-records the set: ``PYTHONPATH=. python tests/test_golden.py``.
+A change meant to alter results re-records the set, from the repository root:
+``python -c "import tests.test_golden as g; g.record()"``.
 """
 
 from __future__ import annotations

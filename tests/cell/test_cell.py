@@ -11,7 +11,7 @@ import pytest
 
 from cell import Cell, CellConfig, CellError, StepResult
 from cell.assets import FIXTURES_URDF, asset_path
-from cell.cell import Worker
+from cell.config import Worker
 from cell.faults import FaultSpec
 from cell.motion import ScriptedWaypoints
 from cell.planned import PathView

@@ -15,7 +15,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from cell import Cell
-from cell.exact_distance import UprightRobot, chain_poses, upright_boxes
+from cell.exact_distance import UprightRobot
+from cell.exact_distance_kernels import chain_poses, upright_boxes
 
 BULLET_TOL_M = 1.5e-3
 """Agreement asked of the exact distances with PyBullet's [m]."""

@@ -15,24 +15,13 @@ import pytest
 
 import experiments.episode as episode
 from cell import Cell, CellConfig
-from cell.cell import Worker
+from cell.config import Worker
 from cell.motion import ScriptedWaypoints
 from experiments.episode import EpisodeConfig, run_episode
 from experiments.scenarios import BUILTIN, load_scenario
 
 SEPARATION_TOL_M = 1.5e-3
 """How far the fast separations may be from PyBullet's [m]."""
-
-UNMEASURED_MINIMA = pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "with nobody within reach every step of the fast ground truth is skipped (the bound is "
-        "above the threshold), so its running minima stay inf and the summary reports "
-        "min_separation_m = min_separation_moving_m = None, where the exhaustive reference (and "
-        "GroundTruth's documented max_distance cap) reports 10.0"
-    ),
-)
-"""The fast ground truth's minima of a cell nobody comes near (a bug, reported)."""
 
 
 def _scores(scenario: str, safeguard: str, duration_s: float, exhaustive: bool, monkeypatch):
@@ -109,7 +98,6 @@ def test_fast_ground_truth_scores_short_episodes_as_the_exhaustive_reference(
 
 
 @pytest.mark.integration
-@UNMEASURED_MINIMA
 def test_a_cell_nobody_comes_near_reports_the_capped_minima_like_the_reference() -> None:
     """Nobody in the cell for 0.3 s: the fast ground truth's summary gives the same contacts and
     minimum separations (capped at max_distance, 10 m) as the exhaustive reference."""
@@ -130,10 +118,7 @@ def test_a_cell_nobody_comes_near_reports_the_capped_minima_like_the_reference()
 @pytest.mark.parametrize("safeguard", ["none", "zones", "ssm", "predictive"])
 @pytest.mark.parametrize(
     "scenario",
-    [
-        pytest.param(name, marks=UNMEASURED_MINIMA) if name == "empty" else name
-        for name in sorted(BUILTIN)
-    ],
+    sorted(BUILTIN),
 )
 def test_fast_ground_truth_scores_every_library_scenario_as_the_exhaustive_reference(
     scenario: str, safeguard: str, monkeypatch
