@@ -128,6 +128,30 @@ def screen_ranges(
     return count
 
 
+@numba.njit(types.int64(_B1, types.int64, _B1), **_OPTS)
+def object_runs(mask: np.ndarray, k: int, out: np.ndarray) -> int:
+    """:func:`safety.perception.object_runs` into ``out`` (bool, (n,)): the runs of at least
+    ``k`` consecutive True of ``mask`` kept; returns how many rays were kept."""
+    n = mask.shape[0]
+    kept = 0
+    i = 0
+    while i < n:
+        if not mask[i]:
+            out[i] = False
+            i += 1
+            continue
+        j = i
+        while j < n and mask[j]:
+            j += 1
+        keep = j - i >= k
+        for m in range(i, j):
+            out[m] = keep
+        if keep:
+            kept += j - i
+        i = j
+    return kept
+
+
 @numba.njit(types.boolean(_F1, _F3, _F1, _F1), **_OPTS)
 def robot_values_ok(
     tool: np.ndarray, segments: np.ndarray, radii: np.ndarray, speeds: np.ndarray

@@ -314,6 +314,7 @@ class ForegroundFilter:
             owner.setflags(write=False)
             self._owners.append(owner)
         self._masks = [np.zeros(s.n_ranges, dtype=bool) for s in self._specs]
+        self._runs = [np.zeros(s.n_ranges, dtype=bool) for s in self._specs]
         self.fast = True
         """Screen valid readings with :meth:`_screen` (False: the full check for every reading,
         the reference the screen is tested against)."""
@@ -474,9 +475,15 @@ class ForegroundFilter:
                     owners.append(self._owners[i])
             elif isinstance(mask, np.ndarray) and mask.any():
                 if self.min_object_beams > 1:
-                    mask = object_runs(mask, self.min_object_beams)
-                    if not mask.any():
-                        continue
+                    if jit.ENABLED:
+                        runs = self._runs[i]
+                        if not _kernels().object_runs(mask, self.min_object_beams, runs):
+                            continue
+                        mask = runs
+                    else:
+                        mask = object_runs(mask, self.min_object_beams)
+                        if not mask.any():
+                            continue
                 r = ranges[mask]
                 pts = spec.position_in_world + r[:, None] * spec.ray_directions_in_world[mask]
                 chunks.append(pts)

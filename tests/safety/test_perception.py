@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from safety import jit, kernels
 from safety.errors import SafetyError
 from safety.geometry import (
     horizontal_distances_to_axis,
@@ -394,7 +395,12 @@ def test_object_runs_keeps_exactly_the_runs_of_at_least_k_rays() -> None:
     for _ in range(2000):
         n, k = int(rng.integers(0, 40)), int(rng.integers(1, 6))
         mask = rng.random(n) < rng.random()
-        assert np.array_equal(object_runs(mask, k), _runs_by_loop(mask, k)), (mask, k)
+        expected = _runs_by_loop(mask, k)
+        assert np.array_equal(object_runs(mask, k), expected), (mask, k)
+        if jit.enabled():  # the compiled pass of the filter
+            out = np.ones(n, dtype=bool)
+            assert kernels.object_runs(mask, k, out) == int(expected.sum())
+            assert np.array_equal(out, expected), (mask, k)
 
 
 def test_a_lone_noisy_beam_is_not_an_object_but_two_adjacent_beams_are(
