@@ -130,7 +130,7 @@ def screen_ranges(
 
 @numba.njit(types.int64(_B1, types.int64, _B1), **_OPTS)
 def object_runs(mask: np.ndarray, k: int, out: np.ndarray) -> int:
-    """:func:`safety.perception.object_runs` into ``out`` (bool, (n,)): the runs of at least
+    """:func:`safety.sensing.object_runs` into ``out`` (bool, (n,)): the runs of at least
     ``k`` consecutive True of ``mask`` kept; returns how many rays were kept."""
     n = mask.shape[0]
     kept = 0

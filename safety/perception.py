@@ -40,14 +40,13 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType, ModuleType
-from typing import Protocol
 
 import numpy as np
 
 from safety import jit
 from safety.decision import fault_reason
 from safety.errors import SafetyError
-from safety.sensing import SensorReading, SensorSpec
+from safety.sensing import SensorReading, SensorSpec, object_runs
 from safety.validation import check_count
 
 FAULT_KINDS = ("missing", "stale", "nan", "wrong_shape", "inconsistent", "contour")
@@ -161,36 +160,6 @@ def longest_nan_run(values: np.ndarray) -> int:
     padded = np.concatenate(([0], nan.view(np.int8), [0]))
     edges = np.flatnonzero(np.diff(padded))
     return int(np.max(edges[1::2] - edges[0::2]))
-
-
-SCANNER_MIN_OBJECT_BEAMS = 2
-"""A scanner's foreground object must cover this many adjacent beams (zones' and ssm's default).
-
-A safety laser scanner reports an object only above its resolution (ISO 13855 assumes leg
-detection at <= 70 mm, e.g. SICK microScan3 resolutions 30-200 mm): one beam whose range noise
-(1 cm std) fell past the 5 cm margin is not a person. Without this rule the cell's two scanners
-(541 beams at 25 Hz) produced a one-scan phantom about once per three 30 s empty-cell episodes
-(``fenceless compare --scenarios empty --safeguards zones --seeds 3``: seed 0 stopped 12.7 s).
-With 0.5 degree beams an object of width >= 2 r tan(0.5 deg) always covers two adjacent beams:
-44 mm at 2.5 m (beyond every zones field), 96 mm at the scanners' 5.5 m range; the worker's legs
-are 140 x 160 mm boxes (``cell/assets/worker.urdf``)."""
-
-
-def object_runs(mask: np.ndarray, k: int) -> np.ndarray:
-    """``mask`` (bool, (n,)) with only its runs of at least ``k`` consecutive True kept."""
-    n = mask.shape[0]
-    if k <= 1 or n == 0:
-        return mask
-    if k > n:
-        return np.zeros(n, dtype=bool)
-    # windows[j]: mask[j : j + k] all True; a ray is kept when some window holding it is full
-    c = np.concatenate(([0], np.cumsum(mask, dtype=np.int64)))
-    windows = (c[k:] - c[:-k]) == k
-    keep = np.zeros(n + 1, dtype=np.int64)
-    keep[: n - k + 1] += windows
-    keep[k : n + 1] -= windows
-    out: np.ndarray = np.cumsum(keep[:n]) > 0
-    return out
 
 
 class ForegroundFilter:
@@ -510,54 +479,3 @@ def _kernels() -> ModuleType:
 
 
 _KERNELS: ModuleType | None = None
-
-
-class ScannerFilterSettings(Protocol):
-    """The settings a scanner-based safeguard's filter needs (``zones`` and ``ssm`` have them)."""
-
-    @property
-    def scanners(self) -> tuple[str, ...]: ...
-
-    @property
-    def background_margin_m(self) -> float: ...
-
-    @property
-    def stale_after_s(self) -> float: ...
-
-    @property
-    def max_nan_run(self) -> int: ...
-
-    @property
-    def min_object_beams(self) -> int: ...
-
-
-def scanner_filter(
-    sensors: Sequence[SensorSpec],
-    background: Mapping[str, np.ndarray],
-    config: ScannerFilterSettings,
-) -> ForegroundFilter:
-    """The foreground filter of a scanner-based safeguard (``zones``, ``ssm``): the config's
-    scanners (default: every sensor of kind ``"scanner"``), margin, staleness and NaN tolerance.
-
-    Raises:
-        SafetyError: a named sensor is not a scanner (one range per ray, not a nearest echo).
-    """
-    names = config.scanners or tuple(s.name for s in sensors if s.kind == "scanner")
-    by_name = {s.name: s for s in sensors}
-    valid = sorted(s.name for s in sensors if s.kind == "scanner")
-    for n in names:
-        spec = by_name.get(n)
-        if spec is not None and (spec.kind != "scanner" or spec.nearest_echo):
-            raise SafetyError(
-                f"scanners: sensor {n!r} is of kind {spec.kind!r}; expected a sensor of kind "
-                f"'scanner' (valid choices: {valid})"
-            )
-    return ForegroundFilter(
-        sensors,
-        background,
-        names=names,
-        margin_m=config.background_margin_m,
-        stale_after_s=config.stale_after_s,
-        max_nan_run=config.max_nan_run,
-        min_object_beams=config.min_object_beams,
-    )

@@ -134,3 +134,33 @@ class SensorReading:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ranges", readonly(self.ranges))
+
+
+SCANNER_MIN_OBJECT_BEAMS = 2
+"""A scanner's foreground object must cover this many adjacent beams (zones' and ssm's default).
+
+A safety laser scanner reports an object only above its resolution (ISO 13855 assumes leg
+detection at <= 70 mm, e.g. SICK microScan3 resolutions 30-200 mm): one beam whose range noise
+(1 cm std) fell past the 5 cm margin is not a person. Without this rule the cell's two scanners
+(541 beams at 25 Hz) produced a one-scan phantom about once per three 30 s empty-cell episodes
+(``fenceless compare --scenarios empty --safeguards zones --seeds 3``: seed 0 stopped 12.7 s).
+With 0.5 degree beams an object of width >= 2 r tan(0.5 deg) always covers two adjacent beams:
+44 mm at 2.5 m (beyond every zones field), 96 mm at the scanners' 5.5 m range; the worker's legs
+are 140 x 160 mm boxes (``cell/assets/worker.urdf``)."""
+
+
+def object_runs(mask: np.ndarray, k: int) -> np.ndarray:
+    """``mask`` (bool, (n,)) with only its runs of at least ``k`` consecutive True kept."""
+    n = mask.shape[0]
+    if k <= 1 or n == 0:
+        return mask
+    if k > n:
+        return np.zeros(n, dtype=bool)
+    # windows[j]: mask[j : j + k] all True; a ray is kept when some window holding it is full
+    c = np.concatenate(([0], np.cumsum(mask, dtype=np.int64)))
+    windows = (c[k:] - c[:-k]) == k
+    keep = np.zeros(n + 1, dtype=np.int64)
+    keep[: n - k + 1] += windows
+    keep[k : n + 1] -= windows
+    out: np.ndarray = np.cumsum(keep[:n]) > 0
+    return out

@@ -72,15 +72,12 @@ from safety.geometry import (
     points_near_capsules,
     segment_distances,
 )
-from safety.perception import (
-    SCANNER_MIN_OBJECT_BEAMS,
-    ForegroundFilter,
-    Perception,
-    scanner_filter,
-)
+from safety.perception import ForegroundFilter, Perception
 from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState, robot_geometry
+from safety.scanner_filter import scanner_filter
+from safety.sensing import SCANNER_MIN_OBJECT_BEAMS
 from safety.standards import (
     ISO13855_EDITIONS,
     SeparationSearch,
@@ -162,7 +159,7 @@ class SsmConfig(SafeguardConfig):
         background_margin_m: foreground threshold against the empty-cell reference [m].
         max_nan_run: longest run of NaN rays tolerated per reading (0: any NaN is a fault).
         min_object_beams: adjacent foreground beams that make an object (the scanner's
-            resolution; see :data:`safety.perception.SCANNER_MIN_OBJECT_BEAMS`).
+            resolution; see :data:`safety.sensing.SCANNER_MIN_OBJECT_BEAMS`).
         self_filter_margin_m: when set, foreground points within (link radius + this) of a link
             capsule in 3-D are taken as the robot itself and dropped [m]; None = off (for
             sensors whose background reference already contains what they see of the robot).
@@ -307,7 +304,7 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         self.presence.reset(t)
 
     def make_filter(self) -> ForegroundFilter:
-        """The scanners' foreground filter (see :func:`safety.perception.scanner_filter`)."""
+        """The scanners' foreground filter (see :func:`safety.scanner_filter.scanner_filter`)."""
         return scanner_filter(self.context.sensors, self.context.background, self.config)
 
     def settings(self) -> dict[str, object]:

@@ -49,15 +49,12 @@ from safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from safety.decision import Decision, fault_reason
 from safety.errors import SafetyError
 from safety.geometry import horizontal_distances_to_axis
-from safety.perception import (
-    SCANNER_MIN_OBJECT_BEAMS,
-    ForegroundFilter,
-    Perception,
-    scanner_filter,
-)
+from safety.perception import ForegroundFilter, Perception
 from safety.presence import PresenceMonitor
 from safety.registry import register_safeguard
 from safety.robot import PlannedPathView, RobotState
+from safety.scanner_filter import scanner_filter
+from safety.sensing import SCANNER_MIN_OBJECT_BEAMS
 from safety.standards import ISO13855_EDITIONS, ISO13855_K_MPS, iso13855_protective_distance
 from safety.validation import check_count, check_nonneg
 
@@ -93,7 +90,7 @@ class ZonesConfig(SafeguardConfig):
         background_margin_m: foreground threshold against the empty-cell reference [m].
         max_nan_run: longest run of NaN rays tolerated per reading (0: any NaN is a fault).
         min_object_beams: adjacent foreground beams that make an object (the scanner's
-            resolution; see :data:`safety.perception.SCANNER_MIN_OBJECT_BEAMS`).
+            resolution; see :data:`safety.sensing.SCANNER_MIN_OBJECT_BEAMS`).
     """
 
     envelope_radius_m: float | None = None
@@ -245,7 +242,7 @@ class ZonesSafeguard(Safeguard[ZonesConfig]):
         self.presence.reset(t)
 
     def make_filter(self) -> ForegroundFilter:
-        """The scanners' foreground filter (see :func:`safety.perception.scanner_filter`)."""
+        """The scanners' foreground filter (see :func:`safety.scanner_filter.scanner_filter`)."""
         return scanner_filter(self.context.sensors, self.context.background, self.config)
 
     def fields(self) -> dict[str, object]:

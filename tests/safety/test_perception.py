@@ -17,18 +17,16 @@ from safety.geometry import (
 )
 from safety.perception import (
     FAULT_KINDS,
-    SCANNER_MIN_OBJECT_BEAMS,
     ForegroundFilter,
     Perception,
     SensorFault,
     column_points,
     longest_nan_run,
-    object_runs,
     oracle_perception,
-    scanner_filter,
 )
 from safety.safeguards.ssm import SsmConfig
-from safety.sensing import SensorReading, SensorSpec
+from safety.scanner_filter import scanner_filter
+from safety.sensing import SCANNER_MIN_OBJECT_BEAMS, SensorReading, SensorSpec, object_runs
 
 
 def _filter(sensors, background, **kw: float) -> ForegroundFilter:
