@@ -131,8 +131,10 @@ class GroundTruth:
             self._worker_link_name.append(names)
         self.events: list[ContactEvent] = []
         self._current: list[ContactEvent | None] = [None] * len(bodies)
-        self.min_separation = math.inf
-        self.min_separation_moving = math.inf
+        # Running minima [m]; a minimum never measured is the cap, as the exhaustive reference
+        # reports it (every query is limited to max_distance).
+        self.min_separation = self.max_distance
+        self.min_separation_moving = self.max_distance
         self._calls = 0
         self._synced = True
         self._detected = True
@@ -419,9 +421,6 @@ class GroundTruth:
         """Ground-truth part of ``summary.json``."""
 
         def rounded(x: float) -> float | None:
-            # A minimum never measured stayed above every query threshold, and the first
-            # threshold is max_distance: it is reported as that cap, like the reference's.
-            x = min(x, self.max_distance)
             return round(x, 6) if math.isfinite(x) else None
 
         return {
