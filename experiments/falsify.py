@@ -40,7 +40,7 @@ import shutil
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -150,16 +150,11 @@ class CandidateSpec(EpisodeSpec):
         return f"falsify/{self.label}"
 
     def config(self, trace: bool) -> EpisodeConfig:
-        """The episode replaying ``worker_csv``."""
-        return EpisodeConfig(
-            scenario=self.scenario,
-            safeguard=self.safeguard,
-            duration_s=self.duration_s,
-            seed=self.seed,
+        """The grid episode's config, replaying ``worker_csv``."""
+        return replace(
+            super().config(trace),
             worker_csv=self.worker_csv,
             max_track_speed_mps=self.max_track_speed_mps,
-            safeguard_settings=self.settings_dict,
-            trace=trace,
         )
 
 
