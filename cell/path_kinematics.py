@@ -67,15 +67,17 @@ class PathKinematics:
         h = self._t[i + 1] - self._t[i]
         return i, (x - self._t[i]) / h, h
 
-    def unit_velocity(self, tau: float) -> tuple[float, float, float]:
-        """``u(τ)``: the tool velocity per unit path speed [m/s] (world frame)."""
+    def _hermite(self, tau: float) -> tuple[int, float, float, float, float]:
+        """The interval of ``tau`` and its cubic Hermite basis (h00, h10, h01, h11), the
+        tangent terms scaled by the interval's length."""
         i, s, h = self._locate(tau)
         s2 = s * s
         s3 = s2 * s
-        h00 = 2 * s3 - 3 * s2 + 1
-        h10 = (s3 - 2 * s2 + s) * h
-        h01 = -2 * s3 + 3 * s2
-        h11 = (s3 - s2) * h
+        return i, 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, -2 * s3 + 3 * s2, (s3 - s2) * h
+
+    def unit_velocity(self, tau: float) -> tuple[float, float, float]:
+        """``u(τ)``: the tool velocity per unit path speed [m/s] (world frame)."""
+        i, h00, h10, h01, h11 = self._hermite(tau)
         u0, u1, d0, d1 = self._u[i], self._u[i + 1], self._du[i], self._du[i + 1]
         return (
             h00 * u0[0] + h10 * d0[0] + h01 * u1[0] + h11 * d1[0],
@@ -102,12 +104,6 @@ class PathKinematics:
 
     def tool_position(self, tau: float) -> np.ndarray:
         """Tool position [m] at path time ``tau`` [s], shape (3,)."""
-        i, s, h = self._locate(tau)
-        s2 = s * s
-        s3 = s2 * s
-        h00 = 2 * s3 - 3 * s2 + 1
-        h10 = (s3 - 2 * s2 + s) * h
-        h01 = -2 * s3 + 3 * s2
-        h11 = (s3 - s2) * h
+        i, h00, h10, h01, h11 = self._hermite(tau)
         p0, p1, u0, u1 = self._p[i], self._p[i + 1], self._u[i], self._u[i + 1]
         return np.array([h00 * p0[k] + h10 * u0[k] + h01 * p1[k] + h11 * u1[k] for k in range(3)])
