@@ -31,7 +31,7 @@ from typing import Self
 
 import numpy as np
 
-from fenceless.cell.assets import FIXTURES_URDF, ROBOT_URDF, asset_path
+from fenceless.cell.cellfile import cell_program
 from fenceless.cell.config import CellConfig
 from fenceless.cell.errors import CellError
 from fenceless.cell.outputs import Chunk, StepResult, robot_state
@@ -47,7 +47,6 @@ from fenceless.cell.robot.path import TimedPath
 from fenceless.cell.robot.planned import PathView
 from fenceless.cell.robot.timed_program import nominal_productivity, timed_program
 from fenceless.cell.robot.timer import PathTimer
-from fenceless.cell.robot.urdf import read_frames, read_robot_spec
 from fenceless.cell.sensors.beam_shapes import OrientedBoxes
 from fenceless.cell.sensors.faults import FaultInjector, FaultSpec
 from fenceless.cell.sensors.setup import make_sensor_sims, select_sensors, sensor_layout
@@ -115,32 +114,44 @@ class Cell:
     # ------------------------------------------------------------------ its parts
 
     def _build_robot(self) -> None:
-        """The robot from its URDF, the fixtures, the timed program and the path timer."""
-        fixtures_urdf = asset_path(FIXTURES_URDF)
-        self.spec = read_robot_spec(asset_path(ROBOT_URDF))
-        self.robot = Robot(self.world, self.spec.urdf_path, self.spec.joint_names)
-        self.fixtures = self.world.load_urdf(fixtures_urdf, fixed_base=True)
-        self.frames = read_frames(fixtures_urdf)
-        self.kinematics = Kinematics(self.spec)
+        """The robot from its URDF at its base pose, the fixtures, the timed program and the
+        path timer, as the cell file says (:mod:`fenceless.cell.cellfile`)."""
+        cell = self.config.cell
+        self.cell_spec = cell
+        self.spec = cell.robot
+        base = cell.base_transform()
+        self.robot = Robot(self.world, self.spec.urdf_path, self.spec.joint_names, base=base)
+        self.fixtures = self.world.load_urdf(cell.fixtures_urdf, fixed_base=True)
+        self.frames = cell.frames
+        self.kinematics = Kinematics(self.spec, base=base)
+        waypoints = cell_program(cell, self.kinematics)
         program = timed_program(
             self.spec,
             self.kinematics,
-            self.frames,
+            waypoints.waypoints,
+            waypoints.grasps,
+            waypoints.dwells,
             self.config.velocity_scale,
             self.world.time_step,
+            t_acc=cell.program.t_acc_s,
+            t_jerk=cell.program.t_jerk_s,
         )
         self.limits = program.limits
         self.path: TimedPath = program.path
         self.grasp_waypoints = program.grasp_waypoints
-        """Indices of the waypoints where the tool is on a part frame."""
+        """Indices of the waypoints where the tool is on a station."""
         self.timer_config = program.timer_config
         self.geometry = program.geometry
         self.max_tool_speed, self.max_point_speed = program.max_tool_speed, program.max_point_speed
         self.stopping: StoppingBehaviour = program.stopping
         self.path_kinematics = program.path_kinematics
         self.link_radii = self.kinematics.link_radii
-        self.envelope_radius = float(self.spec.reach + np.max(self.link_radii))
-        """Radius of the robot's envelope around the J1 axis [m] (reach + largest link radius)."""
+        self.envelope_radius = self.kinematics.envelope_radius()
+        """Radius of the robot's hazard envelope around its base axis [m]: the capsule axes'
+        reach over the joint limits plus the largest link radius
+        (:meth:`~fenceless.cell.robot.kinematics.Kinematics.envelope_radius`)."""
+        self.axis_xy = self.kinematics.base_axis_xy
+        """The robot's base (J1) axis in the floor plane [m], shape (2,)."""
         self.timer = PathTimer(self.timer_config)
         q0 = self.path.sample(0.0)[0]
         self.robot.set_joint_state(q0, np.zeros_like(q0))
@@ -467,7 +478,7 @@ class Cell:
             stopping=self.stopping,
             background=background,
             envelope_radius_m=self.envelope_radius,
-            axis_xy_m=(0.0, 0.0),
+            axis_xy_m=(float(self.axis_xy[0]) + 0.0, float(self.axis_xy[1]) + 0.0),
             cycle_time_s=cycle_time_s,
         )
 

@@ -31,6 +31,7 @@ from typing import Any
 
 import pandas as pd
 
+from fenceless.cell.cellfile import CellSpec, check_cell, load_cell
 from fenceless.experiments.batch.faultsets import (
     FaultSet,
     check_against_layouts,
@@ -48,8 +49,26 @@ from fenceless.safety.registry import safeguard_names
 __all__ = ["CompareResult", "build_grid", "compare", "load_results", "run_grid", "run_one"]
 
 
-def _scenario(s: str | Scenario) -> Scenario:
-    return s if isinstance(s, Scenario) else load_scenario(str(s))
+def _scenario(s: str | Scenario, cell: CellSpec | None = None) -> Scenario:
+    """A scenario (loaded in ``cell`` when given; a :class:`Scenario` moved to it)."""
+    if isinstance(s, Scenario):
+        if cell is None or s.cell is cell:
+            return s
+        if s.source == "built-in":
+            return load_scenario(s.name, cell)
+        return load_scenario(s.source, cell)
+    return load_scenario(str(s), cell)
+
+
+def _cells(cells: Sequence[str | Path | CellSpec] | None) -> list[CellSpec] | None:
+    if cells is None:
+        return None
+    out = [c if isinstance(c, CellSpec) else load_cell(c) for c in cells]
+    if not out:
+        raise ScenarioError("no cells given; expected at least one (e.g. scara)")
+    for c in out:
+        check_cell(c)  # a bad cell file fails now, not in every episode
+    return out
 
 
 def _seeds(seeds: int | Sequence[int]) -> tuple[int, ...]:
@@ -71,12 +90,16 @@ def build_grid(
     sweeps: Mapping[str, Mapping[str, Sequence[Any]]] | None = None,
     oracle: bool = False,
     fault_sets: Sequence[FaultSet | str | Path] | None = None,
+    cells: Sequence[str | Path | CellSpec] | None = None,
 ) -> Grid:
     """The grid of a comparison (validated: unknown names, bad settings are refused).
 
     Args:
         scenarios: built-in names, TOML paths or :class:`Scenario` objects (None: every
             built-in scenario).
+        cells: built-in cell names, cell files or :class:`CellSpec` objects: every scenario
+            runs in each, in their positions (its ``[cells.<name>]`` section; None: each
+            scenario in its own cell, by default ``scara``).
         safeguards: safeguard names (None: every registered safeguard).
         seeds: N (seeds 0..N-1) or the seeds.
         duration_s: episode length [s] (None: each scenario's).
@@ -91,7 +114,14 @@ def build_grid(
     Raises:
         ScenarioError: anything invalid, in one line.
     """
-    scs = tuple(_scenario(s) for s in (list(BUILTIN) if scenarios is None else scenarios))
+    names = list(BUILTIN) if scenarios is None else list(scenarios)
+    chosen = _cells(cells)
+    if chosen is None:
+        scs = tuple(_scenario(s) for s in names)
+        for cell in {id(sc.cell): sc.cell for sc in scs}.values():
+            check_cell(cell)  # a bad cell file fails now, not in every episode
+    else:
+        scs = tuple(_scenario(s, c) for c in chosen for s in names)
     gs = tuple(safeguard_names() if safeguards is None else safeguards)
     typed: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {}
     for g, kv in (sweeps or {}).items():
@@ -109,11 +139,14 @@ def run_one(
     *,
     oracle: bool = False,
     fault_set: FaultSet | None = None,
+    cell: str | Path | CellSpec | None = None,
 ) -> dict[str, Any]:
     """Run one episode and return its summary (the contents of ``summary.json``).
 
     Args:
         scenario: a built-in name, a TOML path or a :class:`Scenario`.
+        cell: the cell to run it in (a built-in name, a cell file or a :class:`CellSpec`;
+            None: the scenario's).
         safeguard: a registered safeguard name.
         seed: seed of every random draw (``SeedSequence(seed)``).
         duration_s: episode length [s] (None: the scenario's).
@@ -128,7 +161,8 @@ def run_one(
     from fenceless.cell.sim.world import quiet_stdout
     from fenceless.experiments.episode import EpisodeConfig, run_episode
 
-    sc = _scenario(scenario)
+    chosen = _cells(None if cell is None else [cell])
+    sc = _scenario(scenario, None if chosen is None else chosen[0])
     typed = {k: check_value(safeguard, k, v) for k, v in (settings or {}).items()}
     check_settings(safeguard, typed)
     if fault_set is not None:
@@ -286,6 +320,7 @@ def run_grid(
     oracle: bool = False,
     render: bool = True,
     fault_sets: Sequence[FaultSet | str | Path] | None = None,
+    cells: Sequence[str | Path | CellSpec] | None = None,
 ) -> pd.DataFrame:
     """Run scenarios x fault sets x safeguards (x sweeps) x seeds and return the results table.
 
@@ -294,8 +329,9 @@ def run_grid(
     :func:`build_grid`, plus ``workers`` (local processes, None = ``os.cpu_count()``),
     ``scheduler`` (a Dask scheduler address instead; needs ``fenceless[dask]``) and ``trace``
     (``"first"``: traces of the first seed, ``"all"``, ``"none"``) and ``render`` (the first
-    seed's animations, ``<episode>/episode.gif``, from their traces) and ``fault_sets`` (as
-    :func:`build_grid`; the report then gains the fault tables).
+    seed's animations, ``<episode>/episode.gif``, from their traces) and ``fault_sets`` and
+    ``cells`` (as :func:`build_grid`; the report then gains the fault tables, or one part per
+    cell).
 
     Returns:
         one row per episode (see :mod:`fenceless.experiments.batch.results`); ``status`` says
@@ -309,6 +345,7 @@ def run_grid(
         sweeps=sweeps,
         oracle=oracle,
         fault_sets=fault_sets,
+        cells=cells,
     )
     return compare(
         grid, out_dir, workers=workers, scheduler=scheduler, trace=trace, render=render

@@ -23,12 +23,27 @@ class Robot:
         world: the world that owns the body.
         urdf_path: the robot URDF.
         joint_names: the actuated joints, in the order of every ``q`` array, shape (n,).
+        base: the pose of the URDF's root link frame in the world, (4, 4) (None: the origin).
     """
 
-    def __init__(self, world: World, urdf_path: object, joint_names: Sequence[str]) -> None:
+    def __init__(
+        self,
+        world: World,
+        urdf_path: object,
+        joint_names: Sequence[str],
+        base: np.ndarray | None = None,
+    ) -> None:
         self.world = world
         self.client = world.client
-        self.body = world.load_urdf(str(urdf_path), fixed_base=True)
+        if base is None or np.array_equal(base, np.eye(4)):
+            self.body = world.load_urdf(str(urdf_path), fixed_base=True)
+        else:
+            quat = _quaternion_xyzw(np.asarray(base, dtype=float)[:3, :3])
+            pos = tuple(float(v) for v in np.asarray(base, dtype=float)[:3, 3])
+            self.body = world.load_urdf(
+                str(urdf_path), base_position=(pos[0], pos[1], pos[2]), base_quat_xyzw=quat,
+                fixed_base=True,
+            )  # fmt: skip
         self.joint_names = tuple(joint_names)
         by_name: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
@@ -80,3 +95,11 @@ class Robot:
             return np.asarray(pos, dtype=float)
         state = self.client.getLinkState(self.body, idx, computeForwardKinematics=True)
         return np.asarray(state[LinkState.LINK_FRAME_POSITION], dtype=float)
+
+
+def _quaternion_xyzw(R: np.ndarray) -> tuple[float, float, float, float]:
+    """The unit quaternion (x, y, z, w) of rotation ``R`` (3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = (float(v) for v in Rotation.from_matrix(R).as_quat())
+    return x, y, z, w

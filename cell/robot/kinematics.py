@@ -1,10 +1,14 @@
-"""SCARA kinematics with Pinocchio, built from the same URDF as the simulation.
+"""Kinematics of any serial robot with Pinocchio, built from the same URDF as the simulation.
 
-``Kinematics(spec)`` gives the tool pose and velocity and a capsule description of the moving
-links for the safety code: each moving link group (arm 1, arm 2, the quill with the EOAT) is a
-segment with a radius such that the capsule contains every collision primitive of the group
-(radii computed from the URDF collision geometry, not hand constants), and a bound on the speed
-of any of its points. All positions are in the world frame (= the URDF root frame), SI units.
+``Kinematics(spec, base)`` gives the tool pose and velocity and a capsule description of the
+moving links for the safety code: each capsule holds every collision primitive of the bodies it
+covers (radii from the URDF collision geometry, not hand constants,
+:mod:`fenceless.cell.robot.chain.capsules`), with a bound on the speed of any of its points.
+A SCARA gets its fast paths (:mod:`fenceless.cell.robot.chain.scara`: three capsules arm 1,
+arm 2 and the quill with the EOAT, and the analytic inverse kinematics); every other chain (or
+any chain with ``generic=True``) one capsule per moving body and the bounded least-squares
+inverse kinematics of :mod:`fenceless.cell.robot.chain.ik`. All positions are in the world
+frame: the URDF root placed at the cell's base pose, SI units.
 
 Everything is cheap enough for a 1 kHz loop: one ``forwardKinematics`` per call, see
 :meth:`Kinematics.evaluate` to get everything the safety code needs from one pass.
@@ -20,14 +24,18 @@ import numpy as np
 import pinocchio as pin
 
 from fenceless.cell.errors import CellError
+from fenceless.cell.robot.chain.capsules import per_body_capsules
+from fenceless.cell.robot.chain.envelope import sampled_reach
+from fenceless.cell.robot.chain.ik import IkTarget, solve, task_error
+from fenceless.cell.robot.chain.scara import SEGMENT_NAMES, ScaraChain
 from fenceless.cell.robot.kinematics_kernels import capsules_and_speeds
-from fenceless.cell.robot.model import CollisionShape, RobotSpec
-from fenceless.safety.geometry import segment_distances
+from fenceless.cell.robot.model import RobotSpec
 
-SEGMENT_NAMES = ("arm1", "arm2", "quill")
-"""Names of the capsule segments, in order: J1→J2, J2→J3 axis, quill/EOAT along the J3 axis."""
+__all__ = ["SEGMENT_NAMES", "KinematicState", "Kinematics"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+_REACH: dict[tuple[object, ...], float] = {}
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,24 +62,42 @@ class KinematicState:
 
 
 class Kinematics:
-    """Forward kinematics, velocities, link capsules and a SCARA inverse for one robot.
+    """Forward kinematics, velocities, link capsules and inverse kinematics of one robot.
 
     Args:
-        spec: the robot, read from its URDF by :meth:`RobotSpec.from_urdf`.
+        spec: the robot, read from its URDF (:func:`fenceless.cell.robot.urdf.read_robot_spec`).
+        base: the pose of the URDF's root in the world, (4, 4) (None: the world origin).
+        generic: use the generic capsules and inverse kinematics even for a SCARA (to hold the
+            fast paths to the generic code).
+
+    Attributes:
+        scara: the SCARA fast paths (None: not a SCARA, or ``generic``).
+        capsules: the link capsules.
+        key: what identifies the model (URDF, base pose, layout) for caches.
 
     Raises:
-        CellError: if Pinocchio cannot build the model, its joints differ from the spec's, or
-            the robot is not a SCARA with the J3/J4 axes coaxial and the tool on them.
+        CellError: if Pinocchio cannot build the model, or its joints differ from the spec's.
     """
 
-    def __init__(self, spec: RobotSpec) -> None:
+    def __init__(
+        self, spec: RobotSpec, base: np.ndarray | None = None, generic: bool = False
+    ) -> None:
         self.spec = spec
         where = f"URDF {str(spec.urdf_path)!r}"
         try:
-            self.model = pin.buildModelFromUrdf(str(spec.urdf_path))
+            model = pin.buildModelFromUrdf(str(spec.urdf_path))
+            if spec.locked_joints:
+                locked = [model.getJointId(n) for n in spec.locked_joints]
+                model = pin.buildReducedModel(model, locked, pin.neutral(model))
         except Exception as exc:
             raise CellError(f"{where}: Pinocchio could not build the model ({exc})") from None
-        model = self.model
+        self.base = np.eye(4) if base is None else np.array(base, dtype=float)
+        if self.base.shape != (4, 4) or not np.all(np.isfinite(self.base)):
+            raise CellError(f"base pose {self.base.tolist()}, expected a finite (4, 4) transform")
+        if not np.array_equal(self.base, np.eye(4)):
+            _place_base(model, pin.SE3(self.base))
+        self.base.setflags(write=False)
+        self.model = model
         self.data = model.createData()
         self._fids: dict[str, int] = {}
         self._speed_data = model.createData()
@@ -94,25 +120,56 @@ class Kinematics:
         self._perm = np.array(idx_q)
         self._identity_order = bool(np.all(self._perm == np.arange(n)))
         self._tool_fid = self._frame_id(spec.tool_frame)
-        self._build_segments(where)
-        self._build_ik_constants(where)
+        self.scara = (
+            None
+            if generic
+            else ScaraChain.detect(model, self.data, spec, self._jid, self._tool_fid)
+        )
+        if self.scara is not None:
+            self.capsules = self.scara.capsules
+        else:
+            try:
+                self.capsules = per_body_capsules(model, spec.collision_shapes, self._jid)
+            except CellError as exc:
+                raise CellError(f"{where}: {exc}") from None
+        self._carrier = list(self.capsules.carriers)
+        self._all_group_joints = self.capsules.group_joints
+        self._seg_local = np.array(self.capsules.segments_local)
+        self._carrier_rows = self.capsules.carrier_rows
+        self._group_of_row = self.capsules.group_of_row
+        self._radii = np.array(self.capsules.radii)
+        pin.forwardKinematics(model, self.data, np.zeros(model.nq))
+        self._base_xy = self.data.oMi[self._jid[0]].translation[:2].copy()
+        self.key = (
+            str(spec.urdf_path),
+            spec.tool_frame,
+            tuple(spec.joint_names),
+            self.base.tobytes(),
+            self.scara is not None,
+        )
 
     # ------------------------------------------------------------------ public queries
 
     @property
     def segment_names(self) -> tuple[str, ...]:
-        """Names of the capsule segments (``SEGMENT_NAMES``)."""
-        return SEGMENT_NAMES
+        """Names of the capsule segments (the SCARA's ``SEGMENT_NAMES``; else a link each)."""
+        return self.capsules.names
 
     @property
     def segment_links(self) -> tuple[tuple[str, ...], ...]:
         """Links covered by each capsule segment."""
-        return self._segment_links
+        return self.capsules.links
 
     @property
     def link_radii(self) -> np.ndarray:
         """Capsule radius of each segment [m], shape (m,) (a copy)."""
         return self._radii.copy()
+
+    @property
+    def base_axis_xy(self) -> np.ndarray:
+        """The base (J1) axis in the world floor plane [m], shape (2,): the first actuated
+        joint's origin (a copy)."""
+        return self._base_xy.copy()
 
     def static_link_names(self) -> tuple[str, ...]:
         """The links carried by no joint (they never move: base, pedestal, ...)."""
@@ -145,7 +202,7 @@ class Kinematics:
         return np.array(centers), np.array(rots), np.array(halves)
 
     def static_capsule(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """A vertical capsule around the J1 axis holding every collision primitive of the
+        """A vertical capsule around the base axis holding every collision primitive of the
         robot's links that do not move (pedestal, base, floor plate): axis endpoints [m], each
         shape (3,), and radius [m]."""
         model, data = self.model, self.data
@@ -161,11 +218,34 @@ class Kinematics:
         if not pts:
             raise CellError(f"robot {self.spec.name!r}: no static collision geometry")
         p = np.concatenate(pts)
-        axis = self._j1_xy
+        axis = self._base_xy
         r = float(np.hypot(p[:, 0] - axis[0], p[:, 1] - axis[1]).max())
         a = np.array([axis[0], axis[1], float(p[:, 2].min())])
         b = np.array([axis[0], axis[1], float(p[:, 2].max())])
         return a, b, r
+
+    def envelope_reach(self) -> float:
+        """Largest horizontal distance of a capsule axis from the base axis over every joint
+        state within the limits [m]: the SCARA's closed form L1 + L2, else sampled and refined
+        (:func:`fenceless.cell.robot.chain.envelope.sampled_reach`)."""
+        if self.scara is not None:
+            return self.scara.envelope_reach
+        return self.sampled_envelope_reach()
+
+    def sampled_envelope_reach(self) -> float:
+        """:meth:`envelope_reach` by the generic sampling, whatever the chain [m] (once per
+        process for each robot and capsule layout)."""
+        key = (*self.key, self._seg_local.tobytes(), self.spec.lower.tobytes())
+        if key not in _REACH:
+            _REACH[key] = sampled_reach(
+                self.link_segments, self._base_xy, self.spec.lower, self.spec.upper
+            )
+        return _REACH[key]
+
+    def envelope_radius(self) -> float:
+        """The hazard envelope's radius around the base axis [m]: :meth:`envelope_reach` plus
+        the largest capsule radius (it holds every point of every capsule)."""
+        return float(self.envelope_reach() + np.max(self._radii))
 
     def transform_tool_to_world(self, q: np.ndarray) -> np.ndarray:
         """Tool frame pose in the world for joint positions ``q`` (shape (n,)), shape (4, 4)."""
@@ -244,9 +324,10 @@ class Kinematics:
     def link_segments(self, q: np.ndarray) -> np.ndarray:
         """Capsule axis of each moving link group in the world [m], shape (m, 2, 3).
 
-        Row 0: arm 1 from the J1 axis to the J2 axis (arm plane); row 1: arm 2 from the J2 axis
-        to the J3 axis; row 2: the quill and EOAT along the J3 axis, from the top of the spline
-        shaft to the tool tip. Radii: :attr:`link_radii`.
+        One row per capsule (:attr:`segment_names`). The SCARA's: row 0 arm 1 from the J1 axis
+        to the J2 axis (arm plane); row 1 arm 2 from the J2 axis to the J3 axis; row 2 the quill
+        and EOAT along the J3 axis, from the top of the spline shaft to the tool tip. Radii:
+        :attr:`link_radii`.
         """
         pin.forwardKinematics(self.model, self.data, self._q(q))
         return self._segments_from_data()
@@ -255,8 +336,9 @@ class Kinematics:
         """Upper bound of the speed of any point of each capsule [m/s], shape (m,).
 
         The speed of a rigid body's point is convex in the point, so over a capsule it is at
-        most ``max(|v(a)|, |v(b)|) + |omega| r`` (endpoints a, b, radius r); for the quill group
-        ``|omega|`` is the fastest of its bodies (the EOAT also turns with J4).
+        most ``max(|v(a)|, |v(b)|) + |omega| r`` (endpoints a, b, radius r); for a capsule that
+        covers several bodies (the SCARA's quill group) ``|omega|`` is the fastest of them (the
+        EOAT also turns with J4).
         """
         pin.forwardKinematics(self.model, self.data, self._q(q), self._q(qd))
         return self._speeds_from_data()
@@ -291,61 +373,66 @@ class Kinematics:
     def inverse_kinematics(
         self, position_in_world: np.ndarray | Sequence[float], tool_yaw: float = 0.0, elbow: int = 1
     ) -> np.ndarray:
-        """Joint positions that put the tool tip at a point with a given yaw (analytic SCARA IK).
-
-        Uses the link lengths and joint axes read from the URDF (``RobotSpec``), the J1 axis
-        position and the tool offset of the model.
-
-        Args:
-            position_in_world: tool tip target (x, y, z) [m].
-            tool_yaw: rotation of the tool frame about world z [rad].
-            elbow: +1 for the solution with q2 >= 0, -1 for q2 <= 0.
-
-        Returns:
-            q [rad, rad, m, rad], shape (n,), within the joint limits (q1, q2, q4 wrapped to
-            [-pi, pi]).
+        """The SCARA's analytic inverse kinematics (:meth:`ScaraChain.inverse`): joint positions
+        that put the tool tip at a point with a given yaw about world z [rad], ``elbow`` +1
+        (q2 >= 0) or -1.
 
         Raises:
-            CellError: if the point is out of reach or the solution violates a joint limit.
+            CellError: not a SCARA (use :meth:`solve_ik`), out of reach or beyond a limit.
         """
-        if elbow not in (1, -1):
-            raise CellError(f"elbow={elbow!r}, expected +1 or -1")
+        if self.scara is None:
+            raise CellError(
+                f"robot {self.spec.name!r}: the analytic inverse kinematics is the SCARA's; "
+                "expected solve_ik for this chain"
+            )
+        return self.scara.inverse(self.tool_position, position_in_world, tool_yaw, elbow)
+
+    def solve_ik(
+        self,
+        position_in_world: np.ndarray | Sequence[float],
+        *,
+        z_axis: np.ndarray | Sequence[float] | None = None,
+        rotation: np.ndarray | None = None,
+        start: np.ndarray | None = None,
+    ) -> np.ndarray | None:
+        """Joint positions within the limits that put the tool frame at ``position_in_world``
+        [m] (with its z axis along ``z_axis``, or at ``rotation``, if given), nearest to
+        ``start`` (default: the middle of the limits); None if unreachable
+        (:func:`fenceless.cell.robot.chain.ik.solve`)."""
         p = np.asarray(position_in_world, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise CellError(f"position_in_world={p.tolist()}, expected 3 finite values [m]")
-        L1, L2 = (float(v) for v in self.spec.link_lengths)
-        dx, dy = p[0] - self._j1_xy[0], p[1] - self._j1_xy[1]
-        r2 = dx * dx + dy * dy
-        c = (r2 - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
-        if not -1.0 <= c <= 1.0:
-            raise CellError(
-                f"tool target {p.round(4).tolist()} is {math.sqrt(r2):.4f} m from the J1 axis, "
-                f"expected within [{abs(L1 - L2):.4f}, {L1 + L2:.4f}] m"
-            )
-        beta = elbow * math.acos(c)  # arm-2 angle relative to arm 1
-        theta1 = math.atan2(dy, dx) - math.atan2(L2 * math.sin(beta), L1 + L2 * math.cos(beta))
-        s1, s2, s4 = self._yaw_signs
-        q = np.zeros(self.spec.n_joints)
-        q[0] = _wrap((theta1 - self._phi1) / s1)
-        q[1] = _wrap((beta - self._phi2) / s2)
-        q[2] = (p[2] - self._z_tool0) / self._j3_dz
-        q[3] = _wrap((tool_yaw - self._yaw0 - s1 * q[0] - s2 * q[1]) / s4)
-        if not self.spec.within_limits(q, tol=1e-12):
-            raise CellError(
-                f"tool target {p.round(4).tolist()} (yaw {tool_yaw:.4f} rad, elbow {elbow:+d}) "
-                f"needs q = {q.round(4).tolist()}, outside the joint limits "
-                f"lower={self.spec.lower.tolist()}, upper={self.spec.upper.tolist()}"
-            )
-        q = np.clip(q, self.spec.lower, self.spec.upper)
-        check = self.tool_position(q)
-        if np.linalg.norm(check - p) > 1e-9:
-            raise CellError(
-                f"URDF {str(self.spec.urdf_path)!r}: analytic SCARA IK misses the target by "
-                f"{np.linalg.norm(check - p):.3g} m; the model is not a planar SCARA"
-            )
-        return q
+        z = None
+        if z_axis is not None:
+            z = np.asarray(z_axis, dtype=float)
+            if z.shape != (3,) or not np.linalg.norm(z) > 0.0:
+                raise CellError(f"z_axis={z.tolist()}, expected a non-zero 3-vector")
+            z = z / np.linalg.norm(z)
+        R = None if rotation is None else np.asarray(rotation, dtype=float)
+        target = IkTarget(p, z, R)
+        q0 = 0.5 * (self.spec.lower + self.spec.upper) if start is None else np.asarray(start)
+        return solve(self._forward, target, self.spec.lower, self.spec.upper, q0)
+
+    def ik_error(
+        self,
+        q: np.ndarray,
+        position_in_world: np.ndarray,
+        z_axis: np.ndarray | None = None,
+    ) -> tuple[float, float]:
+        """The position error [m] and z-axis error at ``q`` for a :meth:`solve_ik` target."""
+        z = None if z_axis is None else np.asarray(z_axis, float) / np.linalg.norm(z_axis)
+        return task_error(self._forward, IkTarget(np.asarray(position_in_world, float), z), q)
 
     # ------------------------------------------------------------------ internals
+
+    def _forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tool position, rotation and world-aligned Jacobian (6, n; spec joint order)."""
+        model, data = self.model, self.data
+        qp = self._q(q)
+        pin.computeJointJacobians(model, data, qp)
+        M = pin.updateFramePlacement(model, data, self._tool_fid)
+        J = pin.getFrameJacobian(model, data, self._tool_fid, _LWA)[:, self._perm]
+        return M.translation.copy(), M.rotation.copy(), J
 
     def _q(self, q: np.ndarray) -> np.ndarray:
         qa = np.asarray(q, dtype=float)
@@ -390,139 +477,12 @@ class Kinematics:
             H, V, self._seg_local, self._carrier_rows, self._group_of_row, self._radii
         )
 
-    def _build_segments(self, where: str) -> None:
-        """Segments in their carrier joint frames and radii from the collision primitives."""
-        model, data = self.model, self.data
-        if len(self._jid) < 3:
-            raise CellError(f"{where}: expected at least 3 actuated joints for the link capsules")
-        j1, j2, j3 = self._jid[:3]
-        q0 = np.zeros(model.nq)
-        pin.forwardKinematics(model, data, q0)
-        pin.updateFramePlacements(model, data)
-        self._carrier = (j1, j2, j3)
-        self._group: tuple[tuple[int, ...], ...] = ((j1,), (j2,), tuple(self._jid[2:]))
-        self._all_group_joints = [j for g in self._group for j in g]
-        self._group_starts = np.cumsum([0] + [len(g) for g in self._group[:-1]])
-        self._carrier_rows = self._group_starts.copy()  # each group's first joint carries it
-        self._group_of_row = np.array(
-            [k for k, g in enumerate(self._group) for _ in g], dtype=np.int64
-        )
-        seg_local = np.zeros((3, 2, 3))
-        seg_local[0, 1] = model.jointPlacements[j2].translation
-        seg_local[1, 1] = model.jointPlacements[j3].translation
-        # quill group: along the J3 axis, from the top of its geometry to the tool tip
-        u = np.asarray(self.spec.joint_axes[2], dtype=float)
-        M3inv = data.oMi[j3].inverse()
-        _, shapes = self._group_shapes(self._group[2])
-        tool_local = (M3inv * data.oMf[self._tool_fid]).translation
-        for jid in self._jid[3:]:
-            M = M3inv * data.oMi[jid]
-            axis = M.rotation @ self.spec.joint_axes[self._jid.index(jid)]
-            if abs(abs(float(axis @ u)) - 1.0) > 1e-9 or _off_axis(M.translation, u) > 1e-9:
-                raise CellError(
-                    f"{where}: joint {model.names[jid]!r} is not coaxial with the J3 axis, "
-                    "expected a SCARA whose J4 turns about the J3 axis"
-                )
-        if _off_axis(tool_local, u) > 1e-9:
-            raise CellError(
-                f"{where}: tool frame {self.spec.tool_frame!r} is "
-                f"{_off_axis(tool_local, u):.4g} m off the J3 axis, expected on it"
-            )
-        s_tool = float(tool_local @ u)
-        s_pts = [s_tool]
-        for fid, shape in shapes:
-            T = (M3inv * data.oMf[fid]).homogeneous
-            s_pts.extend((shape.points_in_link() @ T[:3, :3].T @ u + T[:3, 3] @ u).tolist())
-        # from the top of the quill geometry to the tool tip (or the lowest geometry point)
-        seg_local[2, 0] = u * min(s_pts)
-        seg_local[2, 1] = u * max(s_pts)
-        self._seg_local = seg_local
 
-        radii = np.zeros(3)
-        names: list[tuple[str, ...]] = []
-        for k in range(3):
-            jid = self._carrier[k]
-            Minv = data.oMi[jid].inverse()
-            links, shapes = self._group_shapes(self._group[k])
-            names.append(links)
-            r = 0.0
-            for fid, shape in shapes:
-                T = (Minv * data.oMf[fid]).homogeneous
-                r = max(r, _shape_distance_to_segment(shape, T, seg_local[k]))
-            if r <= 0.0:
-                raise CellError(
-                    f"{where}: links {list(links)} (segment {SEGMENT_NAMES[k]!r}) have no "
-                    "collision geometry, expected at least one primitive"
-                )
-            radii[k] = r
-        self._radii = radii
-        self._segment_links = tuple(names)
-
-    def _group_shapes(
-        self, joints: tuple[int, ...]
-    ) -> tuple[tuple[str, ...], list[tuple[int, CollisionShape]]]:
-        links: list[str] = []
-        shapes: list[tuple[int, CollisionShape]] = []
-        for fid, frame in enumerate(self.model.frames):
-            if frame.type != pin.FrameType.BODY or frame.parentJoint not in joints:
-                continue
-            links.append(frame.name)
-            for shape in self.spec.collision_shapes.get(frame.name, ()):
-                shapes.append((fid, shape))
-        return tuple(links), shapes
-
-    def _build_ik_constants(self, where: str) -> None:
-        model, data = self.model, self.data
-        j1, j2, j3 = self._jid[:3]
-        pin.forwardKinematics(model, data, np.zeros(model.nq))
-        M_tool = pin.updateFramePlacement(model, data, self._tool_fid)
-        self._j1_xy = data.oMi[j1].translation[:2].copy()
-        self._z_tool0 = float(M_tool.translation[2])
-        a1 = data.oMi[j1].rotation @ self._seg_local[0, 1]
-        a2 = data.oMi[j2].rotation @ self._seg_local[1, 1]
-        self._phi1 = math.atan2(a1[1], a1[0])
-        self._phi2 = _wrap(math.atan2(a2[1], a2[0]) - self._phi1)
-        self._yaw0 = math.atan2(M_tool.rotation[1, 0], M_tool.rotation[0, 0])
-        signs = []
-        for i in (0, 1, 3) if self.spec.n_joints >= 4 else (0, 1):
-            jid = self._jid[i]
-            az = float((data.oMi[jid].rotation @ self.spec.joint_axes[i])[2])
-            if abs(abs(az) - 1.0) > 1e-9:
-                raise CellError(f"{where}: joint {model.names[jid]!r} axis is not vertical")
-            signs.append(az)
-        if len(signs) == 2:
-            signs.append(1.0)
-        self._yaw_signs = (signs[0], signs[1], signs[2])
-        dz = float((data.oMi[j3].rotation @ self.spec.joint_axes[2])[2])
-        if abs(abs(dz) - 1.0) > 1e-9:
-            raise CellError(f"{where}: joint {model.names[j3]!r} axis is not vertical")
-        self._j3_dz = dz
-
-
-def _wrap(a: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _off_axis(p: np.ndarray, u: np.ndarray) -> float:
-    """Distance [m] of point ``p`` from the line through the origin along unit ``u``."""
-    return float(np.linalg.norm(p - (p @ u) * u))
-
-
-def _point_segment_distance(pts: np.ndarray, seg: np.ndarray) -> np.ndarray:
-    """Distances [m] of points (k, 3) from the segment ``seg`` (2, 3)."""
-    return segment_distances(pts, seg[None])[0][:, 0]
-
-
-def _shape_distance_to_segment(shape: CollisionShape, T: np.ndarray, seg: np.ndarray) -> float:
-    """Radius [m] a capsule on ``seg`` needs to contain ``shape`` (placed by ``T`` (4, 4)).
-
-    Boxes and cylinders: the farthest point of a polytope containing the shape (distance to a
-    segment is convex, so its maximum over a convex set is at a vertex). Spheres: centre
-    distance plus radius.
-    """
-    if shape.kind == "sphere":
-        c = (T @ shape.transform_shape_to_link)[:3, 3]
-        return float(_point_segment_distance(c[None, :], seg)[0] + shape.size[0])
-    pts = shape.points_in_link() @ T[:3, :3].T + T[:3, 3]
-    return float(_point_segment_distance(pts, seg).max())
+def _place_base(model: pin.Model, base: pin.SE3) -> None:
+    """Put the model's root at ``base`` in the world: the joints and frames on the root."""
+    for j in range(1, model.njoints):
+        if model.parents[j] == 0:
+            model.jointPlacements[j] = base * model.jointPlacements[j]
+    for i in range(1, len(model.frames)):
+        if model.frames[i].parentJoint == 0:
+            model.frames[i].placement = base * model.frames[i].placement

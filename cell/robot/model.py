@@ -1,10 +1,17 @@
 """The robot's description: a frozen, validated record of what its URDF says.
 
 :class:`RobotSpec` holds the actuated joints in chain order with their limits, the SCARA link
-lengths (distances between consecutive joint axes, read from the joint origins), the base link,
-the tool frame and every link's collision primitives (:class:`CollisionShape`). Nothing here
-repeats a number that the URDF holds: :meth:`RobotSpec.from_urdf` reads it (the parsing is in
-:mod:`fenceless.cell.robot.urdf`).
+lengths when the first three joint axes are parallel (distances between consecutive joint axes,
+read from the joint origins; None for any other chain), the base link, the tool frame, the
+joints locked at zero and every link's collision primitives (:class:`CollisionShape`). Nothing
+here repeats a number that the URDF holds: :func:`fenceless.cell.robot.urdf.read_robot_spec`
+reads it.
+
+Effort: an effort limit of 0 is accepted and means *not published* (ROS-Industrial's
+descriptions, e.g. KUKA's ``kr6r900sixx_macro.xacro``, write ``effort="0"``). The simulated arm
+is kinematic (its joints are set to the commanded trajectory point every step, and PyBullet's
+default velocity motors are switched off with an explicit ``force=0``), so no effort limit is
+ever applied; a negative one is refused.
 """
 
 from __future__ import annotations
@@ -19,7 +26,8 @@ import numpy as np
 from fenceless.cell.errors import CellError
 
 ACTUATED_TYPES = ("revolute", "prismatic")
-"""Joint types a robot may actuate (each needs finite position, velocity and effort limits)."""
+"""Joint types a robot may actuate (each needs finite position and velocity limits and an
+effort limit >= 0)."""
 
 SHAPE_KINDS = ("box", "cylinder", "sphere")
 """Collision primitives accepted on a robot link."""
@@ -109,9 +117,10 @@ class RobotSpec:
         lower: lower position limits [rad or m], shape (n,).
         upper: upper position limits [rad or m], shape (n,).
         max_velocity: velocity limits [rad/s or m/s], shape (n,).
-        max_effort: effort limits [N m or N], shape (n,).
+        max_effort: effort limits [N m or N], shape (n,) (0: not published; never applied).
         link_lengths: distances between the J1 and J2 axes and between the J2 and J3 axes [m],
-            shape (2,), read from the joint origins (for the RH-6FHD: arm 1, arm 2).
+            shape (2,), read from the joint origins (for the RH-6FHD: arm 1, arm 2), when the
+            J1, J2 and J3 axes are parallel (a SCARA); None otherwise.
         joint_axes: unit axis of each actuated joint in its own joint frame, shape (n, 3).
         base_link: the URDF's root link.
         tool_frame: the tool frame link.
@@ -121,6 +130,8 @@ class RobotSpec:
         collision_shapes: collision primitives per link (links without collision map to ``()``).
         max_acceleration: joint acceleration limits [rad/s² or m/s²], shape (n,), from the
             sidecar ``<urdf stem>.joint_limits.toml`` (a URDF has no field for them), or None.
+        locked_joints: the URDF's other movable joints, held at 0 (a cell's ``[robot] joints``
+            selects the actuated ones).
     """
 
     urdf_path: Path
@@ -131,7 +142,7 @@ class RobotSpec:
     upper: np.ndarray
     max_velocity: np.ndarray
     max_effort: np.ndarray
-    link_lengths: np.ndarray
+    link_lengths: np.ndarray | None
     joint_axes: np.ndarray
     base_link: str
     tool_frame: str
@@ -140,6 +151,7 @@ class RobotSpec:
     masses: Mapping[str, float] = field(default_factory=dict)
     collision_shapes: Mapping[str, tuple[CollisionShape, ...]] = field(default_factory=dict)
     max_acceleration: np.ndarray | None = None
+    locked_joints: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -177,19 +189,20 @@ class RobotSpec:
                     f"{where}: joint {jn!r} <limit velocity={arrays['max_velocity'][i]:g}>, "
                     "expected > 0"
                 )
-            if not arrays["max_effort"][i] > 0.0:
+            if not arrays["max_effort"][i] >= 0.0:
                 raise CellError(
                     f"{where}: joint {jn!r} <limit effort={arrays['max_effort'][i]:g}>, "
-                    "expected > 0"
+                    "expected >= 0 (0: not published)"
                 )
-        ll = np.array(self.link_lengths, dtype=float).reshape(-1)
-        if ll.shape != (2,) or not np.all(np.isfinite(ll)) or np.any(ll <= 0.0):
-            raise CellError(
-                f"{where}: link lengths {ll.tolist()} (J1-J2, J2-J3 axis distances), "
-                "expected two values > 0"
-            )
-        ll.setflags(write=False)
-        object.__setattr__(self, "link_lengths", ll)
+        if self.link_lengths is not None:
+            ll = np.array(self.link_lengths, dtype=float).reshape(-1)
+            if ll.shape != (2,) or not np.all(np.isfinite(ll)) or np.any(ll <= 0.0):
+                raise CellError(
+                    f"{where}: link lengths {ll.tolist()} (J1-J2, J2-J3 axis distances), "
+                    "expected two values > 0"
+                )
+            ll.setflags(write=False)
+            object.__setattr__(self, "link_lengths", ll)
         axes = np.array(self.joint_axes, dtype=float)
         norms = np.linalg.norm(axes, axis=1) if axes.ndim == 2 else np.zeros(0)
         if axes.shape != (n, 3) or not np.all(norms > 1e-12):
@@ -211,6 +224,7 @@ class RobotSpec:
                 )
             acc.setflags(write=False)
             object.__setattr__(self, "max_acceleration", acc)
+        object.__setattr__(self, "locked_joints", tuple(self.locked_joints))
         object.__setattr__(self, "parent_joint", MappingProxyType(dict(self.parent_joint)))
         object.__setattr__(self, "masses", MappingProxyType(dict(self.masses)))
         object.__setattr__(self, "collision_shapes", MappingProxyType(dict(self.collision_shapes)))
@@ -222,7 +236,17 @@ class RobotSpec:
 
     @property
     def reach(self) -> float:
-        """Largest horizontal distance of the J3 axis from the J1 axis [m] (L1 + L2)."""
+        """Largest horizontal distance of the J3 axis from the J1 axis [m] (L1 + L2; a SCARA's,
+        see :attr:`link_lengths`).
+
+        Raises:
+            CellError: the robot is not a SCARA (no link lengths).
+        """
+        if self.link_lengths is None:
+            raise CellError(
+                f"robot {self.name!r} has no SCARA link lengths (its first three joint axes are "
+                "not parallel); its reach is the cell's hazard envelope"
+            )
         return float(self.link_lengths.sum())
 
     def joint_index(self, name: str) -> int:

@@ -1,21 +1,19 @@
-"""The cell's program, timed: the Ruckig-timed path of :mod:`fenceless.cell.robot.program`'s
-waypoints within the motion limits, its geometry, the speed bounds and stopping behaviour it gives,
-and the nominal productivity of following it undisturbed."""
+"""The cell's program, timed: the Ruckig-timed path of its joint waypoints
+(:mod:`fenceless.cell.robot.program`) within the motion limits, its geometry, the speed bounds and
+stopping behaviour it gives, and the nominal productivity of following it undisturbed."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from fenceless.cell.robot.kinematics import Kinematics
-from fenceless.cell.robot.limits import MotionLimits
+from fenceless.cell.robot.limits import DEFAULT_T_ACC, DEFAULT_T_JERK, MotionLimits
 from fenceless.cell.robot.model import RobotSpec
 from fenceless.cell.robot.path import TimedPath, time_path
 from fenceless.cell.robot.path_kinematics import PathKinematics
 from fenceless.cell.robot.planned import PathGeometry
-from fenceless.cell.robot.program import GRIPPER_DWELL_S, program_waypoints
 from fenceless.cell.robot.timer import PathTimer, PathTimerConfig
 from fenceless.safety.stopping import StoppingBehaviour
 
@@ -50,16 +48,23 @@ class TimedProgram:
 def timed_program(
     spec: RobotSpec,
     kinematics: Kinematics,
-    frames: Mapping[str, np.ndarray],
+    waypoints: np.ndarray,
+    grasps: np.ndarray,
+    dwells: np.ndarray,
     velocity_scale: float,
     dt: float,
+    *,
+    t_acc: float = DEFAULT_T_ACC,
+    t_jerk: float = DEFAULT_T_JERK,
 ) -> TimedProgram:
-    """Time the program for the robot ``spec`` at ``velocity_scale`` of its catalogue joint
-    speeds, with the part frames ``frames``, for a cell stepping at ``dt`` [s]."""
-    limits = MotionLimits.from_robot_spec(spec, velocity_scale=velocity_scale)
-    waypoints, grasps = program_waypoints(kinematics, frames)
-    dwell = np.where(grasps, GRIPPER_DWELL_S, 0.0)
-    path = time_path(waypoints, limits, dwell_s=dwell)
+    """Time the program's joint ``waypoints`` (k, n) (``grasps``: where the tool is on a
+    station; ``dwells`` [s] at each) for the robot ``spec`` at ``velocity_scale`` of its
+    catalogue joint speeds with the ramp times ``t_acc``, ``t_jerk`` [s]
+    (:meth:`MotionLimits.from_robot_spec`), for a cell stepping at ``dt`` [s]."""
+    limits = MotionLimits.from_robot_spec(
+        spec, velocity_scale=velocity_scale, t_acc=t_acc, t_jerk=t_jerk
+    )
+    path = time_path(waypoints, limits, dwell_s=np.asarray(dwells, dtype=float))
     timer_config = PathTimerConfig.for_limits(limits, dt=dt)
     tool, point = max_speeds(path, kinematics)
     return TimedProgram(
@@ -113,7 +118,7 @@ def nominal_productivity(
 
 def path_kinematics(path: TimedPath, kinematics: Kinematics) -> PathKinematics:
     """The path's tool table, built once per process for each robot and path."""
-    key = (str(kinematics.spec.urdf_path), path.duration, path.times.size, path.q_table.tobytes())
+    key = (kinematics.key, path.duration, path.times.size, path.q_table.tobytes())
     if key not in _PATH_KINEMATICS:
         _PATH_KINEMATICS[key] = PathKinematics(path, kinematics)
     return _PATH_KINEMATICS[key]

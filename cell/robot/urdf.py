@@ -14,7 +14,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -26,19 +26,25 @@ from fenceless.cell.robot.model import ACTUATED_TYPES, SHAPE_KINDS, CollisionSha
 _SUPPORTED_JOINT_TYPES = ("fixed", *ACTUATED_TYPES)
 
 
-def read_robot_spec(path: str | Path, tool_frame: str = "tool") -> RobotSpec:
+def read_robot_spec(
+    path: str | Path, tool_frame: str = "tool", joints: Sequence[str] | None = None
+) -> RobotSpec:
     """Read and validate a robot URDF.
 
     Args:
         path: the URDF file.
         tool_frame: name of the tool frame link.
+        joints: the actuated joints to use, each a movable joint on the chain from the root to
+            the tool (None: every movable joint, which must then all lie on that chain); the
+            URDF's other movable joints are locked at 0 (:attr:`RobotSpec.locked_joints`).
 
     Raises:
         CellError: missing file, XML that does not parse, a joint referencing a missing
             link, no tool frame, a link without ``<inertial>`` or with mass <= 0 or an
             inertia that is not positive definite, an actuated joint without ``<limit>`` or
-            with lower >= upper, velocity <= 0 or effort <= 0, an unsupported joint type,
-            a collision mesh, or actuated joints that are not one chain to the tool.
+            with lower >= upper, velocity <= 0 or effort < 0, an unsupported joint type,
+            a collision mesh, actuated joints that are not one chain to the tool, or a
+            selected joint that is not a movable joint of that chain.
     """
     p = Path(path).resolve()
     urdf = _load(p)
@@ -96,20 +102,32 @@ def read_robot_spec(path: str | Path, tool_frame: str = "tool") -> RobotSpec:
             raise CellError(f"{where}: kinematic loop through link {link!r}, expected a tree")
         seen.add(link)
     chain.reverse()
-    actuated = [jn for jn in chain if joint_by_name[jn].type in ACTUATED_TYPES]
-    off_chain = [
-        j.name for j in robot.joints if j.type in ACTUATED_TYPES and j.name not in actuated
-    ]
-    if off_chain:
+    movable = [jn for jn in chain if joint_by_name[jn].type in ACTUATED_TYPES]
+    if joints is None:
+        actuated = movable
+        off_chain = [
+            j.name for j in robot.joints if j.type in ACTUATED_TYPES and j.name not in actuated
+        ]
+        if off_chain:
+            raise CellError(
+                f"{where}: actuated joints {off_chain} are not on the chain from "
+                f"{base_link!r} to {tool_frame!r}; expected one serial chain (or select the "
+                "chain's joints and lock the others)"
+            )
+    else:
+        wanted = [str(j) for j in joints]
+        bad = [j for j in wanted if j not in movable]
+        if bad or len(set(wanted)) != len(wanted):
+            raise CellError(
+                f"{where}: joints {wanted}: {bad or 'a joint given twice'} not movable joints "
+                f"of the chain to {tool_frame!r}; expected some of {movable}, each once"
+            )
+        actuated = [jn for jn in movable if jn in wanted]  # chain order
+    if not actuated:
         raise CellError(
-            f"{where}: actuated joints {off_chain} are not on the chain from {base_link!r} "
-            f"to {tool_frame!r}; expected one serial chain"
+            f"{where}: no actuated joint on the chain to {tool_frame!r}, expected at least one"
         )
-    if len(actuated) < 3:
-        raise CellError(
-            f"{where}: {len(actuated)} actuated joints {actuated} on the chain to "
-            f"{tool_frame!r}, expected at least 3 (J1, J2, J3)"
-        )
+    locked = [j.name for j in robot.joints if j.type in ACTUATED_TYPES and j.name not in actuated]
     lower, upper, vel, eff = [], [], [], []
     for jn in actuated:
         lim = joint_by_name[jn].limit
@@ -125,12 +143,7 @@ def read_robot_spec(path: str | Path, tool_frame: str = "tool") -> RobotSpec:
         vel.append(float(lim.velocity))
         eff.append(float(lim.effort))
 
-    link_lengths = np.array(
-        [
-            _axis_distance(where, joint_by_name, chain, actuated[0], actuated[1]),
-            _axis_distance(where, joint_by_name, chain, actuated[1], actuated[2]),
-        ]
-    )
+    link_lengths = _scara_link_lengths(where, joint_by_name, chain, actuated)
     return RobotSpec(
         urdf_path=p,
         name=str(robot.name),
@@ -149,6 +162,7 @@ def read_robot_spec(path: str | Path, tool_frame: str = "tool") -> RobotSpec:
         masses=masses,
         collision_shapes=shapes,
         max_acceleration=_read_acceleration_limits(p, actuated),
+        locked_joints=tuple(locked),
     )
 
 
@@ -323,8 +337,23 @@ def _tree_order(base: str, joints) -> list[str]:
     return order
 
 
-def _axis_distance(where: str, joint_by_name, chain: list[str], ja: str, jb: str) -> float:
-    """Distance [m] between the axes of joints ``ja`` and ``jb`` (parallel axes required)."""
+def _scara_link_lengths(
+    where: str, joint_by_name, chain: list[str], actuated: list[str]
+) -> np.ndarray | None:
+    """The J1-J2 and J2-J3 axis distances [m] when the first three actuated joints' axes are
+    parallel (a SCARA's arms), else None."""
+    if len(actuated) < 3:
+        return None
+    d01 = _axis_distance(where, joint_by_name, chain, actuated[0], actuated[1])
+    d12 = _axis_distance(where, joint_by_name, chain, actuated[1], actuated[2])
+    if d01 is None or d12 is None or d01 <= 0.0 or d12 <= 0.0:
+        return None
+    return np.array([d01, d12])
+
+
+def _axis_distance(where: str, joint_by_name, chain: list[str], ja: str, jb: str) -> float | None:
+    """Distance [m] between the axes of joints ``ja`` and ``jb``, or None when they are not
+    parallel."""
     T = np.eye(4)
     i0, i1 = chain.index(ja), chain.index(jb)
     for jn in chain[i0 + 1 : i1 + 1]:
@@ -333,9 +362,6 @@ def _axis_distance(where: str, joint_by_name, chain: list[str], ja: str, jb: str
     ua = _axis(where, joint_by_name[ja])
     ub = T[:3, :3] @ _axis(where, joint_by_name[jb])
     if abs(abs(float(ua @ ub)) - 1.0) > 1e-9:
-        raise CellError(
-            f"{where}: axes of joints {ja!r} and {jb!r} are not parallel, expected a SCARA "
-            "(all joint axes vertical)"
-        )
+        return None
     d = T[:3, 3]
     return float(np.linalg.norm(d - (d @ ua) * ua))

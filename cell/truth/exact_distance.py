@@ -197,11 +197,12 @@ class UprightRobot:
         )
         # ancestors[f, j]: joint j moves frame f
         self._ancestors = np.zeros((len(fids), self._joints.shape[0]), dtype=np.bool_)
-        for f, fid in enumerate(fids):
-            j = int(model.frames[fid].parentJoint)
-            while j > 0:
-                self._ancestors[f, j] = True
-                j = int(model.parents[j])
+        if chain is not None:
+            for f, fid in enumerate(fids):
+                j = int(model.frames[fid].parentJoint)
+                while j > 0:
+                    self._ancestors[f, j] = True
+                    j = int(model.parents[j])
 
     def _stays_upright(self, samples: int = 32) -> bool:
         """Every moving link frame's z axis is vertical at random joint states (seeded)."""

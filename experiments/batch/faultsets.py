@@ -23,7 +23,6 @@ each scenario's layout when the grid is built (:func:`check_against_layouts`).
 
 from __future__ import annotations
 
-import functools
 import re
 import tomllib
 from collections.abc import Mapping, Sequence
@@ -218,14 +217,6 @@ def resolve_fault_sets(
     return tuple(out.values())
 
 
-@functools.lru_cache(maxsize=1)
-def _fixture_frames() -> Mapping[str, np.ndarray]:
-    from fenceless.cell.assets import FIXTURES_URDF, asset_path
-    from fenceless.cell.robot.urdf import read_frames
-
-    return read_frames(asset_path(FIXTURES_URDF))
-
-
 def check_against_layouts(scenarios: Sequence[Scenario], fault_sets: Sequence[FaultSet]) -> None:
     """Refuse a fault whose sensors are not in a scenario's layout (before any episode runs).
 
@@ -235,10 +226,9 @@ def check_against_layouts(scenarios: Sequence[Scenario], fault_sets: Sequence[Fa
     named = [fs for fs in fault_sets if any(f.kind != "occluder" for f in fs.faults)]
     if not named:
         return
-    frames = _fixture_frames()
     for sc in scenarios:
         try:
-            specs = sc.layout.sensors(frames)
+            specs = sc.layout.sensors(sc.cell.frames)
         except CellError as exc:
             raise ScenarioError(f"scenario {sc.name!r} ({sc.source}): layout: {exc}") from None
         for fs in named:

@@ -1,13 +1,17 @@
-"""The comparison grid: scenarios x fault sets x safeguards (x sweep points) x seeds, and
-episode identity.
+"""The comparison grid: cells x scenarios x fault sets x safeguards (x sweep points) x seeds,
+and episode identity.
 
-An episode is (scenario, fault set, safeguard, settings, seed), plus the batch-wide duration and
-oracle flag. Its id is a stable, readable relative folder name, a pure function of that
+An episode is (cell, scenario, fault set, safeguard, settings, seed), plus the batch-wide
+duration and oracle flag; the scenario carries its cell (:attr:`Scenario.cell`: its positions
+are that cell's). Its id is a stable, readable relative folder name, a pure function of that
 identity::
 
-    <scenario>/<safeguard>[__<key>=<value>...][/faults-<set>]/seed-<n>
+    [cell-<cell>/]<scenario>/<safeguard>[__<key>=<value>...][/faults-<set>]/seed-<n>
 
-e.g. ``default/predictive__alpha=1000.0/seed-2`` or ``default/zones/faults-blind/seed-0``. The
+e.g. ``default/predictive__alpha=1000.0/seed-2``, ``default/zones/faults-blind/seed-0`` or
+``cell-kr6/default/ssm/seed-0``. The default cell (``scara``) adds nothing to the id or to the
+identity, so batches made before cells existed resume unchanged; any other cell adds ``cell``
+to the identity and its scenarios' definitions to ``grid.json`` (``cells``). The
 fault-free set ``none`` (:data:`~fenceless.experiments.batch.faultsets.NO_FAULTS`, the only one
 unless fault sets are given) adds nothing to the id or to the identity, so batches made before fault
 sets existed resume unchanged; any other set adds ``fault_set`` and its ``faults`` to the identity,
@@ -148,12 +152,20 @@ class EpisodeSpec:
         return self.safeguard if not self.settings else f"{self.safeguard}[{self.sweep}]"
 
     @property
+    def cell(self) -> str:
+        """The name of the episode's cell."""
+        return self.scenario.cell.name
+
+    @property
     def episode_id(self) -> str:
         """The folder relative to the batch's:
-        ``<scenario>/<safeguard>[__k=v...][/faults-<set>]/seed-<n>`` (no ``faults-`` part for
-        the fault-free set ``none``)."""
+        ``[cell-<cell>/]<scenario>/<safeguard>[__k=v...][/faults-<set>]/seed-<n>`` (no
+        ``cell-`` part for the default cell, no ``faults-`` part for the fault-free set
+        ``none``)."""
         parts = [self.safeguard] + [f"{k}={format_value(v)}" for k, v in self.settings]
         head = f"{path_part(self.scenario.name)}/{path_part('__'.join(parts))}"
+        if not self.scenario.cell.is_default:
+            head = f"{path_part('cell-' + self.cell)}/{head}"
         if not self.fault_set.is_none:
             head += f"/{path_part('faults-' + self.fault_set.name)}"
         return f"{head}/seed-{self.seed}"
@@ -172,7 +184,13 @@ class EpisodeSpec:
             "duration_s": self.duration_s,
             "oracle": self.oracle,
             **self._fault_identity(),
+            **self._cell_identity(),
         }
+
+    def _cell_identity(self) -> dict[str, Any]:
+        if self.scenario.cell.is_default:  # as before cells existed: old batches resume
+            return {}
+        return {"cell": self.cell}
 
     def _fault_identity(self) -> dict[str, Any]:
         if self.fault_set.is_none:  # as before fault sets existed: old batches resume
@@ -202,7 +220,8 @@ class Grid:
     """The batch: every combination of scenario, fault set, safeguard (sweep point) and seed.
 
     Attributes:
-        scenarios: the scenarios, names unique.
+        scenarios: the scenarios, each in its cell (:attr:`Scenario.cell`); a name at most once
+            per cell, a cell name for one cell file only.
         safeguards: safeguard names, unique.
         seeds: the seeds, unique integers >= 0.
         duration_s: episode length [s]; None = each scenario's own ``duration_s``.
@@ -238,7 +257,15 @@ class Grid:
                 f"empty grid: {len(self.scenarios)} scenarios, {len(self.safeguards)} "
                 f"safeguards, {len(self.seeds)} seeds; expected at least one of each"
             )
-        _unique("scenario", [s.name for s in self.scenarios])
+        _unique("scenario", [_cell_scenario(s) for s in self.scenarios])
+        files: dict[str, str] = {}
+        for sc in self.scenarios:
+            cell = sc.cell
+            if files.setdefault(cell.name, str(cell.source)) != str(cell.source):
+                raise ScenarioError(
+                    f"two cells are called {cell.name!r} ({files[cell.name]} and "
+                    f"{cell.source}); expected each cell name once"
+                )
         _unique("safeguard", list(self.safeguards))
         _unique("seed", list(self.seeds))
         for g in self.safeguards:
@@ -282,9 +309,14 @@ class Grid:
         combos = itertools.product(*[vs for _, vs in kv])
         return [tuple(sorted(zip(keys, combo, strict=True))) for combo in combos]
 
+    @property
+    def cells(self) -> tuple[str, ...]:
+        """The cells' names, in the order of the scenarios."""
+        return tuple(dict.fromkeys(sc.cell.name for sc in self.scenarios))
+
     def episodes(self) -> tuple[EpisodeSpec, ...]:
-        """Every episode, in grid order (scenario, fault set, safeguard, sweep point, seed as
-        given)."""
+        """Every episode, in grid order (scenario (each in its cell), fault set, safeguard,
+        sweep point, seed as given)."""
         out = []
         for sc in self.scenarios:
             duration = float(sc.duration_s if self.duration_s is None else self.duration_s)
@@ -301,7 +333,8 @@ class Grid:
         """``grid.json``'s contents: the inputs, each scenario's definition, every episode."""
         return {
             "format": GRID_FORMAT,
-            "scenarios": {s.name: to_jsonable(s) for s in self.scenarios},
+            "scenarios": {s.name: scenario_json(s) for s in self.scenarios if s.cell.is_default},
+            **self._cells_json(),
             "safeguards": list(self.safeguards),
             "seeds": list(self.seeds),
             "duration_s": self.duration_s,
@@ -310,6 +343,16 @@ class Grid:
             **self._fault_sets_json(),
             "episodes": [e.identity() for e in self.episodes()],
         }
+
+    def _cells_json(self) -> dict[str, Any]:
+        other = [s for s in self.scenarios if not s.cell.is_default]
+        if not other:  # grid.json as before cells existed
+            return {}
+        out: dict[str, Any] = {}
+        for s in other:
+            entry = out.setdefault(s.cell.name, {**s.cell.describe(), "scenarios": {}})
+            entry["scenarios"][s.name] = scenario_json(s)
+        return {"cells": out}
 
     def _fault_sets_json(self) -> dict[str, Any]:
         if not self.has_faults:  # grid.json as before fault sets existed
@@ -320,6 +363,18 @@ class Grid:
                 for fs in self.fault_sets
             }
         }
+
+
+def scenario_json(sc: Scenario) -> dict[str, Any]:
+    """A scenario's definition as plain JSON (``grid.json``), its cell left out (the grid
+    names it)."""
+    return {
+        f.name: to_jsonable(getattr(sc, f.name)) for f in dataclasses.fields(sc) if f.name != "cell"
+    }
+
+
+def _cell_scenario(sc: Scenario) -> str:
+    return sc.name if sc.cell.is_default else f"{sc.name} (cell {sc.cell.name})"
 
 
 def _unique(what: str, items: list[Any]) -> None:
@@ -342,6 +397,14 @@ def grid_difference(old: Mapping[str, Any], new: Mapping[str, Any]) -> str | Non
     for name in sorted(set(old_sc) & set(new_sc)):
         if _norm(old_sc[name]) != _norm(new_sc[name]):
             return f"scenario {name!r} is defined differently"
+    old_cells, new_cells = old.get("cells", {}), new.get("cells", {})
+    for cell in sorted(set(old_cells) & set(new_cells)):
+        o, n = old_cells[cell], new_cells[cell]
+        if o.get("source") != n.get("source"):
+            return f"cell {cell!r} comes from {o.get('source')!r} vs {n.get('source')!r}"
+        for name in sorted(set(o["scenarios"]) & set(n["scenarios"])):
+            if _norm(o["scenarios"][name]) != _norm(n["scenarios"][name]):
+                return f"scenario {name!r} in cell {cell!r} is defined differently"
     old_fs, new_fs = old.get("fault_sets", {}), new.get("fault_sets", {})
     for name in sorted(set(old_fs) & set(new_fs)):
         if _norm(old_fs[name].get("faults")) != _norm(new_fs[name].get("faults")):

@@ -6,7 +6,8 @@ Columns, in this order:
   ``default``), ``variant`` (``predictive[alpha=10.0]`` or the safeguard), ``seed``,
   ``seed_index`` (position in the seed list), ``duration_s``, ``status`` (``ok``/``failed``),
   ``error``, ``error_type``, ``fault_set`` (the injected fault set's name, ``none`` without
-  faults: :mod:`fenceless.experiments.batch.faultsets`);
+  faults: :mod:`fenceless.experiments.batch.faultsets`), ``cell`` (the cell's name, ``scara``
+  for episodes of batches made before cells existed);
 - ``setting.<key>``: the swept or set values of the episode's safeguard;
 - every field of ``summary.json`` flattened with ``.`` (``safeguard_settings.alpha``,
   ``safeguard_settings.fields.protective_radius_m``, ``decision_reasons.slow_field``); lists
@@ -28,6 +29,7 @@ from typing import Any
 
 import pandas as pd
 
+from fenceless.cell.cellfile import DEFAULT_CELL
 from fenceless.experiments.atomic import atomic_write_bytes, atomic_write_text
 from fenceless.experiments.batch.executors import SUMMARY_FILE
 from fenceless.experiments.batch.faultsets import NONE_NAME
@@ -49,6 +51,7 @@ IDENTITY_COLUMNS: tuple[str, ...] = (
     "error",
     "error_type",
     "fault_set",
+    "cell",
 )
 
 TIMING_COLUMNS: tuple[str, ...] = ("wall_time_s", "cost_per_step_us", "cost_per_step_cpu_us")
@@ -74,11 +77,12 @@ def episode_row(out_dir: Path, record: dict[str, Any]) -> dict[str, Any]:
     """One episode's row (nested; flattened by :func:`results_table`) from its record."""
     row: dict[str, Any] = {col: record.get(key) for key, col in _IDENTITY_KEYS.items()}
     row["fault_set"] = record.get("fault_set") or NONE_NAME  # absent for the fault-free set
+    row["cell"] = record.get("cell") or DEFAULT_CELL  # absent for the default cell
     row["setting"] = dict(record.get("settings") or {})
     if record.get("status") == "ok":
         path = out_dir / record["id"] / SUMMARY_FILE
         summary = json.loads(path.read_text(encoding="utf-8"))
-        for key in ("scenario", "safeguard", "seed", "duration_s"):
+        for key in ("scenario", "safeguard", "seed", "duration_s", "cell"):
             summary.pop(key, None)  # the identity columns hold them
         row.update(summary)
     return row

@@ -66,6 +66,13 @@ def _names(option: str, text: str | None) -> list[str] | None:
     help="Comma-separated built-in scenario names or .toml files (default: every built-in).",
 )
 @click.option(
+    "--cells",
+    default=None,
+    metavar="NAMES",
+    help="Comma-separated built-in cells (scara, kr6) or cell .toml files: every scenario runs "
+    "in each (a grid axis; default: each scenario's own cell, scara).",
+)
+@click.option(
     "--safeguards",
     default=None,
     metavar="NAMES",
@@ -116,6 +123,7 @@ def _names(option: str, text: str | None) -> list[str] | None:
 )
 def compare_command(
     scenarios: str | None,
+    cells: str | None,
     safeguards: str | None,
     seeds: str,
     duration: float | None,
@@ -128,7 +136,7 @@ def compare_command(
     oracle: bool,
     render: bool,
 ) -> int:
-    """Run scenarios x safeguards x seeds; write results.parquet/.csv and report.md."""
+    """Run cells x scenarios x safeguards x seeds; write results.parquet/.csv and report.md."""
     from fenceless.experiments.api import build_grid, compare
     from fenceless.experiments.batch.results import RESULTS_CSV, RESULTS_PARQUET
     from fenceless.experiments.batch.settings import parse_set_option
@@ -138,6 +146,7 @@ def compare_command(
         fault_table,
         has_faults,
     )
+    from fenceless.experiments.report.markdown import cell_rows, cells_of
     from fenceless.experiments.report.tables import overall_table
 
     sweeps: dict[str, dict[str, list[object]]] = {}
@@ -154,6 +163,7 @@ def compare_command(
         sweeps=sweeps,
         oracle=oracle,
         fault_sets=list(faults) if faults else None,
+        cells=_names("--cells", cells),
     )
     prepare_out_dir(out)
     result = compare(
@@ -169,8 +179,14 @@ def compare_command(
     n_failed = len(batch.failed)
     table = result.table
     clean = fault_free(table)
-    if not clean.empty:
-        click.echo(overall_table(clean))
+    names = cells_of(table)
+    for cell in names:
+        rows = cell_rows(clean, cell)
+        if rows.empty:
+            continue
+        if len(names) > 1:
+            click.echo(f"cell {cell}:")
+        click.echo(overall_table(rows))
         click.echo("")
     if has_faults(table):
         for sc in dict.fromkeys(table["scenario"]):

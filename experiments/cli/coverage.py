@@ -16,7 +16,7 @@ from tabulate import tabulate
 
 from fenceless.cell.sensors.layout import LAYOUTS
 from fenceless.experiments.atomic import atomic_write_text
-from fenceless.experiments.cli.options import prepare_out_dir
+from fenceless.experiments.cli.options import cell_option, prepare_out_dir
 from fenceless.experiments.errors import ScenarioError
 from fenceless.safety.registry import safeguard_names
 
@@ -84,8 +84,10 @@ def _table(s: dict[str, Any]) -> str:
 @click.option(
     "--layout",
     default=None,
-    help=f"A named sensor layout instead of a scenario's ({', '.join(sorted(LAYOUTS))}).",
+    help="A named sensor layout of the cell instead of a scenario's (the built-in cells: "
+    f"{', '.join(sorted(LAYOUTS))}).",
 )
+@cell_option()
 @click.option("--step", type=float, default=None, help="Grid step [m] (default 0.05; quick 0.1).")
 @click.option("--headings", type=int, default=None, help="Body headings per cell (default 4).")
 @click.option("--quick", is_flag=True, help="A coarse map: 0.1 m grid, 2 headings.")
@@ -99,6 +101,7 @@ def coverage_command(
     safeguard: str,
     scenario: str | None,
     layout: str | None,
+    cell: str | None,
     step: float | None,
     headings: int | None,
     quick: bool,
@@ -116,18 +119,24 @@ def coverage_command(
 
     if scenario is not None and layout is not None:
         raise ScenarioError("give --scenario or --layout, not both")
-    if layout is not None and layout not in LAYOUTS:
-        raise ScenarioError(f"--layout {layout!r}: unknown; valid choices: {sorted(LAYOUTS)}")
-    sc = load_scenario(scenario or "default")
+    sc = load_scenario(scenario or "default", cell)
+    layouts = sc.cell.layouts
+    if layout is not None and layout not in layouts:
+        raise ScenarioError(
+            f"--layout {layout!r}: unknown in cell {sc.cell.name!r}; valid choices: "
+            f"{sorted(layouts)}"
+        )
     config = CoverageConfig(
         safeguard=safeguard,
-        layout=LAYOUTS[layout] if layout is not None else sc.layout,
+        cell=sc.cell,
+        layout=layouts[layout] if layout is not None else sc.layout,
         step_m=step if step is not None else (QUICK_STEP_M if quick else 0.05),
         headings=headings if headings is not None else (QUICK_HEADINGS if quick else 4),
         cycle_time_s=1.0 / sc.safety_hz,
         velocity_scale=sc.program_speed,
     )
-    out_dir = out if out is not None else Path("runs") / f"coverage-{config.layout.name}"
+    name = config.layout.name if sc.cell.is_default else f"{sc.cell.name}-{config.layout.name}"
+    out_dir = out if out is not None else Path("runs") / f"coverage-{name}"
     prepare_out_dir(out_dir)
     with quiet_stdout():
         m = compute_coverage(config)

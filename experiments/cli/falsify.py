@@ -14,6 +14,7 @@ import click
 from fenceless.cell.people.motion.track import TRACK_MAX_SPEED_MPS
 from fenceless.experiments.cli.options import (
     SafeguardChoice,
+    cell_option,
     duration_option,
     prepare_out_dir,
     scenario_option,
@@ -43,6 +44,7 @@ from fenceless.experiments.cli.options import (
 @duration_option("Episode length [s].", default=12.0)
 @seed_option(0, "Seed of the optimizer and of every episode.")
 @scenario_option("Scenario (name or .toml) whose first worker the searched track replaces.")
+@cell_option()
 @click.option(
     "--turns", type=click.IntRange(min=1), default=2, show_default=True, help="Turn points."
 )
@@ -67,6 +69,7 @@ def falsify_command(
     duration: float,
     seed: int,
     scenario: str,
+    cell: str | None,
     turns: int,
     popsize: int | None,
     workers: int | None,
@@ -83,6 +86,7 @@ def falsify_command(
         duration_s=duration,
         seed=seed,
         scenario=scenario,
+        cell=cell,
         turns=turns,
         popsize=popsize,
     )

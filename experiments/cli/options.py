@@ -1,5 +1,6 @@
 """What the commands share: option types (:class:`SafeguardChoice`, :class:`FiniteFloat`), the
-common options (:func:`scenario_option`, :func:`seed_option`, :func:`duration_option`,
+common options (:func:`scenario_option`, :func:`cell_option`, :func:`seed_option`,
+:func:`duration_option`,
 :func:`workers_option`, :func:`scheduler_option`) and the ``--out`` checks every command makes
 before any work (:func:`prepare_out_dir`, :func:`prepare_out_file`)."""
 
@@ -67,6 +68,14 @@ def scenario_option(
 ) -> Callable[[F], F]:
     """``--scenario NAME|FILE`` (default ``default``)."""
     return click.option("--scenario", default="default", show_default=True, help=help_text)
+
+
+def cell_option(
+    help_text: str = "Built-in cell name (scara, kr6) or a cell .toml file (default: the "
+    "scenario's cell, else scara).",
+) -> Callable[[F], F]:
+    """``--cell NAME|FILE`` (default None: the scenario's own cell, else ``scara``)."""
+    return click.option("--cell", default=None, metavar="NAME|FILE", help=help_text)
 
 
 def seed_option(

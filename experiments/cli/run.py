@@ -11,6 +11,7 @@ import click
 from fenceless.experiments.cli.options import (
     FiniteFloat,
     SafeguardChoice,
+    cell_option,
     duration_option,
     prepare_out_dir,
     remove_empty,
@@ -23,6 +24,7 @@ from fenceless.safety.errors import FencelessError
 
 @click.command("run")
 @scenario_option()
+@cell_option()
 @click.option(
     "--safeguard",
     type=SafeguardChoice(),
@@ -80,6 +82,7 @@ from fenceless.safety.errors import FencelessError
 )
 def run_command(
     scenario: str,
+    cell: str | None,
     safeguard: str,
     duration: float | None,
     seed: int,
@@ -99,7 +102,7 @@ def run_command(
     from fenceless.experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
     from fenceless.experiments.scenarios.scenario import load_scenario
 
-    sc = load_scenario(scenario)
+    sc = load_scenario(scenario, cell)
     if safety_rate_hz is not None:
         try:
             sc = dataclasses.replace(sc, safety_hz=safety_rate_hz)
@@ -135,7 +138,12 @@ def run_command(
         if duration is not None and str(exc).startswith("duration_s"):
             raise click.BadParameter(str(exc), param_hint="'--duration'") from None
         raise
-    out_dir = out if out is not None else Path("runs") / f"{sc.name}-{safeguard}"
+    default = (
+        f"{sc.name}-{safeguard}"
+        if sc.cell.is_default
+        else (f"{sc.cell.name}-{sc.name}-{safeguard}")
+    )
+    out_dir = out if out is not None else Path("runs") / default
     created = prepare_out_dir(out_dir)
     try:
         with quiet_stdout():

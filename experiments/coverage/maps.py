@@ -49,6 +49,7 @@ from typing import Any
 import numpy as np
 
 from fenceless.cell.cell import Cell
+from fenceless.cell.cellfile import CellSpec, load_cell
 from fenceless.cell.config import CellConfig
 from fenceless.cell.robot.program import VELOCITY_SCALE
 from fenceless.cell.sensors.layout import Layout
@@ -76,6 +77,7 @@ class CoverageConfig:
             by this [m]; the areas count the region only.
         cycle_time_s: safety-cycle period given to the safeguard [s].
         velocity_scale: the program's speed (only the safeguard's stopping model sees it).
+        cell: the cell (default: the built-in ``scara``).
     """
 
     safeguard: str = "zones"
@@ -86,6 +88,7 @@ class CoverageConfig:
     map_margin_m: float = 0.25
     cycle_time_s: float = 0.01
     velocity_scale: float = VELOCITY_SCALE
+    cell: CellSpec = field(default_factory=load_cell)
 
     def __post_init__(self) -> None:
         if self.safeguard not in SAFEGUARDS:
@@ -177,7 +180,9 @@ def compute_coverage(config: CoverageConfig, probe: CoverageProbe | None = None)
     """Map the safeguard's sensor coverage (module docstring); builds its own cell unless a
     ``probe`` (for the same layout and safeguard) is given."""
     if probe is None:
-        cell_config = CellConfig(layout=config.layout, velocity_scale=config.velocity_scale)
+        cell_config = CellConfig(
+            layout=config.layout, velocity_scale=config.velocity_scale, cell=config.cell
+        )
         with Cell(cell_config) as cell:
             probe = CoverageProbe(cell, config.safeguard, config.cycle_time_s)
             return compute_coverage(config, probe)

@@ -335,6 +335,7 @@ def episode_cell(config: EpisodeConfig, seed: int) -> Cell:
         oracle=config.oracle,
         layout=sc.layout,
         velocity_scale=sc.program_speed,
+        cell=sc.cell,
     )
     return Cell(
         cell_config,

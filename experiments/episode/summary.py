@@ -18,6 +18,7 @@ if TYPE_CHECKING:
 
 SUMMARY_KEYS = (
     "scenario",
+    "cell",
     "safeguard",
     "seed",
     "duration_s",
@@ -59,6 +60,8 @@ def episode_summary(
     truth = cell.truth.summary()
     return {
         "scenario": sc.name,
+        "cell": sc.cell.name,
+        "cell_source": sc.cell.describe()["source"],
         "safeguard": cfg.safeguard,
         "seed": seed,
         "duration_s": round(n_steps * dt, 9),

@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from fenceless.cell.cellfile import CellSpec
 from fenceless.cell.people.motion.track import TRACK_MAX_SPEED_MPS
 from fenceless.experiments.atomic import atomic_write_text
 from fenceless.experiments.batch.executors import (
@@ -87,6 +88,7 @@ class FalsifyConfig:
         duration_s: each episode's length [s].
         seed: the optimizer's seed and every episode's seed, >= 0.
         scenario: the scenario whose first worker the tracks replace.
+        cell: the cell it runs in (a built-in name or a cell file; None: the scenario's).
         turns: turn points of a behaviour.
         popsize: candidates per generation (None: CMA-ES's default, 4 + 3 ln n).
         sigma0: CMA-ES's initial step size in the unit box.
@@ -98,6 +100,7 @@ class FalsifyConfig:
     duration_s: float = 12.0
     seed: int = 0
     scenario: str = "default"
+    cell: str | None = None
     turns: int = 2
     popsize: int | None = None
     sigma0: float = 0.3
@@ -170,10 +173,24 @@ def objective(summary: dict[str, Any]) -> tuple[float, float]:
     return margin - CONTACT_TIME_WEIGHT * duration - CONTACT_SPEED_WEIGHT * speed, margin
 
 
-def keep_out_discs() -> tuple[tuple[float, float, float], ...]:
-    """The fixtures' keep-out discs (x, y, radius) [m], from the ``random_walk`` scenario."""
-    discs = load_scenario(KEEP_OUT_SCENARIO).worker.params["keep_out"]
+def keep_out_discs(cell: CellSpec | None = None) -> tuple[tuple[float, float, float], ...]:
+    """The fixtures' keep-out discs (x, y, radius) [m], from the ``random_walk`` scenario (in
+    ``cell``: its ``[cells.<name>]`` positions)."""
+    discs = load_scenario(KEEP_OUT_SCENARIO, cell).worker.params["keep_out"]
     return tuple((float(x), float(y), float(r)) for x, y, r in discs)
+
+
+def radius_scale(cell: CellSpec) -> float:
+    """How much larger the cell's hazard envelope is than the default cell's (1 for it)."""
+    if cell.is_default:
+        return 1.0
+    from fenceless.cell.cellfile import load_cell
+    from fenceless.cell.robot.kinematics import Kinematics
+
+    def envelope(c: CellSpec) -> float:
+        return Kinematics(c.robot, base=c.base_transform()).envelope_radius()
+
+    return envelope(cell) / envelope(load_cell())
 
 
 def robot_cycle_s(scenario: Scenario) -> float:
@@ -252,9 +269,16 @@ def falsify(
     if out_dir.exists() and not out_dir.is_dir():
         raise ScenarioError(f"--out {str(out_dir)!r} is a file; expected a folder")
     t0 = time.perf_counter()
-    scenario = load_scenario(cfg.scenario)
+    scenario = load_scenario(cfg.scenario, cfg.cell)
     cycle = robot_cycle_s(scenario)
-    space = BehaviourSpace(cfg.max_speed_mps, cfg.duration_s, cycle, keep_out_discs(), cfg.turns)
+    space = BehaviourSpace(
+        cfg.max_speed_mps,
+        cfg.duration_s,
+        cycle,
+        keep_out_discs(scenario.cell),
+        cfg.turns,
+        radius_scale=radius_scale(scenario.cell),
+    )
     n = space.n
     rng_state = [np.random.RandomState(cfg.seed).get_state()]
     opts: dict[str, Any] = {
@@ -357,7 +381,7 @@ def _write(
     csv_path = out_dir / "worst_track.csv"
     best["track"].to_csv(csv_path)
     behaviour = space.decode(np.clip(best["x"], 0.0, 1.0))
-    spec = _spec(cfg, load_scenario(cfg.scenario), csv_path, "worst")
+    spec = _spec(cfg, load_scenario(cfg.scenario, cfg.cell), csv_path, "worst")
     with quiet_stdout():
         replay = run_episode(spec.config(trace=True), out_dir / "worst")
     summary = best["summary"]
@@ -365,6 +389,7 @@ def _write(
     data = {
         "safeguard": cfg.safeguard,
         "scenario": cfg.scenario,
+        "cell": spec.scenario.cell.name,
         "max_speed_mps": cfg.max_speed_mps,
         "duration_s": cfg.duration_s,
         "seed": cfg.seed,

@@ -161,6 +161,9 @@ class BehaviourSpace:
         keep_out: discs the body axis never enters, rows (x, y, radius) [m], shape (k, 3).
         turns: the number of turn points, >= 1.
         rate_hz: the track's row rate [Hz].
+        radius_scale: the start ring's and the turn points' radii are multiplied by this (a
+            cell larger than the SCARA's: its hazard envelope over the SCARA's; the base axis
+            is at the origin in both built-in cells).
     """
 
     max_speed_mps: float
@@ -169,6 +172,7 @@ class BehaviourSpace:
     keep_out: tuple[tuple[float, float, float], ...]
     turns: int = 2
     rate_hz: float = 50.0
+    radius_scale: float = 1.0
 
     def __post_init__(self) -> None:
         checks = {
@@ -176,6 +180,7 @@ class BehaviourSpace:
             "duration_s": self.duration_s,
             "cycle_s": self.cycle_s,
             "rate_hz": self.rate_hz,
+            "radius_scale": self.radius_scale,
         }
         for name, value in checks.items():
             if not (math.isfinite(value) and value > 0):
@@ -186,16 +191,16 @@ class BehaviourSpace:
 
     def dims(self) -> tuple[Dim, ...]:
         """The box's coordinates, in order."""
-        v, pi = self.max_speed_mps, math.pi
+        v, pi, k_r = self.max_speed_mps, math.pi, self.radius_scale
         out = [
             Dim("start_azimuth_rad", -pi, pi),
-            Dim("start_radius_m", 1.5, 3.0),
+            Dim("start_radius_m", 1.5 * k_r, 3.0 * k_r),
             Dim("start_delay_s", 0.0, min(self.cycle_s, self.duration_s / 3.0)),
         ]
         for k in range(1, self.turns + 1):
             out += [
                 Dim(f"turn{k}_azimuth_rad", -pi, pi),
-                Dim(f"turn{k}_radius_m", 0.0, 1.8),
+                Dim(f"turn{k}_radius_m", 0.0, 1.8 * k_r),
                 Dim(f"leg{k}_speed_mps", 0.25 * v, v),
                 Dim(f"turn{k}_dwell_s", 0.0, 4.0),
             ]

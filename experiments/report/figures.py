@@ -72,21 +72,24 @@ def _variants(df: pd.DataFrame) -> list[str]:
     return list(dict.fromkeys(df["variant"]))
 
 
-def draw_figures(df: pd.DataFrame, out_dir: Path) -> Figures:
-    """Draw (a), (b) and (c) into ``out_dir/figures``; returns where they are."""
+def draw_figures(df: pd.DataFrame, out_dir: Path, prefix: str = "") -> Figures:
+    """Draw (a), (b) and (c) into ``out_dir/figures`` (file names start with ``prefix``, e.g.
+    ``cell-kr6_`` for one cell's figures); returns where they are."""
     out = Figures()
     for sc in dict.fromkeys(df["scenario"]):
-        rel, missing = timeline(df[df["scenario"] == sc], out_dir, str(sc))
+        rel, missing = timeline(df[df["scenario"] == sc], out_dir, str(sc), prefix)
         if rel is not None:
             out.timelines[str(sc)] = rel
         if missing:
             out.missing_traces[str(sc)] = missing
-    out.tradeoff = tradeoff(df, out_dir)
-    out.heatmap = heatmap(df, out_dir)
+    out.tradeoff = tradeoff(df, out_dir, prefix)
+    out.heatmap = heatmap(df, out_dir, prefix)
     return out
 
 
-def timeline(df: pd.DataFrame, out_dir: Path, scenario: str) -> tuple[str | None, list[str]]:
+def timeline(
+    df: pd.DataFrame, out_dir: Path, scenario: str, prefix: str = ""
+) -> tuple[str | None, list[str]]:
     """Figure (a) for one scenario's rows; returns (path or None, episodes without a trace)."""
     variants = _variants(df)
     traces: dict[str, dict[str, np.ndarray] | None] = {}
@@ -129,7 +132,7 @@ def timeline(df: pd.DataFrame, out_dir: Path, scenario: str) -> tuple[str | None
     seed = df.sort_values("seed_index").iloc[0]["seed"]
     fig.suptitle(f"scenario {scenario}: override and separation (seed {seed})", fontsize=10)
     fig.tight_layout()
-    return _save(fig, out_dir, f"timeline_{path_part(scenario)}.png"), missing
+    return _save(fig, out_dir, f"{prefix}timeline_{path_part(scenario)}.png"), missing
 
 
 def _setting_value(raw: Any) -> Any:
@@ -152,7 +155,7 @@ def _is_missing(v: Any) -> bool:
     return v is None or (isinstance(v, float) and math.isnan(v))
 
 
-def tradeoff(df: pd.DataFrame, out_dir: Path) -> str | None:
+def tradeoff(df: pd.DataFrame, out_dir: Path, prefix: str = "") -> str | None:
     """Figure (b); None when no episode has both values."""
     ok = df[df["status"] == "ok"]
     if ok.empty or "productivity_ratio" not in ok or "min_separation_moving_m" not in ok:
@@ -206,10 +209,10 @@ def tradeoff(df: pd.DataFrame, out_dir: Path) -> str | None:
     ax.set_title("productivity versus separation (one point per episode)", fontsize=10)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, out_dir, "productivity_vs_separation.png")
+    return _save(fig, out_dir, f"{prefix}productivity_vs_separation.png")
 
 
-def heatmap(df: pd.DataFrame, out_dir: Path) -> str | None:
+def heatmap(df: pd.DataFrame, out_dir: Path, prefix: str = "") -> str | None:
     """Figure (c); None when no episode completed."""
     ok = df[df["status"] == "ok"]
     if ok.empty or "contacts_moving" not in ok:
@@ -241,4 +244,4 @@ def heatmap(df: pd.DataFrame, out_dir: Path) -> str | None:
     ax.set_title("moving contacts (sum over seeds)", fontsize=10)
     fig.colorbar(im, ax=ax, fraction=0.05)
     fig.tight_layout()
-    return _save(fig, out_dir, "moving_contacts.png")
+    return _save(fig, out_dir, f"{prefix}moving_contacts.png")

@@ -20,6 +20,9 @@ worker); a line lists the hits in words (speed at impact, whether the fault was 
 and a second table gives the share of safety cycles stopped for a fault (``fault:*`` decision
 reasons: the safeguard knew it could not see).
 
+With several cells (``fenceless compare --cells``) the report has one part per cell, each with
+its own overall table, scenario tables and figures (``figures/cell-<cell>_*.png``).
+
 Statistics use the ``ok`` episodes only; failed ones are counted and listed. This module
 assembles the markdown; the tables are :mod:`fenceless.experiments.report.tables` and
 :mod:`fenceless.experiments.report.faults`.
@@ -32,6 +35,7 @@ from pathlib import Path
 import pandas as pd
 from tabulate import tabulate
 
+from fenceless.cell.cellfile import DEFAULT_CELL
 from fenceless.experiments.atomic import atomic_write_text
 from fenceless.experiments.batch.faultsets import NONE_NAME
 from fenceless.experiments.batch.results import load_results
@@ -50,21 +54,38 @@ from fenceless.experiments.report.tables import (
 REPORT_FILE = "report.md"
 
 
+def cells_of(df: pd.DataFrame) -> list[str]:
+    """The cells of a results table, in first-appearance order (``scara`` for a table made
+    before cells existed)."""
+    if "cell" not in df.columns:
+        return [DEFAULT_CELL]
+    return [str(c) for c in dict.fromkeys(df["cell"].fillna(DEFAULT_CELL))]
+
+
+def cell_rows(df: pd.DataFrame, cell: str) -> pd.DataFrame:
+    """The rows of ``cell``."""
+    if "cell" not in df.columns:
+        return df
+    return df[df["cell"].fillna(DEFAULT_CELL) == cell]
+
+
 def render(df: pd.DataFrame, out_dir: Path) -> str:
-    """The report's markdown for the results ``df`` of batch folder ``out_dir``."""
+    """The report's markdown for the results ``df`` of batch folder ``out_dir``: one part per
+    cell when the batch ran several (each with its overall table, scenario tables and
+    figures)."""
     out_dir = Path(out_dir)
-    faulted = has_faults(df)
     all_df = df
-    df = fault_free(df) if faulted else df
-    figures = draw_figures(df, out_dir)
+    cells = cells_of(all_df)
     scenarios = list(dict.fromkeys(all_df["scenario"]))
     seeds = sorted({int(s) for s in all_df["seed"]})
+    faulted = has_faults(all_df)
     n_sets = len(set_order(all_df))
     sets_text = f" × {n_sets} fault sets" if faulted else ""
+    cells_text = f"{len(cells)} cells ({', '.join(cells)}) × " if len(cells) > 1 else ""
     lines = [
         "# fenceless compare: report",
         "",
-        f"{len(all_df)} episodes: {len(scenarios)} scenarios{sets_text} × "
+        f"{len(all_df)} episodes: {cells_text}{len(scenarios)} scenarios{sets_text} × "
         f"{len(variants_of(all_df))} safeguard variants × {len(seeds)} seeds "
         f"({', '.join(map(str, seeds))}); {len(ok_rows(all_df))} ok, "
         f"{len(all_df) - len(ok_rows(all_df))} failed. Made from `results.parquet` "
@@ -76,6 +97,27 @@ def render(df: pd.DataFrame, out_dir: Path) -> str:
         "intervals are 95 % Student-t over seeds. Counts are `sum / episodes with any`.",
         "",
     ]
+    if len(cells) == 1:
+        lines += _body(all_df, out_dir, "", "")
+    else:
+        for cell in cells:
+            lines += [f"# Cell `{cell}`", ""]
+            lines += _body(cell_rows(all_df, cell), out_dir, f"cell-{cell}_", f" (cell `{cell}`)")
+    lines += [
+        "## Failed episodes",
+        "",
+        failed_text(all_df),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _body(all_df: pd.DataFrame, out_dir: Path, prefix: str, where: str) -> list[str]:
+    """One cell's part: overall table, scenario tables, figures, the fault section."""
+    faulted = has_faults(all_df)
+    df = fault_free(all_df) if faulted else all_df
+    figures = draw_figures(df, out_dir, prefix)
+    lines: list[str] = []
     if faulted:
         lines += [
             "The tables and figures before the section *Sensor faults* use the fault-free "
@@ -84,7 +126,7 @@ def render(df: pd.DataFrame, out_dir: Path) -> str:
             "",
         ]
     lines += [
-        "## Overall",
+        f"## Overall{where}",
         "",
         overall_table(df) if not df.empty else "No fault-free episode.",
         "",
@@ -92,7 +134,7 @@ def render(df: pd.DataFrame, out_dir: Path) -> str:
         "",
     ]
     for sc in dict.fromkeys(df["scenario"]):
-        lines += [f"## Scenario `{sc}`", ""]
+        lines += [f"## Scenario `{sc}`{where}", ""]
         lines += [
             tabulate(
                 scenario_rows(df, sc, out_dir),
@@ -109,13 +151,13 @@ def render(df: pd.DataFrame, out_dir: Path) -> str:
         if missing:
             ids = ", ".join(f"`{m}`" for m in missing)
             lines += [f"Traces missing (not drawn in the timeline figure): {ids}.", ""]
-    lines += ["## Productivity versus separation", ""]
+    lines += [f"## Productivity versus separation{where}", ""]
     lines += [
         f"![productivity ratio versus minimum separation while moving]({figures.tradeoff})"
         if figures.tradeoff
         else "No episode has both a productivity ratio and a finite minimum separation.",
         "",
-        "## Moving contacts",
+        f"## Moving contacts{where}",
         "",
         f"![moving contacts per scenario and safeguard]({figures.heatmap})"
         if figures.heatmap
@@ -123,13 +165,7 @@ def render(df: pd.DataFrame, out_dir: Path) -> str:
         "",
     ]
     lines += fault_section(all_df)
-    lines += [
-        "## Failed episodes",
-        "",
-        failed_text(all_df),
-        "",
-    ]
-    return "\n".join(lines)
+    return lines
 
 
 def write_report(out_dir: str | Path, df: pd.DataFrame | None = None) -> Path:

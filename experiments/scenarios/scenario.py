@@ -7,10 +7,19 @@ A scenario is a TOML table (a file given by path, or one of the built-in library
   ``assumptions`` (empty when the worker stays within the safeguards' design assumptions; else
   why not, e.g. running faster than ISO 13855's walking speed);
 * ``duration_s``, ``physics_hz``, ``safety_hz``, ``trace_hz``;
-* ``layout``: a named sensor layout (``fenceless.cell.sensors.layout.LAYOUTS``: ``default``,
-  ``scanners_only``, ``ultrasonic_only``, ``paper_pair``) or a table ``{base = "default", sensors =
-  [...], extra = [{name, kind, position, yaw_deg, pitch_deg, settings}]}``;
-* ``program_speed``: share of the catalogue joint speeds the robot's program runs at (0.5);
+* ``cell``: the cell it runs in (a built-in name, ``scara`` by default, or a cell file relative
+  to the scenario file; :mod:`fenceless.cell.cellfile`); a command's ``--cell`` or ``--cells``
+  overrides it;
+* ``[cells.<name>]``: what differs in the cell called ``<name>``: its own ``worker`` /
+  ``workers`` (their positions are the cell's), ``resets``, ``layout``, ``faults``,
+  ``duration_s``, ``description``, ``expect``, ``assumptions`` (each replaces the scenario's);
+  a cell without a section runs the scenario as written;
+* ``layout``: a named sensor layout of the cell (its file's ``[layouts]``; the built-in cells
+  have ``default``, ``scanners_only``, ``ultrasonic_only``, ``paper_pair``) or a table
+  ``{base = "default", sensors = [...], extra = [{name, kind, position, yaw_deg, pitch_deg,
+  settings}]}``;
+* ``program_speed``: share of the catalogue joint speeds the robot's program runs at (default:
+  the cell's ``[program] speed``, 0.5 for the built-in cells);
 * ``faults``: sensor faults to inject, ``[{kind, sensors, start_s, end_s, value, hidden,
   position, size}]`` (:mod:`fenceless.cell.sensors.faults`: ``noise``, ``dropout``, ``stuck``,
   ``blind``, ``latency``, ``dies``, ``occluder``; ``sensors`` a list of names, ``kind:<kind>`` or
@@ -36,12 +45,13 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from fenceless.cell.cellfile import CellSpec, load_cell
 from fenceless.cell.errors import CellError
 from fenceless.cell.people.motion import MOTION_MODELS
 from fenceless.cell.robot.program import VELOCITY_SCALE
 from fenceless.cell.sensors.faults import FAULT_KINDS, FaultSpec
 from fenceless.cell.sensors.kinds import SENSOR_KINDS
-from fenceless.cell.sensors.layout import LAYOUTS, Layout, SensorMount
+from fenceless.cell.sensors.layout import Layout, SensorMount
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.scenarios.fields import Where, model_params, number, point, text
 
@@ -68,7 +78,21 @@ _TOP_KEYS = (
     "faults",
     "worker",
     "workers",
+    "cell",
+    "cells",
 )
+_CELL_KEYS = (
+    "worker",
+    "workers",
+    "resets",
+    "layout",
+    "faults",
+    "duration_s",
+    "description",
+    "expect",
+    "assumptions",
+)
+"""What a ``[cells.<name>]`` section may replace."""
 _REACH_KEYS = ("side", "target", "start_s", "end_s", "hand_speed_mps")
 _LAYOUT_KEYS = ("base", "sensors", "extra")
 _EXTRA_KEYS = ("name", "kind", "position", "yaw_deg", "pitch_deg", "settings")
@@ -115,6 +139,7 @@ class Scenario:
     Attributes:
         workers: the people in the cell (at least one; ``absent`` for nobody).
         source: where the scenario came from (``"built-in"`` or the TOML file's path).
+        cell: the cell it runs in (its positions and layout are that cell's).
     """
 
     name: str
@@ -131,6 +156,7 @@ class Scenario:
     resets: tuple[float, ...] = ()
     faults: tuple[FaultSpec, ...] = ()
     source: str = "built-in"
+    cell: CellSpec = field(default_factory=load_cell)
 
     def __post_init__(self) -> None:
         w = Where(self.name, self.source)
@@ -258,17 +284,18 @@ def faults_from(w: Where, key: str, raw: Any) -> tuple[FaultSpec, ...]:
     return tuple(out)
 
 
-def _layout(w: Where, raw: Any) -> Layout:
+def _layout(w: Where, raw: Any, layouts: Mapping[str, Layout], cell: str) -> Layout:
+    valid = f"one of cell {cell!r}'s layouts {sorted(layouts)} or a layout table"
     if isinstance(raw, str):
-        if raw not in LAYOUTS:
-            raise w.error("layout", raw, f"one of {sorted(LAYOUTS)} or a layout table")
-        return LAYOUTS[raw]
+        if raw not in layouts:
+            raise w.error("layout", raw, valid)
+        return layouts[raw]
     if not isinstance(raw, Mapping):
-        raise w.error("layout", raw, f"one of {sorted(LAYOUTS)} or a layout table")
+        raise w.error("layout", raw, valid)
     unknown = sorted(set(raw) - set(_LAYOUT_KEYS))
     if unknown:
         raise w.unknown("layout", unknown, list(_LAYOUT_KEYS))
-    base = LAYOUTS[text(w, "layout.base", raw.get("base", "default"), tuple(sorted(LAYOUTS)))]
+    base = layouts[text(w, "layout.base", raw.get("base", "default"), tuple(sorted(layouts)))]
     mounts = base.mounts
     if "sensors" in raw:
         s = raw["sensors"]
@@ -300,14 +327,64 @@ def _layout(w: Where, raw: Any) -> Layout:
     return Layout(name="custom", mounts=mounts, extra=tuple(extra))
 
 
+def scenario_cell(
+    raw: Mapping[str, Any], base_dir: Path | None, source: str, name: str
+) -> CellSpec:
+    """The cell a scenario names (its ``cell`` key: a built-in name or a file relative to the
+    scenario file), or the default cell."""
+    value = raw.get("cell")
+    if value is None:
+        return load_cell()
+    w = Where(str(raw.get("name", name)), source)
+    if not isinstance(value, str) or not value:
+        raise w.error("cell", value, "a built-in cell name or a cell .toml file")
+    from fenceless.cell.cellfile import BUILTIN_CELLS
+
+    if value in BUILTIN_CELLS:
+        return load_cell(value)
+    p = Path(value)
+    if base_dir is not None and not p.is_absolute():
+        p = base_dir / p
+    try:
+        return load_cell(p)
+    except CellError as exc:
+        raise w.error("cell", value, f"a built-in cell or a cell file ({exc})") from None
+
+
+def _for_cell(w: Where, raw: Mapping[str, Any], cell: CellSpec) -> dict[str, Any]:
+    """``raw`` with the ``[cells.<cell>]`` section's replacements applied."""
+    cells = raw.get("cells", {})
+    if not isinstance(cells, Mapping) or not all(isinstance(v, Mapping) for v in cells.values()):
+        raise w.error("cells", cells, "tables [cells.<cell name>]")
+    out = {k: v for k, v in raw.items() if k not in ("cells", "cell")}
+    section = cells.get(cell.name)
+    if section is None:
+        return out
+    unknown = sorted(set(section) - set(_CELL_KEYS))
+    if unknown:
+        raise w.unknown(f"[cells.{cell.name}]", unknown, list(_CELL_KEYS))
+    if "worker" in section or "workers" in section:
+        out.pop("worker", None)
+        out.pop("workers", None)
+    out.update(section)
+    return out
+
+
 def scenario_from_mapping(
-    name: str, raw: Mapping[str, Any], base_dir: Path | None = None, source: str = "built-in"
+    name: str,
+    raw: Mapping[str, Any],
+    base_dir: Path | None = None,
+    source: str = "built-in",
+    cell: CellSpec | None = None,
 ) -> Scenario:
-    """Validate a scenario mapping (a parsed TOML table) into a :class:`Scenario`."""
+    """Validate a scenario mapping (a parsed TOML table) into a :class:`Scenario` in ``cell``
+    (None: the cell the scenario names, else the default)."""
     w = Where(str(raw.get("name", name)), source)
     unknown = sorted(set(raw) - set(_TOP_KEYS))
     if unknown:
         raise w.unknown("the scenario", unknown, sorted(_TOP_KEYS))
+    cell = cell if cell is not None else scenario_cell(raw, base_dir, source, name)
+    raw = _for_cell(w, raw, cell)
     if ("worker" in raw) == ("workers" in raw):
         raise w.error("worker/workers", "(both or neither)", "a [worker] table or [[workers]]")
     workers: tuple[WorkerSpec, ...]
@@ -325,6 +402,7 @@ def scenario_from_mapping(
     for key in ("description", "expect", "assumptions"):
         if key in raw:
             kwargs[key] = text(w, key, raw[key])
+    kwargs.setdefault("program_speed", cell.program.speed)
     resets = raw.get("resets", [])
     if not isinstance(resets, list):
         raise w.error("resets", resets, "a list of times [s]")
@@ -332,7 +410,8 @@ def scenario_from_mapping(
         name=w.name,
         workers=workers,
         faults=faults_from(w, "faults", raw.get("faults", [])),
-        layout=_layout(w, raw.get("layout", "default")),
+        layout=_layout(w, raw.get("layout", "default"), cell.layouts, cell.name),
+        cell=cell,
         resets=tuple(
             sorted(number(w, f"resets[{i}]", r, nonneg=True) for i, r in enumerate(resets))
         ),
@@ -361,15 +440,19 @@ DEFAULT_SET = tuple(BUILTIN)
 """The scenarios ``fenceless compare`` runs by default: the whole library."""
 
 
-def load_scenario(name_or_path: str) -> Scenario:
-    """A built-in scenario by name, or a scenario TOML file by path.
+def load_scenario(name_or_path: str, cell: CellSpec | str | Path | None = None) -> Scenario:
+    """A built-in scenario by name, or a scenario TOML file by path, in ``cell`` (a
+    :class:`CellSpec`, a built-in cell's name or a cell file; None: the cell the scenario
+    names, else the default ``scara``).
 
     Raises:
         ScenarioError: unknown name (with the valid choices), missing/malformed file, bad field.
+        CellError: a bad cell (naming its file and field).
     """
+    spec = cell if isinstance(cell, CellSpec) or cell is None else load_cell(cell)
     if name_or_path in _LIBRARY:
         raw, path = _LIBRARY[name_or_path]
-        return scenario_from_mapping(name_or_path, raw, base_dir=Path(path).parent)
+        return scenario_from_mapping(name_or_path, raw, base_dir=Path(path).parent, cell=spec)
     p = Path(name_or_path)
     try:
         exists = p.exists()
@@ -387,7 +470,7 @@ def load_scenario(name_or_path: str) -> Scenario:
             raise ScenarioError(
                 f"scenario file {str(p)!r} cannot be read: {exc.strerror or exc}"
             ) from None
-        return scenario_from_mapping(p.stem, raw, base_dir=p.parent, source=str(p))
+        return scenario_from_mapping(p.stem, raw, base_dir=p.parent, source=str(p), cell=spec)
     raise ScenarioError(
         f"unknown scenario {name_or_path!r}; valid choices: {sorted(BUILTIN)} or a .toml file"
     )

@@ -15,7 +15,6 @@ from fenceless.cell.people.motion import ScriptedWaypoints
 from fenceless.cell.people.reach import Reach, ReachSchedule
 from fenceless.cell.people.worker import Worker
 from fenceless.cell.robot.planned import PathView
-from fenceless.cell.robot.program import STATIONS
 from fenceless.cell.robot.timer import PathTimer
 from fenceless.cell.sensors.faults import FaultSpec
 from fenceless.safety.robot import robot_geometry
@@ -24,8 +23,9 @@ from fenceless.safety.robot import robot_geometry
 def test_program_grasps_exactly_at_the_part_frames(cell: Cell) -> None:
     """Every grasp/release waypoint puts the tool tip on its part frame (1e-9 m)."""
     grasps = cell.path.waypoints[cell.grasp_waypoints]
-    assert len(grasps) == len(STATIONS)
-    for q, name in zip(grasps, STATIONS, strict=True):
+    stations = [s.frame for s in cell.cell_spec.program.stations]
+    assert len(grasps) == len(stations) == 4
+    for q, name in zip(grasps, stations, strict=True):
         np.testing.assert_allclose(
             cell.kinematics.tool_position(q), cell.frames[name][:3, 3], atol=1e-9
         )

@@ -78,7 +78,7 @@ def test_evaluate_gives_the_numpy_capsules_of_pinocchios_data_bit_for_bit(cell: 
         pin.forwardKinematics(model, data, q, qd)
         H = np.array([data.oMi[j].homogeneous for j in kin._carrier])
         V = np.array([data.v[j].vector for j in kin._all_group_joints])
-        segs, speeds = _reference(H, V, kin._seg_local, kin._group_starts, kin.link_radii)
+        segs, speeds = _reference(H, V, kin._seg_local, kin._carrier_rows, kin.link_radii)
         assert np.array_equal(state.link_segments, segs)
         assert np.array_equal(state.link_speeds, speeds)
         assert np.array_equal(kin.link_segments(q), segs)

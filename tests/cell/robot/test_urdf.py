@@ -241,7 +241,7 @@ BROKEN: dict[str, tuple[Mutation, str]] = {
     ),
     "lower_equals_upper": (_set_limit("j1", "lower", "2.9671"), r"joint 'j1'.*lower < upper"),
     "zero_velocity": (_set_limit("j3", "velocity", "0"), r"joint 'j3'.*velocity=0.*> 0"),
-    "negative_effort": (_set_limit("j4", "effort", "-1"), r"joint 'j4'.*effort=-1.*> 0"),
+    "negative_effort": (_set_limit("j4", "effort", "-1"), r"joint 'j4'.*effort=-1.*>= 0"),
     "mesh_collision": (_mesh_collision, r"link 'arm1'.*not a primitive"),
 }
 
