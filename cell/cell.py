@@ -59,6 +59,7 @@ from fenceless.cell.sensors.sim import (
 )
 from fenceless.cell.sim.world import World
 from fenceless.cell.truth.broadphase import RobotBounds
+from fenceless.cell.truth.coal_distance import CoalRobot
 from fenceless.cell.truth.exact_distance import UprightRobot
 from fenceless.cell.truth.ground_truth import MOVING_CONTACT_SPEED, GroundTruth
 from fenceless.cell.truth.separation import SeparationBounds
@@ -185,6 +186,7 @@ class Cell:
             oracle=self.config.oracle,
             worker_boxes=self.worker_boxes,
             body_ids=[b.body_id for b in self.bodies],
+            scene=(self.cell_spec.key, self.kinematics.key, self.path.sample(0.0)[0].tobytes()),
         )
         self.active_sensors = list(self.sensors)
         self._activated()
@@ -204,10 +206,12 @@ class Cell:
         )
         self._last: StepResult | None = None
         self.bounds = RobotBounds(self.geometry, self.kinematics, self.worker_geometry)
+        upright = UprightRobot(self.kinematics)
         self.separation = SeparationBounds(
             robot=self.robot,
             bounds=self.bounds,
-            upright=UprightRobot(self.kinematics),
+            upright=upright,
+            coal=None if upright.upright else CoalRobot(self.kinematics),
             people=self.people_state,
             exhaustive=self.config.exhaustive_truth,
             gui=self.config.gui,

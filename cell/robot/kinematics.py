@@ -29,7 +29,7 @@ from fenceless.cell.robot.chain.envelope import sampled_reach
 from fenceless.cell.robot.chain.ik import IkTarget, solve, task_error
 from fenceless.cell.robot.chain.scara import SEGMENT_NAMES, ScaraChain
 from fenceless.cell.robot.kinematics_kernels import capsules_and_speeds
-from fenceless.cell.robot.model import RobotSpec
+from fenceless.cell.robot.model import CollisionShape, RobotSpec
 
 __all__ = ["SEGMENT_NAMES", "KinematicState", "Kinematics"]
 
@@ -223,6 +223,21 @@ class Kinematics:
         a = np.array([axis[0], axis[1], float(p[:, 2].min())])
         b = np.array([axis[0], axis[1], float(p[:, 2].max())])
         return a, b, r
+
+    def moving_shapes(self, q: np.ndarray) -> list[tuple[CollisionShape, np.ndarray]]:
+        """Every collision primitive of the links a joint carries, with its link frame's world
+        pose (4, 4), at joints ``q``."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, self._q(q))
+        out = []
+        for fid, frame in enumerate(model.frames):
+            if frame.type != pin.FrameType.BODY or frame.parentJoint == 0:
+                continue
+            shapes = self.spec.collision_shapes.get(frame.name, ())
+            if shapes:
+                T = pin.updateFramePlacement(model, data, fid).homogeneous.copy()
+                out += [(sh, T) for sh in shapes]
+        return out
 
     def envelope_reach(self) -> float:
         """Largest horizontal distance of a capsule axis from the base axis over every joint

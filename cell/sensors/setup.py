@@ -48,15 +48,22 @@ def make_sensor_sims(
     oracle: bool,
     worker_boxes: Callable[[], OrientedBoxes | None],
     body_ids: list[int],
+    scene: object = None,
 ) -> list[RangeSensorSim]:
     """One simulation per spec, each with its own child of ``rng``: ``"analytic"`` (the
     workers' boxes from ``worker_boxes``, the fixtures from the static background; none in
-    the ``oracle`` ablation), else PyBullet rays (the ``oracle`` sees only ``body_ids``)."""
+    the ``oracle`` ablation), else PyBullet rays (the ``oracle`` sees only ``body_ids``).
+    ``scene`` names the static scene (the cell: its fixtures, robot and start pose) for the
+    background cache."""
     children = rng.spawn(len(specs))
     sims: list[RangeSensorSim] = []
     for spec, r in zip(specs, children, strict=True):
         if sensor_model == "analytic":
-            static = np.full(spec.n_ranges, math.inf) if oracle else static_background(world, spec)
+            static = (
+                np.full(spec.n_ranges, math.inf)
+                if oracle
+                else static_background(world, spec, scene)
+            )
             sims.append(AnalyticSensorSim(spec, world, r, static, worker_boxes))
         elif oracle:
             sims.append(OracleSensorSim(spec, world, r, body_ids))
@@ -68,10 +75,12 @@ def make_sensor_sims(
 _STATIC: dict[tuple[object, ...], np.ndarray] = {}
 
 
-def static_background(world: World, spec: SensorSpec) -> np.ndarray:
-    """The sensor's static ranges (fixtures, robot at its start pose), cached per process: every
-    cell built from the same URDFs has the same static scene."""
+def static_background(world: World, spec: SensorSpec, scene: object = None) -> np.ndarray:
+    """The sensor's static ranges (fixtures, robot at its start pose), cached per process for
+    each ``scene`` (what identifies the static scene: the cell's files, base pose and start
+    pose; every cell built from the same ones has the same static scene)."""
     key = (
+        scene,
         spec.name,
         spec.kind,
         spec.position_in_world.tobytes(),

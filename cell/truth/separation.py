@@ -2,8 +2,10 @@
 skip its simulator query.
 
 A lower bound on the robot-worker separation (the exact distances to every link where the
-geometry allows it, :mod:`fenceless.cell.truth.exact_distance`; else the capsule bounds,
-:mod:`fenceless.cell.truth.broadphase`) is evaluated, then kept while the motion since (the
+geometry allows it: the upright closed form of :mod:`fenceless.cell.truth.exact_distance` for the
+SCARA, else, once the capsule bounds of :mod:`fenceless.cell.truth.broadphase` fall below the
+threshold, coal's distances between the URDF primitives and the worker boxes,
+:mod:`fenceless.cell.truth.coal_distance`) is evaluated, then kept while the motion since (the
 :class:`~fenceless.cell.truth.broadphase.Slack`) cannot have brought it below the threshold ground
 truth needs. The people's arrays are read where they are
 (:class:`~fenceless.cell.people.state.PeopleState` updates them in place).
@@ -19,6 +21,7 @@ import numpy as np
 from fenceless.cell.people.state import PeopleState
 from fenceless.cell.robot.body import Robot
 from fenceless.cell.truth.broadphase import RobotBounds, Slack
+from fenceless.cell.truth.coal_distance import CoalRobot
 from fenceless.cell.truth.exact_distance import ExactDistances, UprightRobot
 from fenceless.cell.truth.ground_truth import GroundTruth
 
@@ -30,7 +33,9 @@ class SeparationBounds:
     Args:
         robot: the simulated robot (set to the step's joints when a query needs it).
         bounds: the capsule bounds.
-        upright: the exact distances' robot chain.
+        upright: the exact distances' robot chain (the SCARA's fast path).
+        coal: the exact distances of any robot (used when ``upright`` does not qualify; None:
+            the simulator's closest points instead).
         people: the people's state (its poses, reach flags and hand-placed arms; its bodies
             synced).
         exhaustive: the reference ground truth (no exact distances).
@@ -50,12 +55,15 @@ class SeparationBounds:
         bounds: RobotBounds,
         upright: UprightRobot,
         people: PeopleState,
+        coal: CoalRobot | None = None,
         exhaustive: bool,
         gui: bool,
     ) -> None:
         self.robot = robot
         self.bounds = bounds
         self._upright = upright
+        self._coal = None if upright.upright else coal
+        self._people_boxes = people.boxes
         self._hanging_body = people.hanging_body
         self._xy = people.xy
         self._vel = people.vel
@@ -162,6 +170,12 @@ class SeparationBounds:
                 lb, lbm = min(lb, a), min(lbm, m)
                 static = None if s is None or static is None else min(static, s)
             self.static_separation = static
+            if self._coal is not None and lb < threshold and not self._exhaustive:
+                # Near enough to need ground truth: coal's exact distances, measured up to
+                # the threshold (beyond it a link's bound is as good as its distance).
+                exact = self._coal.worker_distances(q, qd, self._people_boxes(), cap=threshold)
+                lb, lbm = exact.minimum, exact.minimum_moving
+                self.static_separation = exact.minimum_static
         self.lb = (lb, lbm)
         self.slack.reset(lb, threshold)
         self.slack_threshold = threshold

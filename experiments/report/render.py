@@ -42,7 +42,8 @@ import numpy as np
 
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.report.topview import (
-    box_footprints,
+    cell_of,
+    cell_outlines,
     headings,
     read_run,
     robot_geometry,
@@ -73,15 +74,14 @@ class _Scene:
         import matplotlib.pyplot as plt
         from matplotlib import patches
 
-        from fenceless.cell.assets import FIXTURES_URDF, ROBOT_URDF
-
         self.tr, self.patches = tr, patches
         self.animated: list[Any] = []
-        kin, joints, radii, sweep = robot_geometry()
+        cell = cell_of(summary)
+        kin, joints, radii, sweep = robot_geometry(cell)
         q = np.column_stack([tr[f"q_{j}"] for j in joints])
         self.segments = np.array([kin.link_segments(qi)[:, :, :2] for qi in q])
         self.cmap = plt.get_cmap("RdYlGn")
-        outlines = [*box_footprints(FIXTURES_URDF, ("floor",)), *box_footprints(ROBOT_URDF)]
+        outlines = list(cell_outlines(cell))
         fields = zone_fields(summary.get("safeguard_settings"))
         sensors = [s for s in summary.get("sensor_layout") or [] if isinstance(s, dict)]
         self.fig = fig = plt.figure(figsize=(FRAME_PX / 100, FRAME_PX / 100), dpi=100)
@@ -96,19 +96,25 @@ class _Scene:
         ax.add_patch(frame)
         for poly in outlines:
             ax.add_patch(patches.Polygon(poly, closed=True, fc="0.92", ec="0.45", lw=0.8))
-        ax.add_patch(patches.Circle((0, 0), sweep, fill=False, ec="0.5", ls="--", lw=0.8))
+        axis = (float(kin.base_axis_xy[0]), float(kin.base_axis_xy[1]))
+        ax.add_patch(patches.Circle(axis, sweep, fill=False, ec="0.5", ls="--", lw=0.8))
         labels = [("arm sweep", "0.5"), *self._zones(fields)]
         self.beams = [b for s in sensors if (b := self._sensor(s)) is not None]
         border = patches.Rectangle((-half, -half), 2 * half, 2 * half, fc="none", ec="red", lw=6)
         self.border = self._dyn(ax.add_patch(border))
         self.body_poly, self.shoulders = worker_geometry()
         self.people = [self._person(pre) for pre in worker_prefixes(tr)]
-        widths = 2 * radii[:2] * side * FRAME_PX / (2 * half) * 72 / 100  # diameters [pt]
+        # The SCARA's quill is a disc at the J3 axis (its capsule is vertical); every other
+        # capsule a line as wide as its diameter.
+        self.scara = kin.scara is not None
+        lines = radii[:2] if self.scara else radii
+        widths = 2 * lines * side * FRAME_PX / (2 * half) * 72 / 100  # diameters [pt]
         line = functools.partial(ax.plot, [], [], solid_capstyle="round")
         self.halo = [self._dyn(line(color="red", lw=w + 5)[0]) for w in widths]
         self.links = [self._dyn(line(lw=w)[0]) for w in widths]
-        quill = patches.Circle((0, 0), float(radii[2]), ec="k", lw=0.6)
+        quill = patches.Circle((0, 0), float(radii[-1]), ec="k", lw=0.6)
         self.quill = self._dyn(ax.add_patch(quill))
+        self.quill.set_visible(self.scara)
         self.tool = self._dyn(ax.plot([], [], "o", color="k", ms=2.5)[0])
         ax.plot([-half + 0.2, -half + 1.2], [-half + 0.2] * 2, color="k", lw=2)
         ax.text(-half + 0.7, -half + 0.27, "1 m", ha="center", fontsize=8)
@@ -202,8 +208,9 @@ class _Scene:
             line.set_color(colour)
             halo.set_data(seg[:, 0], seg[:, 1])
             halo.set_visible(contact)
-        self.quill.set_center(tuple(self.segments[i, 2, 0]))
-        self.quill.set_facecolor(colour)
+        if self.scara:
+            self.quill.set_center(tuple(self.segments[i, 2, 0]))
+            self.quill.set_facecolor(colour)
         self.tool.set_data([tr["tool_x"][i]], [tr["tool_y"][i]])
         for patch, ranges, rmax in self.beams:
             r = float(ranges[i])

@@ -1,7 +1,8 @@
 """What the top view of an episode shows, from static data and saved results only: the box
-footprints of the shipped URDFs (fixtures, pedestal, the worker's body), the arm's capsules, and a
-run folder's ``trace.csv`` and ``summary.json`` (:mod:`fenceless.experiments.report.render` draws
-them)."""
+footprints of the episode's cell (its fixtures, its robot's pedestal and base; the worker's
+body), the arm's capsules, and a run folder's ``trace.csv`` and ``summary.json``
+(:mod:`fenceless.experiments.report.render` draws them). The cell is the one the summary names
+(``cell``, ``cell_source``; ``scara`` for runs made before cells existed)."""
 
 from __future__ import annotations
 
@@ -38,16 +39,30 @@ def _fixed_links(robot: Any) -> set[str]:
     return out
 
 
+def cell_of(summary: Mapping[str, Any] | None) -> str:
+    """The cell a summary names: a built-in cell's name or the cell file (``scara`` when it
+    names none)."""
+    if not summary:
+        return "scara"
+    source = summary.get("cell_source")
+    if isinstance(source, str) and source != "built-in":
+        return source
+    return str(summary.get("cell") or "scara")
+
+
 @functools.cache
-def box_footprints(urdf_name: str, skip: tuple[str, ...] = ()) -> tuple[np.ndarray, ...]:
+def box_footprints(
+    urdf_name: str, skip: tuple[str, ...] = (), base_xy_yaw: tuple[float, float, float] = (0, 0, 0)
+) -> tuple[np.ndarray, ...]:
     """Top-view outlines (4, 2) [m] of the box visuals of the links fixed to the root of the
-    shipped URDF ``urdf_name``, in its root frame (the boxes' z axes are vertical)."""
+    URDF ``urdf_name`` (a file shipped in ``urdf/`` or a path), in the world with its root at
+    ``base_xy_yaw`` (x [m], y [m], yaw [rad]; the boxes' z axes are vertical)."""
     import yourdfpy
 
     from fenceless.cell.assets import asset_path
     from fenceless.cell.robot.urdf import read_frames
 
-    path = asset_path(urdf_name)
+    path = Path(urdf_name) if Path(urdf_name).is_absolute() else asset_path(urdf_name)
     frames = read_frames(path)
     robot = yourdfpy.URDF.load(
         str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
@@ -63,19 +78,36 @@ def box_footprints(urdf_name: str, skip: tuple[str, ...] = ()) -> tuple[np.ndarr
                 continue
             T = frames[link.name] @ (np.eye(4) if vis.origin is None else vis.origin)
             local = corners * np.asarray(vis.geometry.box.size[:2])
-            out.append(local @ T[:2, :2].T + T[:2, 3])
+            xy = local @ T[:2, :2].T + T[:2, 3]
+            c, sn = math.cos(base_xy_yaw[2]), math.sin(base_xy_yaw[2])
+            out.append(xy @ np.array([[c, sn], [-sn, c]]) + np.array(base_xy_yaw[:2]))
     return tuple(out)
 
 
 @functools.cache
-def robot_geometry() -> tuple[Any, tuple[str, ...], np.ndarray, float]:
-    """The arm's kinematics, joint names, capsule radii [m] and sweep radius [m]."""
-    from fenceless.cell.assets import ROBOT_URDF, asset_path
-    from fenceless.cell.robot.kinematics import Kinematics
-    from fenceless.cell.robot.urdf import read_robot_spec
+def cell_outlines(cell: str = "scara") -> tuple[np.ndarray, ...]:
+    """The box footprints of a cell's fixtures (the floor left out) and of its robot's links
+    that never move, at its base pose."""
+    from fenceless.cell.cellfile import load_cell
 
-    spec = read_robot_spec(asset_path(ROBOT_URDF))
-    kin = Kinematics(spec)
+    spec = load_cell(cell)
+    base = spec.base_transform()
+    pose = (float(base[0, 3]), float(base[1, 3]), math.atan2(base[1, 0], base[0, 0]))
+    return (
+        *box_footprints(str(spec.fixtures_urdf), ("floor",)),
+        *box_footprints(str(spec.robot_urdf), (), pose),
+    )
+
+
+@functools.cache
+def robot_geometry(cell: str = "scara") -> tuple[Any, tuple[str, ...], np.ndarray, float]:
+    """The cell's arm: its kinematics, joint names, capsule radii [m] and sweep radius [m]."""
+    from fenceless.cell.cellfile import load_cell
+    from fenceless.cell.robot.kinematics import Kinematics
+
+    cell_spec = load_cell(cell)
+    spec = cell_spec.robot
+    kin = Kinematics(spec, base=cell_spec.base_transform())
     radii = kin.link_radii
     seg = kin.link_segments(np.zeros(spec.n_joints))  # stretched out (q2 = 0)
     sweep = float(max(np.hypot(*s[:, :2].T).max() + r for s, r in zip(seg, radii, strict=True)))
@@ -115,19 +147,20 @@ def read_run(run_dir: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
             "(fenceless run --out DIR)"
         )
     tr = read_trace(run_dir)
-    need = [*BASE_COLUMNS, *(f"q_{j}" for j in robot_geometry()[1])]
+    path = run_dir / "summary.json"
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f"{str(path)!r} is not readable JSON: {exc}") from None
+    summary = summary if isinstance(summary, dict) else {}
+    need = [*BASE_COLUMNS, *(f"q_{j}" for j in robot_geometry(cell_of(summary))[1])]
     missing = [c for c in need if c not in tr]
     if missing:
         raise ScenarioError(
             f"{str(run_dir / 'trace.csv')!r} lacks the columns {missing}; expected a trace "
             "written by fenceless run"
         )
-    path = run_dir / "summary.json"
-    try:
-        summary = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
-    except (OSError, ValueError) as exc:
-        raise ScenarioError(f"{str(path)!r} is not readable JSON: {exc}") from None
-    return tr, summary if isinstance(summary, dict) else {}
+    return tr, summary
 
 
 def headings(vx: np.ndarray, vy: np.ndarray, initial: float = 0.0) -> np.ndarray:

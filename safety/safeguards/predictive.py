@@ -91,6 +91,21 @@ Each safety cycle (:meth:`PredictiveSafeguard.update`):
    ``||P_TR(t_o)||``) or to the nearest robot part's tracked geometry -- tool point or link axis,
    centre to centre, radii not subtracted -- (``distance_to="robot"``, the default), from the
    robot state now.
+
+   *Simplification: the planar check.* The paper's model is planar, and the robot is taken as
+   its moving links' capsules projected on the floor (any robot: the SCARA's three capsules, a
+   6-axis arm's one per moving body, :mod:`fenceless.cell.robot.chain.capsules`), height
+   ignored. The shadow of a 3-D capsule on the floor is exactly its projected stadium and a
+   capsule contains its link's collision primitives, so at every instant the projected area
+   contains the shadow of the links, and over a horizon interval the swept hull of the
+   stadiums (the default ``collision_backend``) contains the shadow of the links' swept volume
+   (up to the bend of the link's path within one 20 ms interval). A worker under or beside the
+   arm at any height counts as overlapping whenever the floor areas meet: conservative. How
+   much larger the projection is than the true shadow of the primitives, measured by
+   :func:`fenceless.cell.robot.chain.shadow.shadow_ratio` on a 5 mm raster over the nominal
+   cycle (``python tools/shadow_ratio.py``): at an instant 1.21x on the SCARA and 1.35x on the
+   KR 6 R900 sixx (mean over the cycle), over the whole cycle's sweep 1.08x and 1.10x, and no
+   part of the true shadow outside the projection.
 5. **Cost and override** (eqs 12-16, :mod:`fenceless.safety.method.cost`). ``X = [x1, x2, x3, x4]``
    with ``x1 = 1/(t_c - t + δ)`` and ``x3 = S_c`` (0 without a predicted overlap), ``x4 =
    auxiliary`` and ``x2 = 1/(D_c + ε)`` **gated**: the paper's safe condition ``(t_c = ∅, D_c >
