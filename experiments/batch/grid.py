@@ -257,7 +257,6 @@ class Grid:
                 f"empty grid: {len(self.scenarios)} scenarios, {len(self.safeguards)} "
                 f"safeguards, {len(self.seeds)} seeds; expected at least one of each"
             )
-        _unique("scenario", [_cell_scenario(s) for s in self.scenarios])
         files: dict[str, str] = {}
         for sc in self.scenarios:
             cell = sc.cell
@@ -266,6 +265,7 @@ class Grid:
                     f"two cells are called {cell.name!r} ({files[cell.name]} and "
                     f"{cell.source}); expected each cell name once"
                 )
+        _unique("scenario", [_cell_scenario(s) for s in self.scenarios])
         _unique("safeguard", list(self.safeguards))
         _unique("seed", list(self.seeds))
         for g in self.safeguards:
