@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from fenceless.cell.errors import CellError
 from fenceless.cell.robot.program import VELOCITY_SCALE
-from fenceless.cell.sensors.layout import Layout
+from fenceless.cell.sensors.layout import Layout, default_layout
 
 SENSOR_MODELS = ("analytic", "rays")
 
@@ -36,7 +36,7 @@ class CellConfig:
     time_step_s: float = 1e-3
     gui: bool = False
     oracle: bool = False
-    layout: Layout = field(default_factory=Layout)
+    layout: Layout = field(default_factory=default_layout)
     velocity_scale: float = VELOCITY_SCALE
     sensor_model: str = "analytic"
     exhaustive_truth: bool = False

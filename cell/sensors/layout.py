@@ -64,6 +64,12 @@ class SensorMount:
         object.__setattr__(self, "position_m", p)
         object.__setattr__(self, "settings", MappingProxyType(dict(self.settings)))
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle by the constructor's arguments (a read-only ``settings`` mapping has no pickle
+        of its own; batch workers receive layouts)."""
+        args = (self.name, self.kind, self.position_m, self.yaw_deg, self.pitch_deg)
+        return (SensorMount, (*args, dict(self.settings)))
+
     def pose(self) -> np.ndarray:
         """``T_world_sensor``, shape (4, 4)."""
         return sensor_pose(
@@ -153,19 +159,47 @@ def _kind_of(sensor: str):  # -> SensorKind
     raise CellError(f"sensor {sensor!r} matches no sensor kind's mount prefix")
 
 
+TABLE_CORNER_SCANNER = SensorMount(
+    "scanner_2", "scanner", (1.05, 0.55, 0.2), yaw_deg=45.0, pitch_deg=0.0
+)
+"""The default layout's third safety laser scanner: on a bracket at the outer corner of the work
+table's front-left leg (the leg spans x 0.95-1.0, y 0.45-0.5 m in the fixtures URDF; the optical
+centre 5 cm out from each face), scan plane 0.2 m like the pedestal scanners, looking outward
+along +45 deg so that its 90 deg blind wedge falls on the table. It sees the quadrant x > 0,
+y > 0 from a second side: there the pedestal scanner ``scanner_1`` is blind (its wedge faces the
+pedestal) and the table legs at (0.375, 0.475) and (0.975, 0.475) shadow ``scanner_0``'s bearings
+of about 52-64 and 16-22 deg, two wedges in which a person stood unseen inside the protective
+field (``default_v1``; ``fenceless coverage`` at 36 headings). Not a URDF mount: its frame is
+given here so that the layout ``default_v1`` (the fixtures' mounts alone) stays exactly the cell
+before it, and the other sensors keep their order (and their random streams)."""
+
 LAYOUTS: dict[str, Layout] = {
-    "default": Layout("default"),
-    "scanners_only": Layout("scanners_only", mounts=("scanner_0", "scanner_1")),
+    "default": Layout("default", extra=(TABLE_CORNER_SCANNER,)),
+    # The default layout until issue 17: the fixtures' mounts alone (two pedestal scanners and
+    # eight rangers); `fenceless coverage` finds the table-leg wedges blind at 36 headings.
+    "default_v1": Layout("default_v1"),
+    "scanners_only": Layout(
+        "scanners_only", mounts=("scanner_0", "scanner_1"), extra=(TABLE_CORNER_SCANNER,)
+    ),
     "ultrasonic_only": Layout("ultrasonic_only", mounts=tuple(f"us_{i}" for i in range(8))),
     # The paper's layout for the predictive method: ONE pair of range sensors (the left pair,
     # facing the left feeder); the scanners stay for zones and ssm.
-    "paper_pair": Layout("paper_pair", mounts=("scanner_0", "scanner_1", "us_4", "us_5")),
+    "paper_pair": Layout(
+        "paper_pair",
+        mounts=("scanner_0", "scanner_1", "us_4", "us_5"),
+        extra=(TABLE_CORNER_SCANNER,),
+    ),
 }
 """The named layouts shipped with the cell."""
+
+
+def default_layout() -> Layout:
+    """The shipped default layout, ``LAYOUTS["default"]`` (the default of every config)."""
+    return LAYOUTS["default"]
 
 
 def sensors_from_frames(
     frames: Mapping[str, np.ndarray], noise_free: bool = False
 ) -> list[SensorSpec]:
-    """Every mounted sensor (the default layout)."""
-    return LAYOUTS["default"].sensors(frames, noise_free)
+    """Every sensor the fixture frames mount (no extra sensor), in name order."""
+    return Layout("mounts").sensors(frames, noise_free)

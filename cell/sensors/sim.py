@@ -389,20 +389,11 @@ def static_ranges(world: World, spec: SensorSpec, dense_step_deg: float = 0.25) 
     of rays covering the beam's pyramid (``dense_step_deg`` apart in azimuth and elevation),
     shape (1,). ``inf`` where nothing is hit within ``max_range``.
     """
-    if spec.nearest_echo:
-        if spec.R_world_sensor is None or spec.beam_half_angles_rad is None:
-            raise CellError(f"sensor {spec.name!r}: nearest-echo sensor without a beam")
-        az, el = spec.beam_half_angles_rad
-        step = math.radians(dense_step_deg)
-        a = np.linspace(-az, az, max(2, math.ceil(2 * az / step) + 1))
-        ty = np.tan(a)
-        tz = np.linspace(-math.tan(el), math.tan(el), max(2, math.ceil(2 * el / step) + 1))
-        y, z = np.meshgrid(ty, tz, indexing="ij")
-        local = np.stack([np.ones(y.size), y.ravel(), z.ravel()], axis=1)
-        local /= np.linalg.norm(local, axis=1, keepdims=True)
-        dirs = local @ spec.R_world_sensor.T
-    else:
-        dirs = spec.ray_directions_in_world
+    dirs = (
+        dense_beam_directions(spec, dense_step_deg)
+        if spec.nearest_echo
+        else spec.ray_directions_in_world
+    )
     c = world.client
     origin = spec.position_in_world
     chunk = int(c.MAX_RAY_INTERSECTION_BATCH_SIZE)
@@ -417,3 +408,21 @@ def static_ranges(world: World, spec: SensorSpec, dense_step_deg: float = 0.25) 
             hit = h[RayHit.BODY] >= 0 and frac < 1.0
             ranges[i + k] = frac * spec.max_range if hit else math.inf
     return np.array([ranges.min()]) if spec.nearest_echo else ranges
+
+
+def dense_beam_directions(spec: SensorSpec, dense_step_deg: float = 0.25) -> np.ndarray:
+    """The dense ray grid covering a nearest-echo sensor's beam pyramid (``dense_step_deg``
+    apart in azimuth and elevation) that :func:`static_ranges` casts, unit rays in the world,
+    shape (n, 3)."""
+    if spec.R_world_sensor is None or spec.beam_half_angles_rad is None:
+        raise CellError(f"sensor {spec.name!r}: nearest-echo sensor without a beam")
+    az, el = spec.beam_half_angles_rad
+    step = math.radians(dense_step_deg)
+    a = np.linspace(-az, az, max(2, math.ceil(2 * az / step) + 1))
+    ty = np.tan(a)
+    tz = np.linspace(-math.tan(el), math.tan(el), max(2, math.ceil(2 * el / step) + 1))
+    y, z = np.meshgrid(ty, tz, indexing="ij")
+    local = np.stack([np.ones(y.size), y.ravel(), z.ravel()], axis=1)
+    local /= np.linalg.norm(local, axis=1, keepdims=True)
+    out: np.ndarray = local @ spec.R_world_sensor.T
+    return out

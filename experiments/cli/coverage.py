@@ -62,10 +62,43 @@ def _table(s: dict[str, Any]) -> str:
                 floatfmt=".2f",
             )
         )
-    if s["note"]:
-        lines.append(s["note"])
-    lines.append(f"{s['placements']} placements sensed in {s['runtime_s']:.1f} s")
+    lines.append(_fields_table(s))
+    echo = [
+        [n, e["fixture_echo_m"], e["mask_distance_m"], e["masked_by"]]
+        for n, e in s["echo_masking"].items()
+    ]
+    if echo:
+        lines.append(
+            tabulate(
+                echo,
+                headers=["ranger", "fixture echo [m]", "masks a person beyond [m]", "echo from"],
+                floatfmt=".3f",
+            )
+        )
+    lines.append(f"note: {s['note']}")
+    lines.append(
+        f"{s['placements']} placements sensed ({s['distinct_headings']} distinct headings) in "
+        f"{s['runtime_s']:.1f} s"
+    )
     return "\n\n".join(lines)
+
+
+def _fields_table(s: dict[str, Any]) -> str:
+    """Blind area inside each field of the layout's safeguards, and the nearest blind point."""
+    rows = [
+        [f["name"], f["radius_m"], s["blind_in_protective_field_m2"][f["name"]]]
+        for f in s["protective_fields"]
+    ]
+    out = tabulate(rows, headers=["field", "radius [m]", "blind inside m²"], floatfmt=".3f")
+    nb = s["nearest_blind"]
+    if nb is None:
+        return out + "\nno blind cell in the region"
+    x, y = nb["xy_m"]
+    return (
+        out + f"\nnearest blind point to J1: ({x:+.2f}, {y:+.2f}), {nb['distance_to_j1_m']:.2f} m,"
+        f" blind facing {nb['heading_deg']:g}° ({len(nb['blind_headings_deg'])} of "
+        f"{s['headings']} headings)"
+    )
 
 
 @click.command("coverage")
@@ -87,8 +120,27 @@ def _table(s: dict[str, Any]) -> str:
     help=f"A named sensor layout instead of a scenario's ({', '.join(sorted(LAYOUTS))}).",
 )
 @click.option("--step", type=float, default=None, help="Grid step [m] (default 0.05; quick 0.1).")
-@click.option("--headings", type=int, default=None, help="Body headings per cell (default 4).")
+@click.option(
+    "--headings",
+    type=int,
+    default=None,
+    help="Body headings per cell (default 36: 10° apart; quick 2).",
+)
 @click.option("--quick", is_flag=True, help="A coarse map: 0.1 m grid, 2 headings.")
+@click.option(
+    "--detection",
+    is_flag=True,
+    help="Instead of the map: detection rates per sensor and 0.5 m distance band, measured in "
+    "the real cell (fixtures, robot, noise); DIR/detection_<safeguard>.json and a table.",
+)
+@click.option(
+    "--per-band",
+    type=int,
+    default=50,
+    show_default=True,
+    help="--detection: positions per sensor and band (each at 4 headings).",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="--detection: the seed.")
 @click.option(
     "--out",
     type=click.Path(file_okay=False, path_type=Path),
@@ -102,16 +154,20 @@ def coverage_command(
     step: float | None,
     headings: int | None,
     quick: bool,
+    detection: bool,
+    per_band: int,
+    seed: int,
     out: Path | None,
 ) -> None:
     """Map which of a safeguard's sensors see a worker standing at each floor cell."""
     from fenceless.cell.sim.world import quiet_stdout
     from fenceless.experiments.coverage.maps import (
+        DEFAULT_HEADINGS,
         CoverageConfig,
         compute_coverage,
-        coverage_summary,
     )
     from fenceless.experiments.coverage.plot import plot_coverage
+    from fenceless.experiments.coverage.summary import coverage_summary
     from fenceless.experiments.scenarios.scenario import load_scenario
 
     if scenario is not None and layout is not None:
@@ -123,11 +179,27 @@ def coverage_command(
         safeguard=safeguard,
         layout=LAYOUTS[layout] if layout is not None else sc.layout,
         step_m=step if step is not None else (QUICK_STEP_M if quick else 0.05),
-        headings=headings if headings is not None else (QUICK_HEADINGS if quick else 4),
+        headings=headings
+        if headings is not None
+        else (QUICK_HEADINGS if quick else DEFAULT_HEADINGS),
         cycle_time_s=1.0 / sc.safety_hz,
         velocity_scale=sc.program_speed,
     )
     out_dir = out if out is not None else Path("runs") / f"coverage-{config.layout.name}"
+    if detection:
+        from fenceless.experiments.coverage.detection import DetectionConfig
+
+        dconfig = DetectionConfig(
+            safeguard=config.safeguard,
+            layout=config.layout,
+            positions_per_band=per_band,
+            seed=seed,
+            cycle_time_s=config.cycle_time_s,
+            velocity_scale=config.velocity_scale,
+        )  # validated before the folder is touched
+        prepare_out_dir(out_dir)
+        _detection(dconfig, out_dir)
+        return
     prepare_out_dir(out_dir)
     with quiet_stdout():
         m = compute_coverage(config)
@@ -138,3 +210,39 @@ def coverage_command(
     atomic_write_text(path, json.dumps(summary, indent=1) + "\n")
     click.echo(_table(summary))
     click.echo(f"wrote {png} and {path}", err=True)
+
+
+def _detection(dconfig: Any, out_dir: Path) -> None:
+    """``--detection``: measure, write ``detection_<safeguard>.json``, print the table."""
+    from fenceless.cell.sim.world import quiet_stdout
+    from fenceless.experiments.coverage.detection import detection_rates
+
+    with quiet_stdout():
+        rates = detection_rates(dconfig)
+        out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f"detection_{dconfig.safeguard}.json"
+    atomic_write_text(path, json.dumps(rates, indent=1) + "\n")
+    click.echo(detection_table(rates))
+    click.echo(f"wrote {path}", err=True)
+
+
+def detection_table(rates: dict[str, Any]) -> str:
+    """The detection rates as a text table: a row per sensor, a column per band (percent
+    detected, '-' where no placement fits)."""
+    width = max(len(v["bands"]) for v in rates["sensors"].values()) if rates["sensors"] else 0
+    band = rates["band_m"]
+    headers = ["sensor", *(f"{k * band:g}-{(k + 1) * band:g} m" for k in range(width))]
+    rows = []
+    for name, v in rates["sensors"].items():
+        cells = ["-" if b["rate"] is None else f"{100.0 * b['rate']:.0f}" for b in v["bands"]]
+        rows.append([name, *cells, *([""] * (width - len(cells)))])
+    n = rates["positions_per_band"] * rates["headings_per_position"]
+    return "\n".join(
+        [
+            f"detection rate [%] per distance band from the sensor ({rates['layout']} layout, "
+            f"{rates['safeguard']}'s filters; up to {n} placements per band, seed "
+            f"{rates['seed']})",
+            tabulate(rows, headers=headers, disable_numparse=True),
+            f"setting: {rates['setting']}",
+        ]
+    )

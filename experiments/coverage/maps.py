@@ -1,41 +1,54 @@
 """Sensor coverage maps: which of a safeguard's sensors see a worker standing where.
 
-For every cell of a floor grid around the robot (default 5 cm) and several headings, the
-worker's body (standing, arms hanging) is placed there and the safeguard's sensors are read; a
-sensor *sees the worker* when the safeguard's own
+For every cell of a floor grid around the robot (default 5 cm) and every body heading (default
+36, 10 degrees apart), the worker's body (standing, arms hanging) is placed there and the
+safeguard's sensors are read; a sensor *sees the worker* when the safeguard's own
 :class:`~fenceless.safety.perception.foreground.ForegroundFilter` (its sensors, its background
-margin) returns at least one foreground ray or echo of it. The
-count of a cell is the MINIMUM over the headings the body can stand in (conservative: a person
-facing the worst way); ``seen_fraction`` is the share of those headings with at least one
-sensor seeing.
+margin, its run length) returns at least one foreground ray or echo of it. The count of a cell
+is the MINIMUM over the headings the body can stand in: a cell counts as seen only if it is
+seen at every heading at which the body fits (a person facing the worst way, or side-stepping
+into a shadow); ``seen_fraction`` is the share of those headings with at least one sensor
+seeing.
+
+The region of the areas is the disc around the J1 axis out to the largest field of the
+safeguards that can run on the layout (:mod:`fenceless.experiments.coverage.fields`: zones'
+protective field, ssm's full-speed separation, ...) plus ``region_margin_m`` (1 m), and at least
+the envelope plus that margin; the map itself (the cells computed, for the picture) is that disc
+widened by ``map_margin_m``.
 
 Choices, all deterministic:
 
-* **Noise-free sensors.** Each sensor of the cell is re-made as a
-  :class:`fenceless.cell.sensors.sim.AnalyticSensorSim` with the same pose, beam and static fixture
-  background but ``noise_std = dropout = 0``; the empty-cell reference is its static reading.
-  The map is then the sensor geometry itself: a sensor sees the worker exactly when the body's
-  nearest point in its ray or beam is nearer than the reference minus the margin. Real noise
-  (1 cm) only blurs that edge by about one noise deviation; dropouts are transient faults that
-  the safeguards treat as faults, not as "nobody there".
+* **Noise-free sensors, the real background.** Each sensor of the cell is re-made as a
+  :class:`fenceless.cell.sensors.sim.AnalyticSensorSim` with the same pose, beam and static
+  background (the fixtures and the robot's static parts: pedestal and base) but ``noise_std =
+  dropout = 0``; the empty-cell reference is its static reading. So first-echo masking is in
+  place: a nearest-echo ranger whose beam holds a fixture at range e sees nobody farther than
+  e minus the margin (``echo_masking`` in the summary). Real noise (1 cm) only blurs each edge by
+  about one noise deviation (:mod:`fenceless.experiments.coverage.detection` measures with it).
+  **Not modelled: the moving arm's links**, which the cell keeps out of every beam by design
+  (scanners at 0.2 m, level ultrasonic beams below the lowest gripper point); a layout that
+  puts a sensor where the arm passes needs the arm in the beams (a separate issue).
 * **The body** is the worker URDF's boxes, read from PyBullet once at the origin; each
   placement's boxes are that reference moved rigidly (exactly what
-  :meth:`fenceless.cell.cell.Cell.place_worker` gives; a test checks it). The PyBullet body itself
-  is placed only for the standability test.
+  :meth:`fenceless.cell.cell.Cell.place_worker` gives; a test checks it). Headings whose body is
+  the same set of boxes (the standing body is symmetric under a half turn) are computed once.
 * **Standable**: a placement is not standable when the body overlaps a static obstacle (every
   fixture link with collision geometry except the floor; the robot's pedestal and base, not its
   2 cm floor plate, which counts as floor, nor its moving arm): PyBullet ``getClosestPoints``
-  distance below ``-STAND_TOL_M``. A cell is standable when some heading is.
-* **Culling** (exact, for speed): a sensor is measured at a cell only if a circle of the body's
-  horizontal radius there can reach one of its rays or its beam's wedge nearer than the
-  threshold; any other sensor reads its empty-cell reference, which gives the same verdict.
+  distance below ``-STAND_TOL_M``, asked only where a body box's AABB meets the obstacle's. A
+  cell is standable when some heading is.
+* **Fast, exact verdicts**: :meth:`~fenceless.experiments.coverage.probe.CoverageProbe.seen_many`
+  (:mod:`fenceless.experiments.coverage.sight`: a compiled fan kernel for the scanners, the exact
+  beam geometry for the rangers) gives the verdicts of the probe's reference
+  :meth:`~fenceless.experiments.coverage.probe.CoverageProbe.seen` (the cell's sensor model and
+  the safeguard's filter, one placement at a time; a test compares them), and a sensor is
+  measured at a cell only if a circle of the body's horizontal radius there can reach one of its
+  rays or its beam's wedge nearer than the threshold (exact culling).
 
-The region of the areas is the disc of radius ``envelope radius + region_margin_m`` around the
-J1 axis; the map itself (the cells computed, for the picture) is that disc widened by
-``map_margin_m``. The instrument is :class:`fenceless.experiments.coverage.probe.CoverageProbe`, the
-blind regions' outlines come from :mod:`fenceless.experiments.coverage.regions`, the PNG from
-:mod:`fenceless.experiments.coverage.plot`, the command from
-:mod:`fenceless.experiments.cli.coverage`.
+The instrument is :class:`fenceless.experiments.coverage.probe.CoverageProbe`, the summary
+:mod:`fenceless.experiments.coverage.summary`, the blind regions' outlines
+:mod:`fenceless.experiments.coverage.regions`, the PNG :mod:`fenceless.experiments.coverage.plot`,
+the command :mod:`fenceless.experiments.cli.coverage`.
 """
 
 from __future__ import annotations
@@ -51,15 +64,16 @@ import numpy as np
 from fenceless.cell.cell import Cell
 from fenceless.cell.config import CellConfig
 from fenceless.cell.robot.program import VELOCITY_SCALE
-from fenceless.cell.sensors.layout import Layout
-from fenceless.experiments.coverage.probe import STAND_TOL_M, CoverageProbe
-from fenceless.experiments.coverage.regions import blind_regions
+from fenceless.cell.sensors.layout import Layout, default_layout
+from fenceless.experiments.coverage.fields import Field, layout_fields
+from fenceless.experiments.coverage.probe import CoverageProbe
 from fenceless.experiments.errors import ScenarioError
 from fenceless.safety.registry import SAFEGUARDS, safeguard_names
 
 MIN_STEP_M = 0.01
 MAX_STEP_M = 0.5
-MAX_HEADINGS = 36
+MAX_HEADINGS = 360
+DEFAULT_HEADINGS = 36
 
 
 @dataclass(frozen=True)
@@ -70,8 +84,10 @@ class CoverageConfig:
         safeguard: a registered safeguard name (its default settings select its sensors).
         layout: the sensor layout of the cell.
         step_m: grid step [m], in [0.01, 0.5].
-        headings: body headings per cell (evenly spaced from 0 = facing +x), 1..36.
-        region_margin_m: the area region is the disc of radius reach + this [m] around J1.
+        headings: body headings per cell (evenly spaced from 0 = facing +x), 1..360.
+        region_margin_m: the area region is the disc of radius (largest field of the layout's
+            safeguards, at least the envelope) + this [m] around J1.
+        region_radius_m: the area region's radius instead [m] (None: as above).
         map_margin_m: the map (the cells computed, for the picture) is the region disc widened
             by this [m]; the areas count the region only.
         cycle_time_s: safety-cycle period given to the safeguard [s].
@@ -79,10 +95,11 @@ class CoverageConfig:
     """
 
     safeguard: str = "zones"
-    layout: Layout = field(default_factory=Layout)
+    layout: Layout = field(default_factory=default_layout)
     step_m: float = 0.05
-    headings: int = 4
+    headings: int = DEFAULT_HEADINGS
     region_margin_m: float = 1.0
+    region_radius_m: float | None = None
     map_margin_m: float = 0.25
     cycle_time_s: float = 0.01
     velocity_scale: float = VELOCITY_SCALE
@@ -105,6 +122,9 @@ class CoverageConfig:
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v >= 0.0) or (name == "cycle_time_s" and v <= 0.0):
                 raise ScenarioError(f"{name}={v!r}: expected a finite value >= 0 (cycle > 0)")
+        r = self.region_radius_m
+        if r is not None and not (math.isfinite(float(r)) and float(r) > 0.0):
+            raise ScenarioError(f"region_radius_m={r!r}: expected None or a radius > 0 m")
 
 
 @dataclass(frozen=True)
@@ -119,6 +139,10 @@ class CoverageMap:
         standable: the body fits in some heading, bool.
         count_min: sensors seeing the body, minimum over standable headings (-1: not
             standable), int; count_max: the maximum.
+        worst_heading: the index of a heading giving ``count_min`` (-1: not standable), int.
+        counts_by_heading: sensors seeing the body per heading (-1: the body does not fit
+            there), int16 (headings, ny, nx); layer_counts_by_heading: per layer, int16
+            (layers, headings, ny, nx).
         seen_fraction: share of standable headings with >= 1 sensor seeing (NaN: not standable).
         sensor_seen: sensor sees the body at every standable heading, bool (sensors, ny, nx);
             sensor_seen_any: at some standable heading.
@@ -126,12 +150,17 @@ class CoverageMap:
         sensor_names, layer_names: the safeguard's sensors and layers; layer_masks: which
             sensors each layer reads, bool (layers, sensors).
         region_center_m, region_radius_m: the area region (disc) [m]; envelope_radius_m: reach.
+        fields: the fields of the safeguards that can run on the layout; fields_refused: the
+            safeguards that cannot, with their reason.
+        echo_masking: per nearest-echo sensor of the safeguard, its fixture echo and what it
+            masks (``CoverageProbe.echo_masking``).
         sensor_layout: the cell's description of the safeguard's sensors (plain values).
         obstacles_xy: static obstacle footprints, each [xmin, ymin, xmax, ymax] [m].
         arm_swept: cells the arm's capsules cover in one program cycle (top view), bool.
         background_m: each sensor's empty-cell reference ranges [m]; ray_azimuths_rad: its
             rays' azimuths in the world [rad].
-        runtime_s: wall time of the computation [s]; placements: sensed placements.
+        runtime_s: wall time of the computation [s]; placements: sensed placements;
+            distinct_headings: headings computed (the others repeat a computed body).
     """
 
     config: CoverageConfig
@@ -141,6 +170,9 @@ class CoverageMap:
     standable: np.ndarray
     count_min: np.ndarray
     count_max: np.ndarray
+    worst_heading: np.ndarray
+    counts_by_heading: np.ndarray
+    layer_counts_by_heading: np.ndarray
     seen_fraction: np.ndarray
     sensor_seen: np.ndarray
     sensor_seen_any: np.ndarray
@@ -151,6 +183,9 @@ class CoverageMap:
     region_center_m: tuple[float, float]
     region_radius_m: float
     envelope_radius_m: float
+    fields: tuple[Field, ...]
+    fields_refused: Mapping[str, str]
+    echo_masking: Mapping[str, Mapping[str, Any]]
     sensor_layout: tuple[Mapping[str, Any], ...]
     obstacles_xy: tuple[np.ndarray, ...]
     arm_swept: np.ndarray
@@ -158,19 +193,59 @@ class CoverageMap:
     ray_azimuths_rad: Mapping[str, np.ndarray]
     runtime_s: float
     placements: int
+    distinct_headings: int
 
     @property
     def in_region(self) -> np.ndarray:
         """Cells whose centre lies in the region disc, bool (ny, nx)."""
+        return self.within(self.region_radius_m)
+
+    def within(self, radius_m: float) -> np.ndarray:
+        """Cells whose centre lies within ``radius_m`` of the region's centre, bool (ny, nx)."""
         X, Y = np.meshgrid(self.x_m, self.y_m)
         cx, cy = self.region_center_m
-        return np.hypot(X - cx, Y - cy) <= self.region_radius_m + 1e-9
+        return np.hypot(X - cx, Y - cy) <= radius_m + 1e-9
 
 
 def grid_axes(half_width_m: float, step_m: float) -> np.ndarray:
     """Cell centres ``k * step`` [m] covering [-half_width, half_width], shape (2n + 1,)."""
     n = math.ceil(half_width_m / step_m - 1e-9)
     return np.arange(-n, n + 1) * step_m
+
+
+def region_radius(config: CoverageConfig, envelope_m: float, fields: list[Field]) -> float:
+    """The area region's radius [m]: the config's, or (the largest field, at least the
+    envelope) + the margin."""
+    if config.region_radius_m is not None:
+        return float(config.region_radius_m)
+    return max([envelope_m, *(f.radius_m for f in fields)]) + config.region_margin_m
+
+
+def _sense(
+    probe: CoverageProbe, pts: np.ndarray, headings: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Per cell and heading: the body fits, bool (cells, headings); which sensors see it, bool
+    (cells, headings, sensors); the placements sensed; the headings computed."""
+    n_cells, n_s, n_h = pts.shape[0], len(probe.sensor_names), headings.size
+    cand = probe.candidates(pts)
+    near = probe.near_obstacles(pts)
+    test_fit = near.any(axis=1)
+    fits = np.ones((n_cells, n_h), dtype=bool)
+    seen = np.zeros((n_cells, n_h, n_s), dtype=bool)
+    done: dict[frozenset[Any], int] = {}
+    placements = 0
+    for k, h in enumerate(headings):
+        key = probe.body_key(float(h))
+        if key in done:
+            fits[:, k], seen[:, k] = fits[:, done[key]], seen[:, done[key]]
+            continue
+        done[key] = k
+        fits[test_fit, k] = probe.standable_many(pts[test_fit], float(h), near[test_fit])
+        todo = fits[:, k] & cand.any(axis=1)
+        seen[todo, k] = probe.seen_many(pts[todo], float(h), cand[todo])
+        placements += int(todo.sum())
+    probe.park()
+    return fits, seen, placements, len(done)
 
 
 def compute_coverage(config: CoverageConfig, probe: CoverageProbe | None = None) -> CoverageMap:
@@ -184,32 +259,20 @@ def compute_coverage(config: CoverageConfig, probe: CoverageProbe | None = None)
     t0 = time.perf_counter()
     cell = probe.cell
     center = probe.safeguard.context.axis_xy_m
-    region_r = cell.envelope_radius + config.region_margin_m
+    fields, refused = layout_fields(probe.safeguard.context)
+    region_r = region_radius(config, float(cell.envelope_radius), fields)
     map_r = region_r + config.map_margin_m
     xs = grid_axes(map_r, config.step_m)
     X, Y = np.meshgrid(xs, xs)
     mapped = np.hypot(X - center[0], Y - center[1]) <= map_r + 1e-9
     pts = np.stack([X[mapped], Y[mapped]], axis=1)
-    n_cells, n_s, n_h = pts.shape[0], len(probe.sensor_names), config.headings
-    headings = 2.0 * math.pi * np.arange(n_h) / n_h
-    cand = probe.candidates(pts)
-    near = probe.near_obstacles(pts)
-    fits = np.ones((n_cells, n_h), dtype=bool)
-    seen = np.zeros((n_cells, n_h, n_s), dtype=bool)
-    placements = 0
-    for c in range(n_cells):
-        test_fit = near[c].any()
-        for k, h in enumerate(headings):
-            if test_fit:
-                fits[c, k] = probe.standable(pts[c], float(h), near[c])
-            if fits[c, k] and cand[c].any():
-                seen[c, k] = probe.seen(pts[c], float(h), cand[c])
-                placements += 1
-    probe.park()
+    headings = 2.0 * math.pi * np.arange(config.headings) / config.headings
+    fits, seen, placements, distinct = _sense(probe, pts, headings)
     stand: np.ndarray = np.asarray(fits.any(axis=1))
     counts = seen.sum(axis=2)
     big = np.iinfo(np.int64).max
     layer_counts = np.einsum("chs,ls->lch", seen.astype(np.int64), probe.layer_masks.astype(int))
+    masked = np.where(fits, counts, big)
 
     def grid(values: np.ndarray, fill: float | bool, dtype: Any) -> np.ndarray:
         """Mapped-cell values (N, ...) onto the grid, (..., ny, nx)."""
@@ -224,8 +287,13 @@ def compute_coverage(config: CoverageConfig, probe: CoverageProbe | None = None)
         y_m=xs.copy(),
         mapped=mapped,
         standable=grid(stand, False, bool),
-        count_min=grid(np.where(stand, np.where(fits, counts, big).min(axis=1), -1), -1, int),
+        count_min=grid(np.where(stand, masked.min(axis=1), -1), -1, int),
         count_max=grid(np.where(stand, np.where(fits, counts, -1).max(axis=1), -1), -1, int),
+        worst_heading=grid(np.where(stand, masked.argmin(axis=1), -1), -1, int),
+        counts_by_heading=grid(np.where(fits, counts, -1), -1, np.int16),
+        layer_counts_by_heading=grid(
+            np.where(fits[None], layer_counts, -1).transpose(1, 0, 2), -1, np.int16
+        ),
         seen_fraction=grid(
             np.where(stand, ((counts >= 1) & fits).sum(1) / np.maximum(fits.sum(1), 1), np.nan),
             np.nan,
@@ -244,6 +312,9 @@ def compute_coverage(config: CoverageConfig, probe: CoverageProbe | None = None)
         region_center_m=(float(center[0]), float(center[1])),
         region_radius_m=float(region_r),
         envelope_radius_m=float(cell.envelope_radius),
+        fields=tuple(fields),
+        fields_refused=dict(refused),
+        echo_masking=probe.echo_masking(),
         sensor_layout=tuple(d for d in cell.sensor_layout() if d["name"] in probe.sensor_names),
         obstacles_xy=tuple(probe.obstacle_boxes_xy()),
         arm_swept=probe.arm_swept(np.stack([X.ravel(), Y.ravel()], 1)).reshape(X.shape),
@@ -253,97 +324,5 @@ def compute_coverage(config: CoverageConfig, probe: CoverageProbe | None = None)
         },
         runtime_s=time.perf_counter() - t0,
         placements=placements,
+        distinct_headings=distinct,
     )
-
-
-# ---------------------------------------------------------------------------- what a map says
-
-
-def _areas(counts: np.ndarray, where: np.ndarray, cell_area: float) -> dict[str, float]:
-    """Area [m^2] of the cells in ``where`` seen by 0, 1 and >= 2 sensors."""
-    return {
-        "0": round(float((where & (counts == 0)).sum()) * cell_area, 6),
-        "1": round(float((where & (counts == 1)).sum()) * cell_area, 6),
-        "2+": round(float((where & (counts >= 2)).sum()) * cell_area, 6),
-    }
-
-
-def coverage_summary(m: CoverageMap) -> dict[str, Any]:
-    """The map as plain JSON-able values: ``safeguard``, ``layout``, ``sensors``, ``layers``
-    (per layer its sensors and areas), ``sensor_layout``, ``grid_step_m``, ``headings``,
-    ``region`` (centre, radius, areas), ``area_m2`` {``0``, ``1``, ``2+``} over the region's
-    standable cells, ``sensor_area_m2``, ``seen_fraction``, ``blind_cells`` ([x, y] [m] of the
-    standable region cells no sensor sees at some heading), ``blind_regions``
-    (:func:`fenceless.experiments.coverage.regions.blind_regions`), ``method``, ``note``,
-    ``runtime_s``, ``placements``. Areas in m^2, lengths in m."""
-    step = m.config.step_m
-    cell_area = step * step
-    region = m.in_region
-    ok = region & m.standable
-    X, Y = np.meshgrid(m.x_m, m.y_m)
-    blind = ok & (m.count_min == 0)
-    note = ""
-    if not m.sensor_names:
-        note = f"safeguard {m.config.safeguard!r} reads no sensors: nobody is ever seen"
-    return {
-        "safeguard": m.config.safeguard,
-        "layout": m.config.layout.name,
-        "sensors": list(m.sensor_names),
-        "layers": {
-            name: {
-                "sensors": [s for s, used in zip(m.sensor_names, mask, strict=True) if used],
-                "area_m2": _areas(m.layer_count_min[i], ok, cell_area),
-            }
-            for i, (name, mask) in enumerate(zip(m.layer_names, m.layer_masks, strict=True))
-        },
-        "sensor_layout": [dict(d) for d in m.sensor_layout],
-        "grid_step_m": step,
-        "headings": m.config.headings,
-        "headings_deg": [round(360.0 * k / m.config.headings, 6) for k in range(m.config.headings)],
-        "region": {
-            "center_m": list(m.region_center_m),
-            "radius_m": round(m.region_radius_m, 6),
-            "envelope_radius_m": round(m.envelope_radius_m, 6),
-            "margin_m": m.config.region_margin_m,
-            "area_m2": round(float(region.sum()) * cell_area, 6),
-            "standable_area_m2": round(float(ok.sum()) * cell_area, 6),
-            "not_standable_area_m2": round(float((region & ~m.standable).sum()) * cell_area, 6),
-        },
-        "area_m2": _areas(m.count_min, ok, cell_area),
-        "sensor_area_m2": {
-            name: {
-                "every_heading": round(float((ok & m.sensor_seen[i]).sum()) * cell_area, 6),
-                "some_heading": round(float((ok & m.sensor_seen_any[i]).sum()) * cell_area, 6),
-            }
-            for i, name in enumerate(m.sensor_names)
-        },
-        "seen_fraction": {
-            "mean": round(float(np.nanmean(np.where(ok, m.seen_fraction, np.nan))), 6)
-            if ok.any()
-            else None,
-            "area_m2_seen_at_every_heading": round(
-                float((ok & (m.seen_fraction == 1.0)).sum()) * cell_area, 6
-            ),
-            "area_m2_seen_at_some_heading_only": round(
-                float((ok & (m.seen_fraction > 0.0) & (m.seen_fraction < 1.0)).sum()) * cell_area,
-                6,
-            ),
-        },
-        "blind_cells": [
-            [round(float(x), 6), round(float(y), 6)]
-            for x, y in zip(X[blind], Y[blind], strict=True)
-        ],
-        "blind_regions": blind_regions(blind, m.x_m, m.y_m, m.seen_fraction),
-        "method": {
-            "seen": "a sensor sees the worker when the safeguard's own foreground filter returns "
-            "at least one foreground ray or echo of it (noise-free sensors; reference = the "
-            "empty cell)",
-            "count": "minimum over the standable headings (conservative)",
-            "standable": "no static obstacle (fixtures but the floor; pedestal and robot base) "
-            f"penetrated deeper than {STAND_TOL_M} m in PyBullet getClosestPoints, in some heading",
-            "body": "the worker URDF standing, arms hanging",
-        },
-        "note": note,
-        "runtime_s": round(m.runtime_s, 3),
-        "placements": m.placements,
-    }

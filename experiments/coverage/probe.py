@@ -16,12 +16,17 @@ import numpy as np
 
 from fenceless.cell.cell import Cell
 from fenceless.cell.sensors.beam_shapes import OrientedBoxes
-from fenceless.cell.sensors.sim import AnalyticSensorSim
+from fenceless.cell.sensors.sim import AnalyticSensorSim, dense_beam_directions
+from fenceless.experiments.coverage.sight import Fan, echo_seen, fan_seen
+from fenceless.experiments.coverage.standing import link_boxes, penetration_depths
 from fenceless.experiments.errors import ScenarioError
 from fenceless.safety.base import Safeguard
 from fenceless.safety.perception.foreground import ForegroundFilter
 from fenceless.safety.registry import make_safeguard
 from fenceless.safety.sensing import SensorReading
+
+_CHUNK = 4096
+"""Placements per block of the per-ray cull (bounds its memory)."""
 
 STAND_TOL_M = 1e-3
 """Overlap depth [m] beyond which a placement is not standable (Bullet's contact rounding)."""
@@ -80,12 +85,134 @@ class CoverageProbe:
         ]
         self._reference_boxes()
         self._obstacles = self._static_obstacles()
+        self._fast_path()
 
     def _margins(self) -> dict[str, float]:
         """Each sensor's foreground margin [m] (the smallest over the layers that read it)."""
         out: dict[str, float] = {}
         for name in self.sensor_names:
             out[name] = min(f.margin_m for _, f in self.layers if name in f.sensor_names)
+        return out
+
+    def _fast_path(self) -> None:
+        """The batch verdicts' sensors (:mod:`fenceless.experiments.coverage.sight`): per layer
+        and sensor it reads, a :class:`Fan` (multi-ray) or a beam (nearest echo) with that
+        layer's threshold (reference - margin, ``inf`` where the reference is NaN)."""
+        self._fans: list[tuple[int, Fan]] = []
+        self._echoes: list[tuple[int, int]] = []  # (sensor index, layer index)
+        self._echo_thr: list[float] = []
+        for li, (_, filt) in enumerate(self.layers):
+            for name in filt.sensor_names:
+                i = self._index[name]
+                spec = self.sims[i].spec
+                bg = self.background[name]
+                thr = np.where(np.isnan(bg), np.inf, bg - filt.margin_m)
+                if spec.nearest_echo:
+                    self._echoes.append((i, li))
+                    self._echo_thr.append(float(thr[0]))
+                    continue
+                R = spec.R_world_sensor
+                normal = R[:, 2] if R is not None else np.array([0.0, 0.0, 1.0])
+                fan = Fan(
+                    spec.position_in_world,
+                    spec.ray_directions_in_world,
+                    self.sims[i].static_ranges,
+                    thr,
+                    spec.min_range,
+                    spec.max_range,
+                    filt.min_object_beams if spec.n_rays > 1 else 1,
+                    normal,
+                )
+                self._fans.append((i, fan))
+
+    def body_key(self, heading_rad: float) -> frozenset[Any]:
+        """The body's boxes facing ``heading_rad`` as a set of corner sets (rounded to 1 nm):
+        equal keys are the same body (e.g. headings a half turn apart for the standing
+        worker), so their verdicts are equal."""
+        offsets, rotations, half = self.body_parts(heading_rad)
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        corners = offsets[:, None, :] + np.einsum("kij,ckj->kci", rotations, signs[:, None] * half)
+        q = np.round(corners * 1e9).astype(np.int64)
+        return frozenset(frozenset(map(tuple, box.tolist())) for box in q)
+
+    def echo_masking(self) -> dict[str, dict[str, Any]]:
+        """Per nearest-echo sensor the safeguard reads: its fixture echo [m] (the empty-cell
+        reference), the margin, the range beyond which that echo masks a person
+        (``mask_distance_m`` = echo - margin: the reading is the NEAREST echo, so a body farther
+        than that reads as the fixture) and the static link that sends the echo."""
+        c = self.cell.world.client
+        out: dict[str, dict[str, Any]] = {}
+        margins = self._margins()
+        for sim in self.sims:
+            spec = sim.spec
+            if not spec.nearest_echo:
+                continue
+            echo = float(self.background[spec.name][0])
+            dirs = dense_beam_directions(spec)
+            o = spec.position_in_world
+            hits = c.rayTestBatch(
+                np.broadcast_to(o, dirs.shape).tolist(), (o + spec.max_range * dirs).tolist()
+            )
+            hit = min((h for h in hits if h[0] >= 0), key=lambda h: h[2], default=None)
+            out[spec.name] = {
+                "fixture_echo_m": round(echo, 4) if math.isfinite(echo) else None,
+                "margin_m": margins[spec.name],
+                "mask_distance_m": round(echo - margins[spec.name], 4)
+                if math.isfinite(echo)
+                else None,
+                "masked_by": None if hit is None else self._link_name(hit[0], hit[1]),
+            }
+        return out
+
+    def _link_name(self, body: int, link: int) -> str:
+        """``<body>/<link>`` of a PyBullet body's link (-1: its base)."""
+        c = self.cell.world.client
+        base, name = (part.decode() for part in c.getBodyInfo(body))
+        link_name = base if link < 0 else c.getJointInfo(body, link)[12].decode()
+        return f"{name}/{link_name}"
+
+    def body_parts(self, heading_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The body's boxes facing ``heading_rad`` relative to its feet point: centres [m] (k,
+        3), rotations (k, 3, 3), half extents [m] (k, 3)."""
+        c, s = math.cos(heading_rad), math.sin(heading_rad)
+        Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return self._ref.centers @ Rz.T, Rz @ self._ref.rotations, self._ref.half_extents
+
+    def seen_many(self, xy: np.ndarray, heading_rad: float, only: np.ndarray) -> np.ndarray:
+        """:meth:`seen` for many placements facing one heading, bool (n, sensors): the same
+        verdicts, computed in batch (:mod:`fenceless.experiments.coverage.sight`).
+
+        Args:
+            xy: the feet points [m], (n, 2).
+            heading_rad: the heading [rad].
+            only: which sensors to measure per placement, bool (n, sensors) (the others read
+                the empty cell: not seen; :meth:`candidates` gives an exact choice).
+        """
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        out = np.zeros((xy.shape[0], len(self.sims)), dtype=bool)
+        offsets, rotations, half = self.body_parts(heading_rad)
+        for i, fan in self._fans:
+            rows = np.flatnonzero(only[:, i] & ~out[:, i])
+            if rows.size:
+                out[rows, i] |= fan_seen(fan, xy[rows], offsets, rotations, half)
+        if not self._echoes:
+            return out
+        sensors = np.array([i for i, _ in self._echoes])
+        beams = [b for i in sensors if (b := self.sims[i].beam) is not None]
+        static = np.array([self.sims[i].static_ranges[0] for i in sensors])
+        lo = np.array([self.sims[i].spec.min_range for i in sensors])
+        hi = np.array([self.sims[i].spec.max_range for i in sensors])
+        thr = np.array(self._echo_thr)
+        lift = np.zeros(3)
+        for p in np.flatnonzero(only[:, sensors].any(axis=1)):
+            want = only[p, sensors]
+            lift[:2] = xy[p]
+            boxes = OrientedBoxes.trusted(offsets + lift, rotations, half)
+            pick = np.flatnonzero(want)
+            hit = echo_seen(
+                [beams[k] for k in pick], static[pick], thr[pick], lo[pick], hi[pick], boxes
+            )
+            out[p, sensors[pick[hit]]] = True
         return out
 
     def _reference_boxes(self) -> None:
@@ -137,14 +264,16 @@ class CoverageProbe:
                 out[:, i] = ok
                 continue
             dirs = spec.ray_directions_in_world
-            az = np.arctan2(dirs[:, 1], dirs[:, 0])
-            flat = np.hypot(dirs[:, 0], dirs[:, 1]) < 1e-9
-            hit = (
-                inside[:, None]
-                | flat[None]
-                | (np.abs(_wrap(az[None] - theta[:, None])) <= spread[:, None])
-            )
-            out[:, i] = (hit & (near[:, None] < thr[None])).any(axis=1)
+            horizontal = np.hypot(dirs[:, 0], dirs[:, 1])
+            flat = horizontal < 1e-9
+            unit = dirs[:, :2] / np.maximum(horizontal, 1e-300)[:, None]
+            bearing = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+            for a in range(0, xy.shape[0], _CHUNK):
+                b = slice(a, a + _CHUNK)
+                # |azimuth - theta| <= spread as cosines (a matrix product; a hair of slack).
+                towards = bearing[b] @ unit.T
+                hit = inside[b, None] | flat[None] | (towards >= np.cos(spread[b])[:, None] - 1e-12)
+                out[b, i] = (hit & (near[b, None] < thr[None])).any(axis=1)
         return out
 
     def seen(
@@ -169,7 +298,9 @@ class CoverageProbe:
         return out
 
     def _static_obstacles(self) -> list[tuple[int, int, np.ndarray]]:
-        """(body id, link, xy AABB [xmin, ymin, xmax, ymax] [m]) of every static obstacle."""
+        """(body id, link, xy AABB [xmin, ymin, xmax, ymax] [m]) of every static obstacle (and
+        their collision boxes in ``_obstacle_boxes``: :func:`fenceless.experiments.coverage.
+        standing.link_boxes`)."""
         c = self.cell.world.client
         out = []
         robot = self.cell.robot
@@ -190,6 +321,7 @@ class CoverageProbe:
                 continue
             lo, hi = c.getAABB(body, link)
             out.append((body, link, np.array([lo[0], lo[1], hi[0], hi[1]])))
+        self._obstacle_boxes = link_boxes(c, [(b, k) for b, k, _ in out])
         return out
 
     def obstacle_boxes_xy(self) -> list[np.ndarray]:
@@ -219,6 +351,32 @@ class CoverageProbe:
             if any(p[8] < -STAND_TOL_M for p in pts):
                 return False
         return True
+
+    def standable_many(self, xy: np.ndarray, heading_rad: float, near: np.ndarray) -> np.ndarray:
+        """:meth:`standable` for many placements facing one heading, bool (n,), by exact
+        box-box penetration depths (:mod:`fenceless.experiments.coverage.standing`) between the
+        body's boxes and the obstacles' collision boxes whose AABBs meet (a test compares it
+        with :meth:`standable`, PyBullet's).
+
+        Args:
+            xy: the feet points [m], (n, 2); near: the obstacles to consider, bool (n, obstacles).
+        """
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        out = np.ones(xy.shape[0], dtype=bool)
+        oc, oR, oh, owner = self._obstacle_boxes
+        if oc.shape[0] == 0 or xy.shape[0] == 0:
+            return out
+        offsets, rotations, half = self.body_parts(heading_rad)
+        ext = np.einsum("kij,kj->ki", np.abs(rotations), half)  # body boxes' AABB half sizes
+        o_ext = np.einsum("mij,mj->mi", np.abs(oR), oh)
+        feet = np.concatenate((xy, np.zeros((xy.shape[0], 1))), axis=1)
+        centers = feet[:, None] + offsets[None]  # (n, k, 3)
+        gap = np.abs(centers[:, :, None] - oc[None, None]) - ext[None, :, None] - o_ext
+        p, k, m = np.nonzero((gap <= 0.0).all(axis=3) & near[:, None, owner])
+        if p.size:
+            depth = penetration_depths(centers[p, k], rotations[k], half[k], oc[m], oR[m], oh[m])
+            out[p[depth > STAND_TOL_M]] = False
+        return out
 
     def park(self) -> None:
         """Put the worker's body back where it is parked (out of every sensor's view)."""

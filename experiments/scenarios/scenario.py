@@ -8,8 +8,10 @@ A scenario is a TOML table (a file given by path, or one of the built-in library
   why not, e.g. running faster than ISO 13855's walking speed);
 * ``duration_s``, ``physics_hz``, ``safety_hz``, ``trace_hz``;
 * ``layout``: a named sensor layout (``fenceless.cell.sensors.layout.LAYOUTS``: ``default``,
-  ``scanners_only``, ``ultrasonic_only``, ``paper_pair``) or a table ``{base = "default", sensors =
-  [...], extra = [{name, kind, position, yaw_deg, pitch_deg, settings}]}``;
+  ``default_v1``, ``scanners_only``, ``ultrasonic_only``, ``paper_pair``) or a table ``{base =
+  "default", sensors = [...], extra = [{name, kind, position, yaw_deg, pitch_deg, settings}]}``
+  (``sensors``: which of the base's sensors are fitted, its fixture mounts and its own explicit
+  ones; ``extra``: more sensors at explicit poses);
 * ``program_speed``: share of the catalogue joint speeds the robot's program runs at (0.5);
 * ``faults``: sensor faults to inject, ``[{kind, sensors, start_s, end_s, value, hidden,
   position, size}]`` (:mod:`fenceless.cell.sensors.faults`: ``noise``, ``dropout``, ``stuck``,
@@ -41,7 +43,7 @@ from fenceless.cell.people.motion import MOTION_MODELS
 from fenceless.cell.robot.program import VELOCITY_SCALE
 from fenceless.cell.sensors.faults import FAULT_KINDS, FaultSpec
 from fenceless.cell.sensors.kinds import SENSOR_KINDS
-from fenceless.cell.sensors.layout import LAYOUTS, Layout, SensorMount
+from fenceless.cell.sensors.layout import LAYOUTS, Layout, SensorMount, default_layout
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.scenarios.fields import Where, model_params, number, point, text
 
@@ -126,7 +128,7 @@ class Scenario:
     trace_hz: float = 50.0
     expect: str = ""
     assumptions: str = ""
-    layout: Layout = field(default_factory=Layout)
+    layout: Layout = field(default_factory=default_layout)
     program_speed: float = VELOCITY_SCALE
     resets: tuple[float, ...] = ()
     faults: tuple[FaultSpec, ...] = ()
@@ -270,12 +272,13 @@ def _layout(w: Where, raw: Any) -> Layout:
         raise w.unknown("layout", unknown, list(_LAYOUT_KEYS))
     base = LAYOUTS[text(w, "layout.base", raw.get("base", "default"), tuple(sorted(LAYOUTS)))]
     mounts = base.mounts
+    extra = list(base.extra)  # the base's own explicit sensors (default: scanner_2)
     if "sensors" in raw:
         s = raw["sensors"]
         if not (isinstance(s, list) and all(isinstance(n, str) for n in s)):
             raise w.error("layout.sensors", s, "a list of mounted sensor names")
-        mounts = tuple(s)
-    extra = []
+        extra = [m for m in base.extra if m.name in s]
+        mounts = tuple(n for n in s if n not in {m.name for m in base.extra})
     for i, e in enumerate(raw.get("extra", [])):
         key = f"layout.extra[{i}]"
         if not isinstance(e, Mapping):

@@ -39,11 +39,14 @@ def test_the_arm_never_dips_below_the_part_height_on_the_path(cell: Cell) -> Non
 
 
 def test_a_sensor_stands_on_every_mount_frame_looking_along_its_x_axis(cell: Cell) -> None:
-    """Each mount_<name> frame of the fixtures carries sensor <name> at its origin; scanners sweep
-    the frame's x-y plane, ultrasonic beams are centred on its x axis."""
+    """Each mount_<name> frame of the fixtures carries sensor <name> at its origin (the default
+    layout adds its explicit ones, scanner_2, after them); scanners sweep the frame's x-y plane,
+    ultrasonic beams are centred on its x axis."""
     mounts = {k.removeprefix("mount_"): T for k, T in cell.frames.items() if k.startswith("mount_")}
-    assert sorted(s.name for s in cell.sensor_specs) == sorted(mounts)
-    for spec in cell.sensor_specs:
+    extra = [m.name for m in cell.config.layout.extra]
+    assert extra == ["scanner_2"]
+    assert [s.name for s in cell.sensor_specs] == sorted(mounts) + extra
+    for spec in cell.sensor_specs[: len(mounts)]:
         T = mounts[spec.name]
         np.testing.assert_allclose(spec.position_in_world, T[:3, 3], atol=1e-12)
         bore = spec.ray_directions_in_world.mean(axis=0)

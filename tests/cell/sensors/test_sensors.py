@@ -422,3 +422,19 @@ def test_an_oracle_sensor_sees_only_the_worker_body(world: World) -> None:
     c.resetBasePositionAndOrientation(worker, [0.5, 0.0, 0.5], [0, 0, 0, 1])
     world.step()
     assert oracle.measure(0.0).ranges[0] == pytest.approx(0.4, abs=1e-3)
+
+
+def test_a_layout_with_explicit_sensors_pickles_to_an_equal_layout() -> None:
+    """Batch workers receive the layout by pickle: a layout with explicit mounts (the default's
+    scanner_2, settings included) comes back equal and builds the same sensors."""
+    import pickle
+
+    from fenceless.cell.sensors.layout import LAYOUTS, Layout, SensorMount
+
+    mount = SensorMount(
+        "laser_9", "laser", (1.0, 2.0, 0.3), yaw_deg=10.0, settings={"rate_hz": 5.0}
+    )
+    for layout in (LAYOUTS["default"], Layout("x", mounts=("us_0",), extra=(mount,))):
+        back = pickle.loads(pickle.dumps(layout))
+        assert back == layout
+        assert dict(back.extra[-1].settings) == dict(layout.extra[-1].settings)

@@ -209,7 +209,7 @@ def test_an_out_folder_that_cannot_be_created_is_named(capsys):
 
 SIZED = [
     (["--safeguard", "zones", "--safety-rate-hz", "0.001"], ["zones: the protective field"]),
-    (["--safeguard", "zones", "--safety-rate-hz", "0.5"], ["with a 2 s cycle", "(5.203 m)"]),
+    (["--safeguard", "zones", "--safety-rate-hz", "0.5"], ["with a 2 s cycle", "(4.315 m)"]),
     (["--safeguard", "ssm", "--safety-rate-hz", "0.001"], ["ssm: the separation needs"]),
     (["--safeguard", "ssm", "--safety-rate-hz", "0.5"], ["S_p(0) = 4.588 m", "2 s cycle"]),
     (["--safeguard", "predictive", "--safety-rate-hz", "0.001"], ["prediction horizon"]),

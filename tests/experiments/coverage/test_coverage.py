@@ -13,14 +13,18 @@ import pytest
 from fenceless.cell.cell import Cell
 from fenceless.cell.sim.world import quiet_stdout
 from fenceless.experiments.cli.main import main
-from fenceless.experiments.coverage.maps import CoverageConfig, compute_coverage, coverage_summary
+from fenceless.experiments.coverage.maps import CoverageConfig, compute_coverage
 from fenceless.experiments.coverage.probe import CoverageProbe
 from fenceless.experiments.coverage.regions import blind_regions
+from fenceless.experiments.coverage.summary import coverage_summary
 
 # The JSON keys the issue spells out, restated here on purpose (the test holds the spec).
 REQUIRED_KEYS = {
     "safeguard", "layout", "sensors", "grid_step_m", "headings", "region", "area_m2",
     "blind_cells", "blind_regions", "sensor_area_m2",
+    # issue 17
+    "blind_m2", "blind_in_protective_field_m2", "nearest_blind", "protective_fields",
+    "echo_masking", "cells",
 }  # fmt: skip
 REGION_KEYS = {"area_m2", "centroid_m", "outline_m", "bbox_m"}
 HEADINGS = np.radians([0.0, 45.0, 90.0, 135.0, 180.0, 270.0])
@@ -168,7 +172,14 @@ def test_json_has_every_key_and_the_png_is_written(quick_cli):
     assert set(s) >= REQUIRED_KEYS
     assert set(s["area_m2"]) == {"0", "1", "2+"}
     assert {"center_m", "radius_m"} <= set(s["region"])
-    assert set(s["sensors"]) == {"scanner_0", "scanner_1"} == set(s["sensor_area_m2"])
+    assert set(s["sensors"]) == {"scanner_0", "scanner_1", "scanner_2"} == set(s["sensor_area_m2"])
+    assert s["headings"] == 2 and s["grid_step_m"] == 0.1  # --quick stays small
+    assert set(s["blind_in_protective_field_m2"]) == {f["name"] for f in s["protective_fields"]}
+    assert s["blind_m2"] == s["area_m2"]["0"]
+    cells = s["cells"]
+    assert len(cells["count_worst_heading"]) == cells["ny"]
+    assert {len(row) for row in cells["count_worst_heading"]} == {cells["nx"]}
+    assert s["echo_masking"] == {}  # zones reads no nearest-echo sensor
     for region in s["blind_regions"]:
         assert set(region) >= REGION_KEYS
     png = (out / "coverage_zones.png").read_bytes()
