@@ -5,7 +5,8 @@ What is drawn: per grid cell, how many of the safeguard's sensors see a worker s
 (the minimum over the headings: red 0, amber 1, green 2 or more; grey: the body does not fit),
 strong inside the area region and pale in the ring around it; the static obstacles (fixtures,
 pedestal, sensor posts) as dark boxes; the arm's sweep over one program cycle (hatched) and its
-envelope circle; the safeguard's own protective field(s); each sensor's pose and field of view
+envelope circle; the safeguard's own fields (protective dash-dotted, predictive's monitored
+distance dotted); each sensor's pose and field of view
 (a scanner's wedge, with dots where its beams meet the fixtures; a nearest-echo ranger's wedge
 ends at its nearest fixture echo, beyond which it cannot see anybody); the outlines of the blind
 regions, the larger ones labelled with their areas.
@@ -71,9 +72,10 @@ def plot_coverage(m: CoverageMap, summary: dict[str, Any], out: Path) -> Path:
     cx, cy = m.region_center_m
     ax.add_patch(Circle((cx, cy), m.envelope_radius_m, fill=False, ls=":", ec="#1f4e9a", lw=1.2))
     ax.add_patch(Circle((cx, cy), m.region_radius_m, fill=False, ls="--", ec="black", lw=1.2))
-    own = [f for f in m.fields if f.safeguard == m.config.safeguard and f.protective]
+    own = [f for f in m.fields if f.safeguard == m.config.safeguard]
     for f in own:
-        ax.add_patch(Circle((cx, cy), f.radius_m, fill=False, ls="-.", ec="#b35900", lw=1.2))
+        style = "-." if f.protective else ":"
+        ax.add_patch(Circle((cx, cy), f.radius_m, fill=False, ls=style, ec="#b35900", lw=1.2))
     for d in m.sensor_layout:
         name = str(d["name"])
         _draw_sensor(ax, d, m.background_m[name], m.ray_azimuths_rad[name], reach, Wedge, Polygon)
@@ -100,7 +102,12 @@ def plot_coverage(m: CoverageMap, summary: dict[str, Any], out: Path) -> Path:
         Patch(fc="none", ec="#1f4e9a", hatch="////", label="arm's sweep (one cycle)"),
         Patch(fc="none", ec="black", ls="--", label=f"region r = {m.region_radius_m:.2f} m"),
         *(
-            Patch(fc="none", ec="#b35900", ls="-.", label=f"{f.name}: r = {f.radius_m:.2f} m")
+            Patch(
+                fc="none",
+                ec="#b35900",
+                ls="-." if f.protective else ":",
+                label=f"{f.name}: r = {f.radius_m:.2f} m",
+            )
             for f in own
         ),
         Patch(fc="none", ec="#7f0000", lw=1.6, label="blind regions"),

@@ -222,7 +222,7 @@ def test_noise_on_one_sensor_leaves_every_other_sensor_and_the_workers_unchanged
     clean, clean_truth = clean_cell
     noisy, noisy_truth = _cell_readings((FaultSpec("noise", ("scanner_0",), value=0.05),))
     np.testing.assert_array_equal(noisy_truth, clean_truth)
-    assert noisy.keys() == clean.keys() and len(clean) == 10
+    assert noisy.keys() == clean.keys() and len(clean) == 11  # 3 scanners, 8 rangers
     for name in clean:
         a, b = clean[name], noisy[name]
         assert [t for t, _ in a] == [t for t, _ in b]

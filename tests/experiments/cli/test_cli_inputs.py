@@ -216,7 +216,10 @@ SIZED = [
     (["--safeguard", "predictive_zones", "--safety-rate-hz", "0.001"], ["prediction horizon"]),
     (
         ["--safeguard", "zones", "--set", 'scanners=["us_0"]'],
-        ["scanners: sensor 'us_0' is of kind 'ultrasonic'", "['scanner_0', 'scanner_1']"],
+        [
+            "scanners: sensor 'us_0' is of kind 'ultrasonic'",
+            "['scanner_0', 'scanner_1', 'scanner_2']",
+        ],
     ),
 ]
 
