@@ -51,7 +51,7 @@ from fenceless.cell.people.motion import MOTION_MODELS
 from fenceless.cell.robot.program import VELOCITY_SCALE
 from fenceless.cell.sensors.faults import FAULT_KINDS, FaultSpec
 from fenceless.cell.sensors.kinds import SENSOR_KINDS
-from fenceless.cell.sensors.layout import Layout, SensorMount
+from fenceless.cell.sensors.layout import Layout, SensorMount, default_layout
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.scenarios.fields import Where, model_params, number, point, text
 
@@ -151,7 +151,7 @@ class Scenario:
     trace_hz: float = 50.0
     expect: str = ""
     assumptions: str = ""
-    layout: Layout = field(default_factory=Layout)
+    layout: Layout = field(default_factory=default_layout)
     program_speed: float = VELOCITY_SCALE
     resets: tuple[float, ...] = ()
     faults: tuple[FaultSpec, ...] = ()
@@ -297,12 +297,13 @@ def _layout(w: Where, raw: Any, layouts: Mapping[str, Layout], cell: str) -> Lay
         raise w.unknown("layout", unknown, list(_LAYOUT_KEYS))
     base = layouts[text(w, "layout.base", raw.get("base", "default"), tuple(sorted(layouts)))]
     mounts = base.mounts
+    extra = list(base.extra)  # the base's own explicit sensors (default: scanner_2)
     if "sensors" in raw:
         s = raw["sensors"]
         if not (isinstance(s, list) and all(isinstance(n, str) for n in s)):
             raise w.error("layout.sensors", s, "a list of mounted sensor names")
-        mounts = tuple(s)
-    extra = []
+        extra = [m for m in base.extra if m.name in s]
+        mounts = tuple(n for n in s if n not in {m.name for m in base.extra})
     for i, e in enumerate(raw.get("extra", [])):
         key = f"layout.extra[{i}]"
         if not isinstance(e, Mapping):
