@@ -469,6 +469,7 @@ class Cell:
             envelope_radius_m=self.envelope_radius,
             axis_xy_m=(0.0, 0.0),
             cycle_time_s=cycle_time_s,
+            n_joints=self.spec.n_joints,
         )
 
     # ------------------------------------------------------------------ time and sensors

@@ -79,6 +79,7 @@ class SafeguardContext:
             (reach + largest link radius), or None when unknown.
         axis_xy_m: the base (J1) axis in the world floor plane [m].
         cycle_time_s: the safety-cycle period [s] (how often ``update`` is called), or None.
+        n_joints: the robot's joint count (the length of ``RobotState.q``), or None.
     """
 
     sensors: Sequence[SensorSpec]
@@ -87,6 +88,7 @@ class SafeguardContext:
     envelope_radius_m: float | None = None
     axis_xy_m: tuple[float, float] = (0.0, 0.0)
     cycle_time_s: float | None = None
+    n_joints: int | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensors", tuple(self.sensors))
@@ -101,6 +103,9 @@ class SafeguardContext:
         c = self.cycle_time_s
         if c is not None and not (math.isfinite(c) and c > 0.0):
             raise SafetyError(f"cycle_time_s={c}, expected None or a finite value > 0 s")
+        n = self.n_joints
+        if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
+            raise SafetyError(f"n_joints={n!r}, expected None or an integer >= 1")
 
     def sensor(self, name: str) -> SensorSpec:
         """The sensor called ``name`` (SafetyError listing the valid names otherwise)."""

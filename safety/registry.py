@@ -7,6 +7,10 @@ add a safeguard (the CLI's choices, the bench and the batch runner read ``SAFEGU
 Installed packages can add safeguards too, through the entry-point group
 ``fenceless.safeguards`` (each entry point names a module or a class to import).
 
+A name ``policy:package.module:name`` is not registered: :func:`safeguard_class` resolves it
+to a safeguard wrapping that callable (:mod:`fenceless.safety.policy.safeguard`), so any policy
+can be run and compared without a class of its own.
+
 :func:`make_safeguard` builds a safeguard's frozen config from keyword settings and the safeguard
 from it.
 """
@@ -23,9 +27,10 @@ from typing import Any
 
 from fenceless.safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from fenceless.safety.errors import SafetyError
+from fenceless.safety.policy.safeguard import POLICY_PREFIX, policy_safeguard_class
 
 SAFEGUARDS: dict[str, type[Safeguard[Any]]] = {}
-"""Every safeguard class by name."""
+"""Every registered safeguard class by name (policies are resolved, not registered)."""
 
 ENTRY_POINT_GROUP = "fenceless.safeguards"
 
@@ -37,7 +42,7 @@ def register_safeguard(cls: type[Safeguard[Any]]) -> type[Safeguard[Any]]:
         SafetyError: the name is already taken by another class, or is the base name.
     """
     name = cls.name
-    if name == Safeguard.name or not name:
+    if name == Safeguard.name or not name or name.startswith(POLICY_PREFIX):
         raise SafetyError(f"safeguard class {cls.__name__} has no name of its own ({name!r})")
     existing = SAFEGUARDS.get(name)
     if existing is not None and existing is not cls:
@@ -58,24 +63,34 @@ def safeguard_names() -> list[str]:
 
 def settings_fields(name: str) -> dict[str, dataclasses.Field[Any]]:
     """The settable fields of safeguard ``name``'s config class, by field name."""
-    cls = _lookup(name)
+    cls = safeguard_class(name)
     return {f.name: f for f in dataclasses.fields(cls.config_class) if f.init}
 
 
-def _lookup(name: str) -> type[Safeguard[Any]]:
+def safeguard_class(name: str) -> type[Safeguard[Any]]:
+    """The safeguard class called ``name``: a registered one, or the wrapper of the policy
+    ``policy:package.module:name`` (its module imported on first use).
+
+    Raises:
+        SafetyError: an unknown name (listing the valid choices), or a policy that cannot be
+            imported (naming the spec and why).
+    """
     cls = SAFEGUARDS.get(name)
-    if cls is None:
-        raise SafetyError(
-            f"unknown safeguard {name!r}; valid choices: {', '.join(safeguard_names())}"
-        )
-    return cls
+    if cls is not None:
+        return cls
+    if isinstance(name, str) and name.startswith(POLICY_PREFIX):
+        return policy_safeguard_class(name)
+    raise SafetyError(
+        f"unknown safeguard {name!r}; valid choices: {', '.join(safeguard_names())} "
+        f"or {POLICY_PREFIX}package.module:name"
+    )
 
 
 def make_safeguard(name: str, context: SafeguardContext, **settings: object) -> Safeguard[Any]:
     """Build the safeguard called ``name`` with its config made from ``settings``.
 
     Args:
-        name: one of ``SAFEGUARDS``.
+        name: one of ``SAFEGUARDS`` or a policy spec (:func:`safeguard_class`).
         context: the sensor layout, stopping behaviour, background references, envelope.
         settings: fields of the safeguard's config class (SI units, as named there). A field
             that is itself a config (a layered safeguard's layers) takes a mapping, or dotted
@@ -85,7 +100,7 @@ def make_safeguard(name: str, context: SafeguardContext, **settings: object) -> 
         SafetyError: unknown safeguard name, unknown setting, a required setting missing (the
             message lists the valid choices), or an invalid value (the config's validation).
     """
-    cls = _lookup(name)
+    cls = safeguard_class(name)
     return cls(build_config(cls.config_class, settings, name), context)
 
 

@@ -136,14 +136,20 @@ def test_no_import_circle_anywhere_in_the_package() -> None:
 @pytest.mark.parametrize(
     ("room", "forbidden"),
     [
-        ("fenceless.safety", ("fenceless.cell", "fenceless.experiments", "pybullet")),
-        ("fenceless.cell", ("fenceless.experiments",)),
+        (
+            "fenceless.safety",
+            ("fenceless.cell", "fenceless.experiments", "fenceless.gym", "pybullet", "gymnasium"),
+        ),
+        ("fenceless.cell", ("fenceless.experiments", "fenceless.gym", "gymnasium")),
+        ("fenceless.experiments", ("fenceless.gym", "gymnasium")),
         ("fenceless.urdf", ("fenceless.cell", "fenceless.safety", "fenceless.experiments")),
     ],
 )
 def test_a_room_imports_only_the_rooms_below_it(room: str, forbidden: tuple[str, ...]) -> None:
-    """safety (pure numpy/scipy) imports neither the cell, the experiments nor pybullet; the cell
-    never imports the experiments; the URDF data package imports nothing of ours."""
+    """safety (pure numpy/scipy) imports neither the cell, the experiments, the Gymnasium
+    environment nor pybullet; the cell never imports the experiments; nothing below
+    ``fenceless.gym`` imports it or Gymnasium (an optional extra); the URDF data package imports
+    nothing of ours."""
     bad = [
         (name, target)
         for name, path in MODULES.items()

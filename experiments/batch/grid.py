@@ -43,7 +43,8 @@ from fenceless.experiments.batch.settings import check_settings
 from fenceless.experiments.episode.config import EpisodeConfig
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.scenarios.scenario import Scenario
-from fenceless.safety.registry import SAFEGUARDS, safeguard_names
+from fenceless.safety.errors import SafetyError
+from fenceless.safety.registry import SAFEGUARDS, safeguard_class
 
 GRID_FORMAT = 1
 """Version of ``grid.json``'s layout."""
@@ -82,6 +83,21 @@ def format_value(value: Any) -> str:
     return str(value)
 
 
+def known_safeguard(name: str, option: str = "") -> None:
+    """Refuse a safeguard name that is neither registered nor an importable policy.
+
+    Raises:
+        ScenarioError: the registry's message (the valid choices, or why a policy cannot be
+            imported), after ``option`` if given.
+    """
+    if name in SAFEGUARDS:
+        return
+    try:
+        safeguard_class(name)
+    except SafetyError as exc:
+        raise ScenarioError(f"{option}{': ' if option else ''}{exc}") from None
+
+
 def path_part(text: str) -> str:
     """``text`` as one folder-name component: kept when safe, else cleaned and hashed."""
     if _SAFE.fullmatch(text) and text not in (".", ".."):
@@ -117,11 +133,7 @@ class EpisodeSpec:
     fault_set: FaultSet = NO_FAULTS
 
     def __post_init__(self) -> None:
-        if self.safeguard not in SAFEGUARDS:
-            raise ScenarioError(
-                f"unknown safeguard {self.safeguard!r}; valid choices: "
-                f"{', '.join(safeguard_names())}"
-            )
+        known_safeguard(self.safeguard)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ScenarioError(f"seed = {self.seed!r}, expected an integer >= 0")
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
@@ -242,10 +254,7 @@ class Grid:
         _unique("safeguard", list(self.safeguards))
         _unique("seed", list(self.seeds))
         for g in self.safeguards:
-            if g not in SAFEGUARDS:
-                raise ScenarioError(
-                    f"unknown safeguard {g!r}; valid choices: {', '.join(safeguard_names())}"
-                )
+            known_safeguard(g)
         for s in self.seeds:
             if isinstance(s, bool) or not isinstance(s, int) or s < 0:
                 raise ScenarioError(f"seed {s!r}: expected an integer >= 0")

@@ -38,7 +38,12 @@ from typing import Any
 from fenceless.experiments.errors import ScenarioError
 from fenceless.safety.base import SafeguardConfig
 from fenceless.safety.errors import SafetyError
-from fenceless.safety.registry import SAFEGUARDS, build_config, safeguard_names, settings_fields
+from fenceless.safety.registry import (
+    POLICY_PREFIX,
+    build_config,
+    safeguard_class,
+    settings_fields,
+)
 
 _INT = re.compile(r"[+-]?\d+")
 
@@ -49,11 +54,11 @@ def field_types(safeguard: str) -> dict[str, Any]:
     Raises:
         ScenarioError: unknown safeguard (with the valid choices).
     """
-    if safeguard not in SAFEGUARDS:
-        raise ScenarioError(
-            f"unknown safeguard {safeguard!r}; valid choices: {', '.join(safeguard_names())}"
-        )
-    hints = typing.get_type_hints(SAFEGUARDS[safeguard].config_class)
+    try:
+        cls = safeguard_class(safeguard)
+    except SafetyError as exc:
+        raise ScenarioError(str(exc)) from None
+    hints = typing.get_type_hints(cls.config_class)
     return {name: hints[name] for name in settings_fields(safeguard)}
 
 
@@ -271,7 +276,7 @@ def check_settings(safeguard: str, settings: Mapping[str, Any]) -> None:
     Raises:
         ScenarioError: the config refuses the combination (its message, with the settings).
     """
-    cls = SAFEGUARDS[safeguard].config_class
+    cls = safeguard_class(safeguard).config_class
     try:
         build_config(cls, dict(settings), safeguard)
     except (SafetyError, TypeError, ValueError) as exc:
@@ -331,6 +336,16 @@ def split_values(text: str) -> list[str]:
     return parts
 
 
+def split_safeguard_key(text: str) -> tuple[str, str, str]:
+    """``SAFEGUARD.KEY`` -> (safeguard, ".", key), as ``str.partition(".")``; a policy's name
+    (``policy:package.module:name``, dots in it) ends at the first dot after its last colon."""
+    if text.startswith(POLICY_PREFIX) and ":" in text[len(POLICY_PREFIX) :]:
+        head, colon, tail = text.rpartition(":")
+        name, dot, key = tail.partition(".")
+        return head + colon + name, dot, key
+    return text.partition(".")
+
+
 def parse_set_option(item: str) -> tuple[str, str, list[Any]]:
     """``SAFEGUARD.KEY=V1,V2,...`` -> (safeguard, key, parsed values in the order given).
 
@@ -339,7 +354,7 @@ def parse_set_option(item: str) -> tuple[str, str, list[Any]]:
             a value given twice.
     """
     lhs, sep, rhs = item.partition("=")
-    safeguard, dot, key = lhs.strip().partition(".")
+    safeguard, dot, key = split_safeguard_key(lhs.strip())
     if not sep or not dot or not safeguard or not key:
         raise ScenarioError(f"--set {item!r}: expected SAFEGUARD.KEY=V1,V2,...")
     values = [parse_value(safeguard, key, v) for v in split_values(rhs)]

@@ -69,7 +69,8 @@ def _names(option: str, text: str | None) -> list[str] | None:
     "--safeguards",
     default=None,
     metavar="NAMES",
-    help="Comma-separated safeguards (default: every registered safeguard).",
+    help="Comma-separated safeguards (default: every registered safeguard); a policy is "
+    "policy:package.module:name.",
 )
 @click.option(
     "--seeds",

@@ -24,7 +24,10 @@ from fenceless.experiments.cli.options import (
 
 @click.command("falsify")
 @click.option(
-    "--safeguard", type=SafeguardChoice(), required=True, help="The safeguard under test."
+    "--safeguard",
+    type=SafeguardChoice(),
+    required=True,
+    help="The safeguard under test (or policy:package.module:name).",
 )
 @click.option("--budget", type=click.IntRange(min=1), required=True, help="Episodes to evaluate.")
 @click.option(

@@ -13,19 +13,32 @@ from typing import Any, TypeVar
 
 import click
 
-from fenceless.safety.registry import safeguard_names
+from fenceless.safety.errors import SafetyError
+from fenceless.safety.registry import POLICY_PREFIX, safeguard_class, safeguard_names
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 
 class SafeguardChoice(click.Choice):
     """The registered safeguards, read when the command line is parsed (so a safeguard
-    registered after import, e.g. by a plugin or a test, is a valid choice)."""
+    registered after import, e.g. by a plugin or a test, is a valid choice), or a policy
+    ``policy:package.module:name`` (:mod:`fenceless.safety.policy`), imported to check it."""
 
     name = "safeguard"
 
     def __init__(self) -> None:
         super().__init__(safeguard_names())
+
+    def convert(
+        self, value: object, param: click.Parameter | None, ctx: click.Context | None
+    ) -> str:
+        if isinstance(value, str) and value.startswith(POLICY_PREFIX):
+            try:
+                safeguard_class(value)
+            except SafetyError as exc:
+                self.fail(str(exc), param, ctx)
+            return value
+        return str(super().convert(value, param, ctx))
 
     @property  # type: ignore[override]
     def choices(self) -> list[str]:

@@ -28,7 +28,8 @@ from fenceless.safety.errors import FencelessError
     type=SafeguardChoice(),
     default="none",
     show_default=True,
-    help="Safeguard that sets the robot's speed override.",
+    help="Safeguard that sets the robot's speed override, or a policy "
+    "policy:package.module:name (a callable observation -> override).",
 )
 @duration_option()
 @seed_option()
@@ -95,6 +96,7 @@ def run_command(
 ) -> None:
     """Run one headless episode of the cell and write summary.json and trace.csv."""
     from fenceless.cell.sim.world import quiet_stdout
+    from fenceless.experiments.batch.grid import path_part
     from fenceless.experiments.batch.settings import parse_settings
     from fenceless.experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
     from fenceless.experiments.scenarios.scenario import load_scenario
@@ -135,7 +137,7 @@ def run_command(
         if duration is not None and str(exc).startswith("duration_s"):
             raise click.BadParameter(str(exc), param_hint="'--duration'") from None
         raise
-    out_dir = out if out is not None else Path("runs") / f"{sc.name}-{safeguard}"
+    out_dir = out if out is not None else Path("runs") / path_part(f"{sc.name}-{safeguard}")
     created = prepare_out_dir(out_dir)
     try:
         with quiet_stdout():

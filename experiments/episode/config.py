@@ -17,7 +17,8 @@ from fenceless.cell.people.worker import Worker
 from fenceless.cell.sensors.faults import FaultSpec
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.scenarios.scenario import MAX_DURATION_S, Scenario, WorkerSpec
-from fenceless.safety.registry import SAFEGUARDS
+from fenceless.safety.errors import SafetyError
+from fenceless.safety.registry import POLICY_PREFIX, SAFEGUARDS, safeguard_class
 
 
 @dataclass(frozen=True)
@@ -26,7 +27,8 @@ class EpisodeConfig:
 
     Attributes:
         scenario: the scenario.
-        safeguard: safeguard name (a key of ``fenceless.safety.registry.SAFEGUARDS``).
+        safeguard: safeguard name (a key of ``fenceless.safety.registry.SAFEGUARDS``, or a
+            policy ``policy:package.module:name``: :mod:`fenceless.safety.policy`).
         duration_s: episode length [s].
         seed: seed of every random draw (worker, sensors).
         worker_csv: replay this ``t,x,y`` track instead of the scenario's worker.
@@ -61,9 +63,15 @@ class EpisodeConfig:
 
     def __post_init__(self) -> None:
         if self.safeguard not in SAFEGUARDS:
-            raise ScenarioError(
-                f"unknown safeguard {self.safeguard!r}; valid choices: {sorted(SAFEGUARDS)}"
-            )
+            if not str(self.safeguard).startswith(POLICY_PREFIX):
+                raise ScenarioError(
+                    f"unknown safeguard {self.safeguard!r}; valid choices: {sorted(SAFEGUARDS)} "
+                    f"or '{POLICY_PREFIX}package.module:name'"
+                )
+            try:
+                safeguard_class(self.safeguard)
+            except SafetyError as exc:
+                raise ScenarioError(str(exc)) from None
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ScenarioError(f"seed = {self.seed!r}, expected an integer >= 0")
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):

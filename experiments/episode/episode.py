@@ -67,6 +67,8 @@ class EpisodeStep:
         step: the cell's last physics step of the cycle (ground truth: ``separation_m``,
             ``in_contact``, ...).
         done: the episode's duration is reached (further steps are refused).
+        tool_path_m: the tool's path length during the cycle, ∫ tool speed dt [m] (twice the
+            cycle's share of the productivity index, eq 16).
     """
 
     observation: Observation
@@ -74,6 +76,7 @@ class EpisodeStep:
     override: float
     step: StepResult
     done: bool
+    tool_path_m: float = 0.0
 
 
 @dataclass
@@ -106,6 +109,8 @@ class Episode:
         self._safeguard: Safeguard[Any] | None = None
         self._k = 0
         self.seed = config.seed
+        self.cycle_tool_path_m = 0.0
+        """∫ tool speed dt over the last cycle run [m] (:attr:`EpisodeStep.tool_path_m`)."""
 
     # ------------------------------------------------------------------ the parts
 
@@ -200,6 +205,7 @@ class Episode:
             override=applied,
             step=self.cell.last_step,
             done=self.done,
+            tool_path_m=self.cycle_tool_path_m,
         )
 
     def close(self) -> None:
@@ -281,6 +287,7 @@ class Episode:
         cfg, cell = self.config, self.cell
         cpu0 = time.thread_time()
         override = self._override
+        self.cycle_tool_path_m = 0.0
         while True:
             ts = time.perf_counter()
             k = self._k
@@ -291,6 +298,7 @@ class Episode:
                 nxt = k + 1
             traced = cfg.trace and nxt % self.trace_every == 0
             chunk = cell.advance(override, nxt - k, exact_last=traced)
+            self.cycle_tool_path_m += float(np.sum(chunk.tool_speeds)) * self.dt
             self._k = nxt
             step = chunk.last
             while self._resets and self._resets[0] <= step.t + 1e-12:

@@ -56,12 +56,11 @@ from fenceless.experiments.batch.executors import (
     run_in_process,
     run_pool,
 )
-from fenceless.experiments.batch.grid import EpisodeSpec
+from fenceless.experiments.batch.grid import EpisodeSpec, known_safeguard
 from fenceless.experiments.episode import EpisodeConfig, run_episode
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.falsify.space import BehaviourSpace, BehaviourTrack
 from fenceless.experiments.scenarios.scenario import MAX_DURATION_S, Scenario, load_scenario
-from fenceless.safety.registry import SAFEGUARDS, safeguard_names
 
 CONTACT_TIME_WEIGHT = 0.1
 """Bonus per second of moving contact [m/s]."""
@@ -103,10 +102,7 @@ class FalsifyConfig:
     sigma0: float = 0.3
 
     def __post_init__(self) -> None:
-        if self.safeguard not in SAFEGUARDS:
-            raise ScenarioError(
-                f"--safeguard {self.safeguard!r}: valid choices: {', '.join(safeguard_names())}"
-            )
+        known_safeguard(self.safeguard, "--safeguard")
         for name, value, low, high in (
             ("budget", self.budget, 1, 10**9),
             ("seed", self.seed, 0, 2**32 - 1),

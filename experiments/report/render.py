@@ -66,7 +66,12 @@ SENSOR_COLOUR = {"scanner": "tab:blue", "ultrasonic": "tab:purple"}
 class _Scene:
     """The figure: static artists drawn once, the animated ones updated and drawn per frame."""
 
-    def __init__(self, tr: dict[str, np.ndarray], summary: Mapping[str, Any]) -> None:
+    def __init__(
+        self,
+        tr: dict[str, np.ndarray],
+        summary: Mapping[str, Any],
+        half_view_m: float | None = None,
+    ) -> None:
         import matplotlib
 
         matplotlib.use("Agg")
@@ -77,9 +82,7 @@ class _Scene:
 
         self.tr, self.patches = tr, patches
         self.animated: list[Any] = []
-        kin, joints, radii, sweep = robot_geometry()
-        q = np.column_stack([tr[f"q_{j}"] for j in joints])
-        self.segments = np.array([kin.link_segments(qi)[:, :, :2] for qi in q])
+        _, _, radii, sweep = robot_geometry()
         self.cmap = plt.get_cmap("RdYlGn")
         outlines = [*box_footprints(FIXTURES_URDF, ("floor",)), *box_footprints(ROBOT_URDF)]
         fields = zone_fields(summary.get("safeguard_settings"))
@@ -89,7 +92,11 @@ class _Scene:
         self.ax = ax = fig.add_axes((0.5 - side / 2, 0.0, side, side))
         ax.set_axis_off()
         ax.set_aspect("equal")
-        half = self._half_view(outlines, sensors, fields, sweep)
+        half = (
+            self._half_view(outlines, sensors, fields, sweep)
+            if half_view_m is None
+            else half_view_m
+        )
         ax.set_xlim(-half, half)
         ax.set_ylim(-half, half)
         frame = patches.Rectangle((-half, -half), 2 * half, 2 * half, fc="none", ec="0.6")
@@ -103,6 +110,7 @@ class _Scene:
         self.border = self._dyn(ax.add_patch(border))
         self.body_poly, self.shoulders = worker_geometry()
         self.people = [self._person(pre) for pre in worker_prefixes(tr)]
+        self.set_trace(tr)
         widths = 2 * radii[:2] * side * FRAME_PX / (2 * half) * 72 / 100  # diameters [pt]
         line = functools.partial(ax.plot, [], [], solid_capstyle="round")
         self.halo = [self._dyn(line(color="red", lw=w + 5)[0]) for w in widths]
@@ -127,6 +135,17 @@ class _Scene:
         self.font, self.palette = _status_font(), self._palette()
         self.status = ("", "black")
 
+    def set_trace(self, tr: dict[str, np.ndarray]) -> None:
+        """Draw from the trace ``tr`` (the same columns, e.g. more rows of a live episode)."""
+        kin, joints, _, _ = robot_geometry()
+        q = np.column_stack([tr[f"q_{j}"] for j in joints])
+        self.tr = tr
+        self.segments = np.array([kin.link_segments(qi)[:, :, :2] for qi in q])
+        self.yaws = {}
+        for pre in worker_prefixes(tr):
+            vx, vy = tr.get(f"{pre}vx"), tr.get(f"{pre}vy")
+            self.yaws[pre] = headings(vx, vy) if vx is not None and vy is not None else 0 * tr["t"]
+
     def _dyn(self, artist: Any) -> Any:
         artist.set_animated(True)
         self.animated.append(artist)
@@ -146,8 +165,9 @@ class _Scene:
                 out.append((f"{zone} {r:.2f} m", colour))
         return out
 
-    def _sensor(self, s: Mapping[str, Any]) -> tuple[Any, np.ndarray, float] | None:
-        """Draw a sensor's pose and field of view; its free-space wedge, ranges, max range."""
+    def _sensor(self, s: Mapping[str, Any]) -> tuple[Any, str, float] | None:
+        """Draw a sensor's pose and field of view; its free-space wedge, range column, max
+        range."""
         colour = SENSOR_COLOUR.get(str(s.get("kind")), "tab:gray")
         xy = (float(s["position_m"][0]), float(s["position_m"][1]))
         a0 = float(s["yaw_deg"]) - float(s["fov_deg"]) / 2
@@ -155,23 +175,21 @@ class _Scene:
         wedge = self.patches.Wedge
         self.ax.add_patch(wedge(xy, rmax, a0, a1, fill=False, ec=colour, lw=0.5, alpha=0.3))
         self.ax.plot(*xy, "o", color=colour, ms=4)
-        ranges = self.tr.get(f"range_{s['name']}")
-        if ranges is None:
+        column = f"range_{s['name']}"
+        if column not in self.tr:
             return None
         free = wedge(xy, rmax, a0, a1, fc=colour, ec=colour, lw=0.6, alpha=0.15)
-        return self._dyn(self.ax.add_patch(free)), ranges, rmax
+        return self._dyn(self.ax.add_patch(free)), column, rmax
 
-    def _person(self, pre: str) -> tuple[str, np.ndarray, Any, Any, list[tuple[Any, str]]]:
-        """Worker ``pre``'s artists: prefix, headings, trail, body, (arm line, hand column)."""
+    def _person(self, pre: str) -> tuple[str, Any, Any, list[tuple[Any, str]]]:
+        """Worker ``pre``'s artists: prefix, trail, body, (arm line, hand column)."""
         tr, hand = self.tr, "hand_" if pre == "worker_" else f"{pre}hand_"
-        vx, vy = tr.get(f"{pre}vx"), tr.get(f"{pre}vy")
-        yaw = headings(vx, vy) if vx is not None and vy is not None else 0 * tr["t"]
         trail = self._dyn(self.ax.plot([], [], color="teal", ls=":", lw=1.2)[0])
         body = self.patches.Polygon(self.body_poly, closed=True, fc="tab:cyan", ec="k", lw=0.8)
         body = self._dyn(self.ax.add_patch(body))
         arm = functools.partial(self.ax.plot, [], [], color="saddlebrown", lw=2, marker="o", ms=3)
         cols = [c for c in (f"{hand}left", f"{hand}right") if f"{c}_x" in tr]
-        return pre, yaw, trail, body, [(self._dyn(arm(markevery=[1])[0]), c) for c in cols]
+        return pre, trail, body, [(self._dyn(arm(markevery=[1])[0]), c) for c in cols]
 
     def _half_view(
         self, outlines: list[np.ndarray], sensors: list[dict[str, Any]], fields: Any, sweep: float
@@ -205,11 +223,12 @@ class _Scene:
         self.quill.set_center(tuple(self.segments[i, 2, 0]))
         self.quill.set_facecolor(colour)
         self.tool.set_data([tr["tool_x"][i]], [tr["tool_y"][i]])
-        for patch, ranges, rmax in self.beams:
-            r = float(ranges[i])
+        for patch, column, rmax in self.beams:
+            r = float(tr[column][i])
             patch.set_visible(math.isfinite(r) and 0 < r < rmax)
             patch.set_radius(r if patch.get_visible() else rmax)
-        for pre, yaw, trail, body, arms in self.people:
+        for pre, trail, body, arms in self.people:
+            yaw = self.yaws[pre]
             xy = np.array([tr[f"{pre}x"][i], tr[f"{pre}y"][i]])
             c, sn = math.cos(yaw[i]), math.sin(yaw[i])
             rot = np.array([[c, -sn], [sn, c]])
@@ -236,7 +255,14 @@ class _Scene:
 
     def frame(self, i: int) -> Any:
         """Row ``i`` as a palette image: the static layer restored, the animated artists drawn."""
-        from PIL import Image, ImageDraw
+        from PIL import Image
+
+        return self.image(i).quantize(palette=self.palette, dither=Image.Dither.NONE)
+
+    def image(self, i: int) -> Any:
+        """Row ``i`` as an RGB image (Pillow): the static layer restored, the animated artists
+        and the status line drawn."""
+        from PIL import ImageDraw
 
         self.update(i)
         self.canvas.restore_region(self.background)
@@ -246,7 +272,7 @@ class _Scene:
         text, colour = self.status  # Pillow's text: ~20x faster than matplotlib's here
         xy = (im.width / 2, STATUS_Y * im.height)
         ImageDraw.Draw(im).text(xy, text, font=self.font, fill=colour, anchor="mm")
-        return im.quantize(palette=self.palette, dither=Image.Dither.NONE)
+        return im
 
     def _palette(self) -> Any:
         """One palette for every frame (so the GIF's frames differ only where pixels change):
@@ -264,6 +290,38 @@ class _Scene:
         pal = Image.new("P", (1, 1))
         pal.putpalette(colours[: 3 * 255])
         return pal
+
+
+class LiveTopView:
+    """The top view of an episode as it runs, one RGB frame at a time (the drawing of
+    :func:`render_episode`, from the trace so far; ``fenceless.gym``'s ``rgb_array`` mode).
+
+    The view is fixed at the first frame (the static layout and where the workers are then).
+
+    Args:
+        summary: what :func:`render_episode` reads from ``summary.json``: ``sensor_layout``,
+            ``safeguard_settings`` (zone fields), ``scenario``, ``safeguard``, ``seed``.
+    """
+
+    def __init__(self, summary: Mapping[str, Any]) -> None:
+        self.summary = dict(summary)
+        self._scene: _Scene | None = None
+
+    def frame(self, tr: dict[str, np.ndarray]) -> np.ndarray:
+        """The last row of the trace columns ``tr`` as an (H, W, 3) uint8 array."""
+        if self._scene is None:
+            self._scene = _Scene(tr, self.summary)
+        else:
+            self._scene.set_trace(tr)
+        return np.asarray(self._scene.image(len(tr["t"]) - 1), dtype=np.uint8)
+
+    def close(self) -> None:
+        """Release the figure (safe to call twice)."""
+        if self._scene is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._scene.fig)
+            self._scene = None
 
 
 def _status_font() -> Any:
