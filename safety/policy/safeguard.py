@@ -65,6 +65,9 @@ class PolicyConfig(SafeguardConfig):
         path_horizons_s: look-ahead times of the observation's path view [s] (the
             environment's ``path_horizons_s``; a trained policy needs the ones it was trained
             with).
+
+    The base's ``stale_after_s`` is not used: the policy sees each reading's age
+    (``S/age_s``) and decides itself what is too old.
     """
 
     path_horizons_s: tuple[float, ...] = DEFAULT_PATH_HORIZONS_S
