@@ -30,7 +30,8 @@ from fenceless.safety.errors import FencelessError
     type=SafeguardChoice(),
     default="none",
     show_default=True,
-    help="Safeguard that sets the robot's speed override.",
+    help="Safeguard that sets the robot's speed override, or a policy "
+    "policy:package.module:name (a callable observation -> override).",
 )
 @duration_option()
 @seed_option()
@@ -98,6 +99,7 @@ def run_command(
 ) -> None:
     """Run one headless episode of the cell and write summary.json and trace.csv."""
     from fenceless.cell.sim.world import quiet_stdout
+    from fenceless.experiments.batch.grid import path_part
     from fenceless.experiments.batch.settings import parse_settings
     from fenceless.experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
     from fenceless.experiments.scenarios.scenario import load_scenario
@@ -143,7 +145,7 @@ def run_command(
         if sc.cell.is_default
         else (f"{sc.cell.name}-{sc.name}-{safeguard}")
     )
-    out_dir = out if out is not None else Path("runs") / default
+    out_dir = out if out is not None else Path("runs") / path_part(default)
     created = prepare_out_dir(out_dir)
     try:
         with quiet_stdout():
