@@ -50,6 +50,7 @@ from fenceless.cell.robot.timer import PathTimer
 from fenceless.cell.robot.urdf import read_frames, read_robot_spec
 from fenceless.cell.sensors.beam_shapes import OrientedBoxes
 from fenceless.cell.sensors.faults import FaultInjector, FaultSpec
+from fenceless.cell.sensors.robot_solids import MovingSolids, Solids, Sweep
 from fenceless.cell.sensors.setup import make_sensor_sims, select_sensors, sensor_layout
 from fenceless.cell.sensors.sim import (
     SCHEDULE_TOL_S,
@@ -58,6 +59,7 @@ from fenceless.cell.sensors.sim import (
     record_background,
     sense_many,
 )
+from fenceless.cell.sensors.static_scene import MovingLinks
 from fenceless.cell.sim.world import World
 from fenceless.cell.truth.broadphase import RobotBounds
 from fenceless.cell.truth.exact_distance import UprightRobot
@@ -144,6 +146,10 @@ class Cell:
         self.timer = PathTimer(self.timer_config)
         q0 = self.path.sample(0.0)[0]
         self.robot.set_joint_state(q0, np.zeros_like(q0))
+        self.moving_solids = MovingSolids(self.kinematics)
+        """The moving links' collision primitives at any joints (what the sensors see)."""
+        self._q_sensed = q0  # the joints the sensors see (the last sensing step's)
+        self._solids: tuple[bytes, Solids] | None = None
 
     def _build_people(self) -> None:
         """A body per person (parked far away until their motion brings them in)."""
@@ -166,6 +172,11 @@ class Cell:
         self.world.client.performCollisionDetection()
         self._boxes_key: tuple[int, int] | None = None
         self._boxes: OrientedBoxes | None = None
+        static = set(self.kinematics.static_link_names())
+        moving = MovingLinks(
+            self.robot.body,
+            frozenset(i for n, i in self.robot.link_index.items() if n not in static and i >= 0),
+        )
         self.sensors = make_sensor_sims(
             self.sensor_specs,
             self.world,
@@ -174,6 +185,14 @@ class Cell:
             oracle=self.config.oracle,
             worker_boxes=self.worker_boxes,
             body_ids=[b.body_id for b in self.bodies],
+            robot_solids=self.robot_solids,
+            moving=moving,
+            # the capsules along the path, grown by the motion between two table rows
+            sweep=Sweep(
+                self.geometry.links,
+                self.link_radii,
+                1.1 * self.stopping.max_point_speed * self.geometry.step,
+            ),
         )
         self.active_sensors = list(self.sensors)
         self._activated()
@@ -366,6 +385,7 @@ class Cell:
         fired: dict[str, SensorReading] = {}
         t = c.ts_l[i]
         if t + SCHEDULE_TOL_S >= self._next_due:
+            self._q_sensed = c.q_all[i]
             if self._rays_active:
                 self.separation.sync(c.q_all[i], c.qd_all[i])
                 self.world.client.performCollisionDetection()
@@ -447,8 +467,17 @@ class Cell:
             self._boxes_key = key
         return self._boxes
 
+    def robot_solids(self) -> Solids:
+        """The moving links' collision primitives at the joints of the last sensing step (the
+        start of the path before the first), cached until the joints change."""
+        key = self._q_sensed.tobytes()
+        if self._solids is None or self._solids[0] != key:
+            self._solids = (key, self.moving_solids.at(self._q_sensed))
+        return self._solids[1]
+
     def record_background(self, n_sweeps: int = 10) -> dict[str, np.ndarray]:
-        """Empty-cell reference: the workers parked far away, the robot where it stands now."""
+        """Empty-cell reference: the workers parked far away, the robot's moving links left
+        out (the static scene, :func:`fenceless.cell.sensors.sim.record_background`)."""
         saved = self.people_state.park()
         self.world.client.performCollisionDetection()
         ref = record_background(self.sensors, n_sweeps=n_sweeps)

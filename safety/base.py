@@ -28,6 +28,7 @@ import numpy as np
 from fenceless.safety.decision import Decision
 from fenceless.safety.errors import SafetyError
 from fenceless.safety.perception.foreground import ForegroundFilter, Perception
+from fenceless.safety.perception.self_filter import SelfFilter
 from fenceless.safety.robot import PlannedPathView, RobotState
 from fenceless.safety.sensing import SensorReading, SensorSpec
 from fenceless.safety.stopping import StoppingBehaviour
@@ -134,18 +135,37 @@ class Safeguard(ABC, Generic[ConfigT]):
         self.config: ConfigT = config
         self.context = context
         self.filter: ForegroundFilter | None = self.make_filter()
+        self.self_filter: SelfFilter | None = self.make_self_filter()
 
     def make_filter(self) -> ForegroundFilter | None:
         """The foreground filter of the sensors this safeguard uses (None: it reads none)."""
         return None
 
+    def make_self_filter(self) -> SelfFilter | None:
+        """What removes the robot's own links from the perception
+        (:mod:`fenceless.safety.perception.self_filter`), with the config's
+        ``self_filter_margin_m`` when it has one (None there, or no sensors read: off)."""
+        margin = getattr(self.config, "self_filter_margin_m", None)
+        if margin is None or self.filter is None:
+            return None
+        stop = self.context.stopping
+        return SelfFilter(
+            [self.context.sensor(n) for n in self.filter.sensor_names],
+            float(margin),
+            max_point_speed_mps=stop.max_point_speed,
+            max_path_acceleration=stop.max_path_acceleration,
+        )
+
     def update(self, observation: Observation) -> Decision:
-        """The override for this cycle: check and filter the readings of ``observation``, then
+        """The override for this cycle: check and filter the readings of ``observation``,
+        remove the robot's own echoes (the self-filter, by the robot's known pose), then
         :meth:`decide` on the resulting :class:`~fenceless.safety.perception.foreground.Perception`.
         """
         t = observation.t
         f = self.filter
         seen = Perception.nothing(t) if f is None else f(t, observation.readings)
+        if self.self_filter is not None and seen.points_in_world.shape[0]:
+            seen = self.self_filter(t, seen, observation.robot, observation.path)
         return self.decide(t, seen, observation.robot, observation.path)
 
     @abstractmethod

@@ -12,6 +12,7 @@ Everything is cheap enough for a 1 kHz loop: one ``forwardKinematics`` per call,
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -166,6 +167,38 @@ class Kinematics:
         a = np.array([axis[0], axis[1], float(p[:, 2].min())])
         b = np.array([axis[0], axis[1], float(p[:, 2].max())])
         return a, b, r
+
+    def moving_shapes(self) -> tuple[CollisionShape, ...]:
+        """The collision primitives of the links a joint carries (they move), in the order of
+        :meth:`moving_placements`."""
+        return self._moving[0]
+
+    def moving_placements(self, q: np.ndarray) -> np.ndarray:
+        """World pose ``T_world_shape`` of each of :meth:`moving_shapes` at joints ``q``
+        (shape (n,)), shape (k, 4, 4) [m] (one Pinocchio pass)."""
+        _, joints, row, T_joint_shape = self._moving
+        pin.forwardKinematics(self.model, self.data, self._q(q))
+        oMi = self.data.oMi
+        H = np.array([oMi[j].homogeneous for j in joints]).reshape(-1, 4, 4)
+        return H[row] @ T_joint_shape
+
+    @functools.cached_property
+    def _moving(self) -> tuple[tuple[CollisionShape, ...], list[int], np.ndarray, np.ndarray]:
+        """The moving primitives, their carrier joints, each primitive's row in them and its
+        pose in its joint's frame (k, 4, 4)."""
+        shapes: list[CollisionShape] = []
+        carriers: list[int] = []
+        T: list[np.ndarray] = []
+        for frame in self.model.frames:
+            if frame.type != pin.FrameType.BODY or frame.parentJoint == 0:
+                continue
+            for shape in self.spec.collision_shapes.get(frame.name, ()):
+                shapes.append(shape)
+                carriers.append(int(frame.parentJoint))
+                T.append(frame.placement.homogeneous @ shape.transform_shape_to_link)
+        joints = sorted(set(carriers))
+        row = np.array([joints.index(j) for j in carriers], dtype=np.intp)
+        return tuple(shapes), joints, row, np.array(T).reshape(-1, 4, 4)
 
     def transform_tool_to_world(self, q: np.ndarray) -> np.ndarray:
         """Tool frame pose in the world for joint positions ``q`` (shape (n,)), shape (4, 4)."""

@@ -284,6 +284,34 @@ def nearest_ranges_in_beams(beams: Sequence[Beam], boxes: OrientedBoxes) -> np.n
     return np.where(out <= max_range, out, math.inf)
 
 
+def check_rays(
+    origin_in_world: np.ndarray,
+    directions_in_world: np.ndarray,
+    max_range_m: float,
+    start_inside: str,
+) -> tuple[np.ndarray, np.ndarray]:
+    """A ray fan's origin (3,) and unit directions (n, 3) as float arrays, after the checks of
+    :func:`ray_box_ranges` (a CellError naming the bad value otherwise)."""
+    o = np.asarray(origin_in_world, dtype=float)
+    D = np.asarray(directions_in_world, dtype=float)
+    if o.shape != (3,) or not np.isfinite(o).all():
+        raise CellError(f"origin_in_world={origin_in_world!r}: expected finite (3,) [m]")
+    if D.ndim != 2 or D.shape[1] != 3:
+        raise CellError(f"directions_in_world has shape {D.shape}, expected (n, 3)")
+    if jit.ENABLED:
+        unit = bool(_kernels().unit_rows(D, 1e-6))
+    else:
+        n2 = (D * D) @ _ONES3
+        unit = not D.shape[0] or bool(n2.min() >= 1.0 - 1e-6 and n2.max() <= 1.0 + 1e-6)
+    if not unit:
+        raise CellError("directions_in_world: expected finite unit vectors (|d| = 1 within 1e-6)")
+    if not 0.0 < as_real(max_range_m) < math.inf:
+        raise CellError(f"max_range_m={max_range_m!r}: expected a finite range > 0 [m]")
+    if start_inside not in START_INSIDE_CHOICES:
+        raise CellError(f"start_inside={start_inside!r}: expected one of {START_INSIDE_CHOICES}")
+    return o, D
+
+
 def ray_box_ranges(
     origin_in_world: np.ndarray,
     directions_in_world: np.ndarray,
@@ -312,23 +340,7 @@ def ray_box_ranges(
     Returns:
         ranges [m], shape (n,). Rays grazing a box edge or face exactly may go either way.
     """
-    o = np.asarray(origin_in_world, dtype=float)
-    D = np.asarray(directions_in_world, dtype=float)
-    if o.shape != (3,) or not np.isfinite(o).all():
-        raise CellError(f"origin_in_world={origin_in_world!r}: expected finite (3,) [m]")
-    if D.ndim != 2 or D.shape[1] != 3:
-        raise CellError(f"directions_in_world has shape {D.shape}, expected (n, 3)")
-    if jit.ENABLED:
-        unit = bool(_kernels().unit_rows(D, 1e-6))
-    else:
-        n2 = (D * D) @ _ONES3
-        unit = not D.shape[0] or bool(n2.min() >= 1.0 - 1e-6 and n2.max() <= 1.0 + 1e-6)
-    if not unit:
-        raise CellError("directions_in_world: expected finite unit vectors (|d| = 1 within 1e-6)")
-    if not 0.0 < as_real(max_range_m) < math.inf:
-        raise CellError(f"max_range_m={max_range_m!r}: expected a finite range > 0 [m]")
-    if start_inside not in START_INSIDE_CHOICES:
-        raise CellError(f"start_inside={start_inside!r}: expected one of {START_INSIDE_CHOICES}")
+    o, D = check_rays(origin_in_world, directions_in_world, max_range_m, start_inside)
     if jit.ENABLED:
         return np.asarray(
             _kernels().ray_ranges(

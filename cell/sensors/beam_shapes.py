@@ -1,4 +1,6 @@
-"""The shapes of the beam geometry (:mod:`fenceless.cell.sensors.beam_geometry`): oriented boxes (a
+"""The shapes of the beam geometry (:mod:`fenceless.cell.sensors.beam_geometry`, and
+:mod:`fenceless.cell.sensors.round_geometry` for :class:`Cylinders` and :class:`Spheres`, a robot
+link's round primitives): oriented boxes (a
 worker's collision geometry) and sensor beams, validated and frozen.
 
 **Beam model.** A :class:`Beam` is the rectangular pyramid, in the sensor frame (x = boresight),
@@ -250,3 +252,115 @@ class Beam:
         return cls(
             T[:3, 3], T[:3, :3], half_angle_azimuth_rad, half_angle_elevation_rad, max_range_m
         )
+
+
+def _unit_rows(name: str, value: object, k: int) -> np.ndarray:
+    """``value`` as k finite unit vectors (within 1e-6), shape (k, 3), or a CellError."""
+    u = np.asarray(value, dtype=float)
+    if u.shape != (k, 3) or not np.all(np.isfinite(u)):
+        raise CellError(f"{name} has shape {u.shape}, expected finite ({k}, 3) unit vectors")
+    n = np.linalg.norm(u, axis=1)
+    if k and np.abs(n - 1.0).max() > _ORTHO_TOL:
+        raise CellError(f"{name}: norms {n.min():.6g}-{n.max():.6g}, expected unit vectors")
+    return u
+
+
+def _positive(name: str, value: object, k: int) -> np.ndarray:
+    """``value`` as k finite lengths > 0 [m], shape (k,), or a CellError."""
+    a = np.asarray(value, dtype=float)
+    if a.shape != (k,) or not np.all(np.isfinite(a)) or np.any(a <= 0.0):
+        raise CellError(
+            f"{name} has shape {a.shape} (min {a.min(initial=math.inf):.6g}), expected finite "
+            f"({k},) > 0 in metres"
+        )
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Cylinders:
+    """``k`` solid right circular cylinders in the world (robot links' collision primitives),
+    read-only arrays.
+
+    Cylinder ``b`` is ``{centers[b] + s axes[b] + w : |s| <= half_lengths[b], w ⟂ axes[b],
+    |w| <= radii[b]}`` (a URDF ``<cylinder>``: its axis is the shape frame's z).
+
+    Attributes:
+        centers: centres [m], shape (k, 3).
+        axes: unit axis directions in the world, shape (k, 3).
+        radii: radii [m], > 0, shape (k,).
+        half_lengths: half lengths along the axis [m], > 0, shape (k,).
+        bounding_radii: bounding-sphere radii ``hypot(radius, half_length)`` [m] (derived).
+    """
+
+    centers: np.ndarray
+    axes: np.ndarray
+    radii: np.ndarray
+    half_lengths: np.ndarray
+    bounding_radii: np.ndarray = field(init=False, repr=False)
+    _sphere_h: np.ndarray = field(init=False, repr=False)  # (5, k): columns [centre, 1, radius]
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.centers, dtype=float)
+        if c.ndim != 2 or c.shape[1] != 3 or not np.all(np.isfinite(c)):
+            raise CellError(f"centers has shape {c.shape}, expected finite (k, 3) in metres")
+        k = c.shape[0]
+        u = _unit_rows("axes", self.axes, k)
+        r = _positive("radii", self.radii, k)
+        h = _positive("half_lengths", self.half_lengths, k)
+        bound = np.hypot(r, h)
+        for name, a in (("centers", c), ("axes", u), ("radii", r), ("half_lengths", h)):
+            object.__setattr__(self, name, _frozen(a))
+        object.__setattr__(self, "bounding_radii", _frozen(bound))
+        object.__setattr__(self, "_sphere_h", _frozen(np.vstack((c.T, np.ones(k), bound))))
+
+    @classmethod
+    def from_poses(
+        cls, T_world_shape: np.ndarray, sizes: np.ndarray, trusted: bool = False
+    ) -> Cylinders:
+        """Cylinders from their 4x4 poses (k, 4, 4) (axis = the shape frame's z) and URDF sizes
+        ``(radius, length)`` [m], shape (k, 2); ``trusted``: poses built from rigid transforms
+        and sizes already validated (a robot's links), without the checks (about 40 µs)."""
+        T = np.asarray(T_world_shape, dtype=float).reshape(-1, 4, 4)
+        s = np.asarray(sizes, dtype=float).reshape(-1, 2)
+        if not trusted:
+            return cls(T[:, :3, 3], T[:, :3, 2], s[:, 0], 0.5 * s[:, 1])
+        out = object.__new__(cls)
+        c, r, h = _frozen(T[:, :3, 3]), _frozen(s[:, 0]), _frozen(0.5 * s[:, 1])
+        bound = np.hypot(r, h)
+        object.__setattr__(out, "centers", c)
+        object.__setattr__(out, "axes", _frozen(T[:, :3, 2]))
+        object.__setattr__(out, "radii", r)
+        object.__setattr__(out, "half_lengths", h)
+        object.__setattr__(out, "bounding_radii", _frozen(bound))
+        object.__setattr__(out, "_sphere_h", _frozen(np.vstack((c.T, np.ones(len(r)), bound))))
+        return out
+
+    def __len__(self) -> int:
+        return int(self.centers.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class Spheres:
+    """``k`` solid balls in the world, read-only arrays.
+
+    Attributes:
+        centers: centres [m], shape (k, 3).
+        radii: radii [m], > 0, shape (k,).
+    """
+
+    centers: np.ndarray
+    radii: np.ndarray
+    _sphere_h: np.ndarray = field(init=False, repr=False)  # (5, k): columns [centre, 1, radius]
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.centers, dtype=float)
+        if c.ndim != 2 or c.shape[1] != 3 or not np.all(np.isfinite(c)):
+            raise CellError(f"centers has shape {c.shape}, expected finite (k, 3) in metres")
+        k = c.shape[0]
+        r = _positive("radii", self.radii, k)
+        object.__setattr__(self, "centers", _frozen(c))
+        object.__setattr__(self, "radii", _frozen(r))
+        object.__setattr__(self, "_sphere_h", _frozen(np.vstack((c.T, np.ones(k), r))))
+
+    def __len__(self) -> int:
+        return int(self.centers.shape[0])

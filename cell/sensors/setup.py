@@ -1,6 +1,7 @@
 """A cell's sensors: their simulations as the cell's sensor model asks
 (:func:`make_sensor_sims`), the ones a cell simulates (:func:`select_sensors`), the static
-background the analytic model sees (:func:`static_background`, cached per process) and their
+background the analytic model sees (:func:`static_background`, cached per process: fixtures and
+the robot's fixed links, never its moving links) and their
 poses as plain values (:func:`sensor_layout`)."""
 
 from __future__ import annotations
@@ -12,12 +13,9 @@ import numpy as np
 
 from fenceless.cell.errors import CellError
 from fenceless.cell.sensors.beam_shapes import OrientedBoxes
-from fenceless.cell.sensors.sim import (
-    AnalyticSensorSim,
-    OracleSensorSim,
-    RangeSensorSim,
-    static_ranges,
-)
+from fenceless.cell.sensors.robot_solids import Solids, Sweep
+from fenceless.cell.sensors.sim import AnalyticSensorSim, OracleSensorSim, RangeSensorSim
+from fenceless.cell.sensors.static_scene import MovingLinks, static_ranges
 from fenceless.cell.sim.world import World
 from fenceless.safety.sensing import SensorSpec
 
@@ -48,29 +46,43 @@ def make_sensor_sims(
     oracle: bool,
     worker_boxes: Callable[[], OrientedBoxes | None],
     body_ids: list[int],
+    robot_solids: Callable[[], Solids | None] | None = None,
+    moving: MovingLinks | None = None,
+    sweep: Sweep | None = None,
 ) -> list[RangeSensorSim]:
     """One simulation per spec, each with its own child of ``rng``: ``"analytic"`` (the
-    workers' boxes from ``worker_boxes``, the fixtures from the static background; none in
-    the ``oracle`` ablation), else PyBullet rays (the ``oracle`` sees only ``body_ids``)."""
+    workers' boxes from ``worker_boxes``, the moving links from ``robot_solids``, the fixtures
+    from the static background without the ``moving`` links; no fixtures nor robot in the
+    ``oracle`` ablation; an analytic sensor that the links' ``sweep`` never reaches does not
+    cast against them), else PyBullet rays (the ``oracle`` sees only ``body_ids``; the
+    empty-cell reference is cast past the ``moving`` links)."""
     children = rng.spawn(len(specs))
     sims: list[RangeSensorSim] = []
     for spec, r in zip(specs, children, strict=True):
         if sensor_model == "analytic":
-            static = np.full(spec.n_ranges, math.inf) if oracle else static_background(world, spec)
-            sims.append(AnalyticSensorSim(spec, world, r, static, worker_boxes))
+            if oracle:
+                static = np.full(spec.n_ranges, math.inf)
+                sims.append(AnalyticSensorSim(spec, world, r, static, worker_boxes))
+            else:
+                static = static_background(world, spec, moving)
+                links = robot_solids if sweep is None or sweep.may_see(spec) else None
+                sims.append(AnalyticSensorSim(spec, world, r, static, worker_boxes, links=links))
         elif oracle:
             sims.append(OracleSensorSim(spec, world, r, body_ids))
         else:
-            sims.append(RangeSensorSim(spec, world, r))
+            sims.append(RangeSensorSim(spec, world, r, moving=moving))
     return sims
 
 
 _STATIC: dict[tuple[object, ...], np.ndarray] = {}
 
 
-def static_background(world: World, spec: SensorSpec) -> np.ndarray:
-    """The sensor's static ranges (fixtures, robot at its start pose), cached per process: every
-    cell built from the same URDFs has the same static scene."""
+def static_background(
+    world: World, spec: SensorSpec, moving: MovingLinks | None = None
+) -> np.ndarray:
+    """The sensor's static ranges (fixtures and the robot's fixed links; the ``moving`` links
+    ignored wherever the arm stands), cached per process: every cell built from the same URDFs
+    has the same static scene."""
     key = (
         spec.name,
         spec.kind,
@@ -79,9 +91,10 @@ def static_background(world: World, spec: SensorSpec) -> np.ndarray:
         spec.max_range,
         spec.beam_half_angles_rad,
         None if spec.R_world_sensor is None else spec.R_world_sensor.tobytes(),
+        moving is None,
     )
     if key not in _STATIC:
-        ranges = static_ranges(world, spec)
+        ranges = static_ranges(world, spec, moving)
         ranges.setflags(write=False)
         _STATIC[key] = ranges
     return _STATIC[key]

@@ -4,7 +4,8 @@ A range sensor does not know what it hit: it gives ranges [m] only, ``inf`` when
 back within ``max_range`` and ``nan`` when the reading is missing (dropout). :class:`RangeSensorSim`
 fires a sensor (a :class:`~fenceless.safety.sensing.SensorSpec`) on its own fixed schedule;
 :func:`sense_many` fires all due sensors of a world with a single ``rayTestBatch`` call;
-:func:`record_background` takes the empty-cell reference a safeguard compares against;
+:func:`record_background` takes the empty-cell reference a safeguard compares against (the
+static scene: the robot's moving links left out);
 :class:`OracleSensorSim` (ablation only) sees the worker alone.
 
 Ray-test caveats (Bullet): a ray that starts inside a body does not see that body (a worker
@@ -26,6 +27,9 @@ import numpy as np
 from fenceless.cell.errors import CellError
 from fenceless.cell.sensors.beam_geometry import nearest_range_in_beam, ray_box_ranges, warm_up
 from fenceless.cell.sensors.beam_shapes import Beam, OrientedBoxes
+from fenceless.cell.sensors.robot_solids import Solids
+from fenceless.cell.sensors.robot_solids import warm_up as warm_up_solids
+from fenceless.cell.sensors.static_scene import MovingLinks, cast_past
 from fenceless.cell.sim.bullet import RayHit
 from fenceless.cell.sim.world import World
 from fenceless.safety.sensing import SensorReading, SensorSpec
@@ -63,6 +67,8 @@ class RangeSensorSim:
         world: the world whose collision shapes the rays see.
         rng: seeded generator for noise and dropout (owned by this sensor from now on).
         phase_s: time of the first update [s], >= 0 (stagger sensors of equal rate with it).
+        moving: the robot's moving links (the rays see them where the cell last put them; an
+            empty-cell reference is recorded without them, :meth:`measure`), or None.
     """
 
     def __init__(
@@ -71,6 +77,7 @@ class RangeSensorSim:
         world: World,
         rng: np.random.Generator,
         phase_s: float = 0.0,
+        moving: MovingLinks | None = None,
     ) -> None:
         if not isinstance(spec, SensorSpec):
             raise CellError(
@@ -91,6 +98,7 @@ class RangeSensorSim:
         self.spec = spec
         self.world = world
         self.rng = rng
+        self.moving = moving
         self.phase_s = float(phase_s)
         self.period_s = 1.0 / spec.rate_hz
         self._next_k = 0
@@ -126,10 +134,13 @@ class RangeSensorSim:
         self._advance(t)
         return self.measure(t)
 
-    def measure(self, t: float) -> SensorReading:
-        """Measure now, off schedule (e.g. for the background), stamped ``t`` [s]."""
-        c = self.world.client
-        hits = c.rayTestBatch(self._rays.ray_from, self._rays.ray_to)
+    def measure(self, t: float, robot: bool = True) -> SensorReading:
+        """Measure now, off schedule (e.g. for the background), stamped ``t`` [s]; without the
+        robot's moving links when ``robot`` is False (an empty-cell reference)."""
+        if robot or self.moving is None:
+            hits = self.world.client.rayTestBatch(self._rays.ray_from, self._rays.ray_to)
+        else:
+            hits = cast_past(self.world, self._rays.ray_from, self._rays.ray_to, self.moving)
         return self._reading_from_hits(t, hits)
 
     def _reading_from_hits(self, t: float, hits: Sequence[tuple]) -> SensorReading:
@@ -243,11 +254,13 @@ def sense_many(
 
 
 def record_background(
-    sensors: Iterable[RangeSensorSim], n_sweeps: int = 25, t: float = 0.0
+    sensors: Iterable[RangeSensorSim], n_sweeps: int = 25, t: float = 0.0, robot: bool = False
 ) -> dict[str, np.ndarray]:
     """Empty-cell reference ranges: the per-range median over ``n_sweeps`` measurements.
 
-    Run it with nobody in the cell (robot where it will be, or parked). Each sensor measures
+    Run it with nobody in the cell. The reference holds the static scene: the robot's moving
+    links are left out (``robot=False``, :mod:`fenceless.cell.sensors.static_scene`; a
+    safeguard subtracts them by the robot's known pose), its fixed links stay. Each sensor measures
     ``n_sweeps`` times off schedule, with its own noise and dropout (as a real commissioning
     run would; this draws from each sensor's ``rng``). The median ignores dropouts (NaN); a
     range that never returned a valid reading stays NaN, one that mostly saw nothing is ``inf``.
@@ -262,7 +275,7 @@ def record_background(
     for s in sensors:
         if s.name in out:
             raise CellError(f"sensor name {s.name!r} appears twice")
-        sweeps = np.stack([s.measure(t).ranges for _ in range(n_sweeps)])
+        sweeps = np.stack([s.measure(t, robot).ranges for _ in range(n_sweeps)])
         valid = ~np.isnan(sweeps)
         med = np.full(sweeps.shape[1], math.nan)
         cols = np.flatnonzero(valid.any(axis=0))
@@ -298,29 +311,31 @@ class OracleSensorSim(RangeSensorSim):
 
 
 class AnalyticSensorSim(RangeSensorSim):
-    """A sensor that sees the workers from their geometry and the fixtures from a static ray
-    background (the default of the cell).
+    """A sensor that sees the workers and the robot's moving links from their geometry and
+    the fixtures from a static ray background (the default of the cell).
 
     The workers are a handful of oriented boxes (:meth:`fenceless.cell.people.body.WorkerBody.
-    collision_boxes`). A nearest-echo sensor's reading is the smaller of its static background
-    (the nearest fixture echo anywhere in the beam, from a dense PyBullet ray grid, once) and
-    the exact nearest point of the workers inside its beam
-    (:func:`fenceless.cell.sensors.beam_geometry.
-    nearest_range_in_beam`: a worker inside the beam is never missed between rays); a scanner's
-    is, per beam, the smaller of the static ray range and the beam's exact hit on the workers
-    (:func:`fenceless.cell.sensors.beam_geometry.ray_box_ranges`). Then ``min_range``, noise and
-    dropout as for :class:`RangeSensorSim` (the same random draws).
-
-    What this leaves out, by the cell's design: the moving robot is not in any sensor's view
-    (scanners at 0.2 m, level ultrasonic beams below the lowest gripper point; a test checks it
-    over the whole path), so it is not simulated; the static background holds the robot's
-    pedestal and base.
+    collision_boxes`); the moving links are their collision primitives at the robot's joints of
+    the firing (:class:`~fenceless.cell.sensors.robot_solids.Solids`: boxes, cylinders, balls,
+    exactly). A nearest-echo sensor's reading is the smallest of its static background (the
+    nearest fixture echo anywhere in the beam, from a dense PyBullet ray grid cast once, the
+    moving links ignored: :func:`~fenceless.cell.sensors.static_scene.static_ranges`), the exact
+    nearest point of the workers inside its beam
+    (:func:`fenceless.cell.sensors.beam_geometry.nearest_range_in_beam`: a worker inside the
+    beam is never missed between rays) and that of the moving links; a scanner's is, per beam,
+    the smallest of the static ray range and the beam's exact hits on the workers and the links
+    (:func:`fenceless.cell.sensors.beam_geometry.ray_box_ranges`, :meth:`Solids.ray_ranges`):
+    the first echo. Then ``min_range``, noise and dropout as for :class:`RangeSensorSim` (the
+    same random draws).
 
     Args:
         spec, world, rng, phase_s: as :class:`RangeSensorSim`.
-        static_ranges: the background without workers [m]: shape (1,) for a nearest-echo
-            sensor (the nearest fixture echo in the beam), (n_rays,) otherwise; ``inf`` = none.
+        static_ranges: the background without workers and moving links [m]: shape (1,) for a
+            nearest-echo sensor (the nearest fixture echo in the beam), (n_rays,) otherwise;
+            ``inf`` = none.
         boxes: gives the workers' boxes now (cached per step by the cell), or None for none.
+        links: gives the moving links' primitives now (cached per step by the cell), or None
+            for none; None (the default): a sensor that never sees the robot.
     """
 
     def __init__(
@@ -331,6 +346,7 @@ class AnalyticSensorSim(RangeSensorSim):
         static_ranges: np.ndarray,
         boxes: Callable[[], OrientedBoxes | None],
         phase_s: float = 0.0,
+        links: Callable[[], Solids | None] | None = None,
     ) -> None:
         super().__init__(spec, world, rng, phase_s)
         static = np.asarray(static_ranges, dtype=float)
@@ -341,9 +357,14 @@ class AnalyticSensorSim(RangeSensorSim):
             )
         static.setflags(write=False)
         warm_up()  # the geometry kernels compiled or loaded now, not in the first step
+        if links is not None:
+            warm_up_solids()
         self.static_ranges = static
         self._static_echo = float(static[0]) if spec.nearest_echo else math.inf
         self._boxes = boxes
+        self._links = links
+        self.sees_robot = links is not None
+        """Whether the moving links are cast at every firing."""
         self.beam: Beam | None = None
         if spec.nearest_echo:
             if spec.R_world_sensor is None or spec.beam_half_angles_rad is None:
@@ -354,12 +375,15 @@ class AnalyticSensorSim(RangeSensorSim):
             az, el = spec.beam_half_angles_rad
             self.beam = Beam(spec.position_in_world, spec.R_world_sensor, az, el, spec.max_range)
 
-    def measure(self, t: float) -> SensorReading:
-        """Measure now, stamped ``t`` [s]."""
+    def measure(self, t: float, robot: bool = True) -> SensorReading:
+        """Measure now, stamped ``t`` [s]; without the moving links when ``robot`` is False."""
         spec = self.spec
         boxes = self._boxes()
+        links = self._links() if robot and self._links is not None else None
         if self.beam is not None:
             w = math.inf if boxes is None else nearest_range_in_beam(self.beam, boxes)
+            if links is not None:
+                w = min(w, links.nearest_range(self.beam))
             x = min(self._static_echo, w)
             # min_range / max_range as below, on one float
             x = spec.min_range if x < spec.min_range else (math.inf if x > spec.max_range else x)
@@ -368,52 +392,16 @@ class AnalyticSensorSim(RangeSensorSim):
             )
             self.last_reading = reading
             return reading
+        origin, dirs = spec.position_in_world, spec.ray_directions_in_world
         if boxes is None:
             r = self.static_ranges.copy()
         else:
-            w_rays = ray_box_ranges(
-                spec.position_in_world, spec.ray_directions_in_world, boxes, spec.max_range
-            )
+            w_rays = ray_box_ranges(origin, dirs, boxes, spec.max_range)
             r = np.minimum(self.static_ranges, w_rays)
+        if links is not None:
+            r = np.minimum(r, links.ray_ranges(origin, dirs, spec.max_range))
         r = np.where(r < spec.min_range, spec.min_range, r)
         r = np.where(r > spec.max_range, math.inf, r)
         reading = SensorReading(sensor=spec.name, t=float(t), ranges=self._noise_and_dropout(r))
         self.last_reading = reading
         return reading
-
-
-def static_ranges(world: World, spec: SensorSpec, dense_step_deg: float = 0.25) -> np.ndarray:
-    """A sensor's ranges in the world as it is now (workers parked), exact per ray [m].
-
-    Per-ray sensors: the spec's rays. Nearest-echo sensors: the nearest echo over a dense grid
-    of rays covering the beam's pyramid (``dense_step_deg`` apart in azimuth and elevation),
-    shape (1,). ``inf`` where nothing is hit within ``max_range``.
-    """
-    if spec.nearest_echo:
-        if spec.R_world_sensor is None or spec.beam_half_angles_rad is None:
-            raise CellError(f"sensor {spec.name!r}: nearest-echo sensor without a beam")
-        az, el = spec.beam_half_angles_rad
-        step = math.radians(dense_step_deg)
-        a = np.linspace(-az, az, max(2, math.ceil(2 * az / step) + 1))
-        ty = np.tan(a)
-        tz = np.linspace(-math.tan(el), math.tan(el), max(2, math.ceil(2 * el / step) + 1))
-        y, z = np.meshgrid(ty, tz, indexing="ij")
-        local = np.stack([np.ones(y.size), y.ravel(), z.ravel()], axis=1)
-        local /= np.linalg.norm(local, axis=1, keepdims=True)
-        dirs = local @ spec.R_world_sensor.T
-    else:
-        dirs = spec.ray_directions_in_world
-    c = world.client
-    origin = spec.position_in_world
-    chunk = int(c.MAX_RAY_INTERSECTION_BATCH_SIZE)
-    ranges = np.empty(dirs.shape[0])
-    for i in range(0, dirs.shape[0], chunk):
-        d = dirs[i : i + chunk]
-        hits = c.rayTestBatch(
-            np.broadcast_to(origin, d.shape).tolist(), (origin + spec.max_range * d).tolist()
-        )
-        for k, h in enumerate(hits):
-            frac = h[RayHit.FRACTION]
-            hit = h[RayHit.BODY] >= 0 and frac < 1.0
-            ranges[i + k] = frac * spec.max_range if hit else math.inf
-    return np.array([ranges.min()]) if spec.nearest_echo else ranges

@@ -36,7 +36,6 @@ import numpy as np
 
 from fenceless.safety import jit
 from fenceless.safety.errors import SafetyError
-from fenceless.safety.geometry import points_near_capsules
 from fenceless.safety.method.trilateration import (
     GAUSS_NEWTON_MAX_ITERATIONS,
     GAUSS_NEWTON_STEP_M,
@@ -145,9 +144,9 @@ class RangeLocalizer:
         body_radius_m: added to every range (measured to the body surface) to reach the centre.
         fov_margin_deg: slack on the field-of-view test of a fix [deg].
         max_residual_m: largest RMS range residual (or circle gap) of a consistent fix [m].
-        self_filter_margin_m: a sensor whose echo points come within link radius + this of a
-            robot capsule may be seeing the robot and does not count as seeing the worker [m];
-            None = off.
+
+    The echoes of the robot itself are removed before (the safeguard's
+    :class:`~fenceless.safety.perception.self_filter.SelfFilter`): every echo left is a worker's.
     """
 
     def __init__(
@@ -157,14 +156,12 @@ class RangeLocalizer:
         body_radius_m: float,
         fov_margin_deg: float,
         max_residual_m: float,
-        self_filter_margin_m: float | None,
     ) -> None:
         self.specs = tuple(specs)
         self.geometry = [RangeSensorGeometry.of(s) for s in self.specs]
         self.body_radius_m = float(body_radius_m)
         self.fov_margin_rad = math.radians(fov_margin_deg)
         self.max_residual_m = float(max_residual_m)
-        self.self_filter_margin_m = self_filter_margin_m
         self._key: tuple[tuple[str, float], ...] | None = None
         self._fix: WorkerFix | None = None
         self._names = tuple(s.name for s in self.specs)
@@ -189,57 +186,42 @@ class RangeLocalizer:
         """Drop the cached fix (the next call recomputes even from the same readings)."""
         self._key = None
 
-    def seeing(
-        self, seen: Perception, robot_capsules: tuple[np.ndarray, np.ndarray] | None
-    ) -> list[tuple[int, float]]:
+    def seeing(self, seen: Perception) -> list[tuple[int, float]]:
         """(sensor index, range to the body surface [m]) of every sensor that sees the worker.
 
         Args:
             seen: this cycle's perception (points of nearest-echo sensors are echo arcs).
-            robot_capsules: link capsule axes (m, 2, 3) [m] and radii (m,) now, for the
-                self-filter.
         """
         out: list[tuple[int, float]] = []
         points = seen.points_in_world
         if points.shape[0] == 0:
             return out
         idx = seen.sensor_index
-        if robot_capsules is None or self.self_filter_margin_m is None:
-            if (
-                self.fast
-                and jit.ENABLED
-                and points.ndim == 2
-                and points.shape[1] == 3
-                and points.dtype == np.float64
-                and idx.dtype == np.int64
-            ):
-                count = _kernels().seeing_ranges(
-                    points, idx, self._origins, self._seeing_index, self._seeing_range
+        if (
+            self.fast
+            and jit.ENABLED
+            and points.ndim == 2
+            and points.shape[1] == 3
+            and points.dtype == np.float64
+            and idx.dtype == np.int64
+        ):
+            count = _kernels().seeing_ranges(
+                points, idx, self._origins, self._seeing_index, self._seeing_range
+            )
+            return list(
+                zip(
+                    self._seeing_index[:count].tolist(),
+                    self._seeing_range[:count].tolist(),
+                    strict=True,
                 )
-                return list(
-                    zip(
-                        self._seeing_index[:count].tolist(),
-                        self._seeing_range[:count].tolist(),
-                        strict=True,
-                    )
-                )
-            # Only each sensor's first point counts: find it once for all sensors.
-            first = {i: k for k, i in reversed(list(enumerate(idx.tolist())))}
-            for i, spec in enumerate(self.specs):
-                k = first.get(i)
-                if k is not None:
-                    v = points[k] - spec.position_in_world
-                    out.append((i, math.sqrt(v.dot(v))))  # np.linalg.norm's arithmetic
-            return out
+            )
+        # Only each sensor's first point counts: find it once for all sensors.
+        first = {i: k for k, i in reversed(list(enumerate(idx.tolist())))}
         for i, spec in enumerate(self.specs):
-            mask = idx == i
-            if not mask.any():
-                continue
-            pts = points[mask]
-            segs, radii = robot_capsules
-            if points_near_capsules(pts, segs, radii, self.self_filter_margin_m).any():
-                continue
-            out.append((i, float(np.linalg.norm(pts[0] - spec.position_in_world))))
+            k = first.get(i)
+            if k is not None:
+                v = points[k] - spec.position_in_world
+                out.append((i, math.sqrt(v.dot(v))))  # np.linalg.norm's arithmetic
         return out
 
     def fov_excess(self, i: int, p: np.ndarray) -> tuple[float, float]:

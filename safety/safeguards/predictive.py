@@ -236,7 +236,6 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
             body_radius_m=config.body_radius_m,
             fov_margin_deg=config.fov_margin_deg,
             max_residual_m=config.max_residual_m,
-            self_filter_margin_m=config.self_filter_margin_m,
         )
         self.prediction_dt = prediction_times(config.horizon_s, config.prediction_step_s)
         self.prediction_dt.setflags(write=False)
@@ -325,14 +324,13 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         tool_now = geometry.tool_in_world[:2]
         segs_now = geometry.segments_in_world[:, :, :2]
         radii = geometry.radii
-        capsules = (geometry.segments_in_world, radii)
         try:
             try:
-                fix = self._locate(seen, capsules, tool_now, segs_now)
+                fix = self._locate(seen, tool_now, segs_now)
             except InconsistentFixError:
                 if cfg.inconsistent_fix_override <= 0:
                     raise _FaultError("inconsistent_fix") from None
-                return self._inconsistent_fix(seen, capsules, tool_now, segs_now)
+                return self._inconsistent_fix(seen, tool_now, segs_now)
             if fix is not None:
                 self.last_fix = fix
                 self.tracker.add(fix.t, fix.position, token=fix)
@@ -346,11 +344,7 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
                     self.presence.update(t, assessment.present_distance)
                 return decision
             self.last_assessment = None
-            d = (
-                None
-                if seen.is_oracle
-                else self._partial_distance(seen, capsules, tool_now, segs_now)
-            )
+            d = None if seen.is_oracle else self._partial_distance(seen, tool_now, segs_now)
             if self.presence.update(t, d) == "lost":
                 return self._lost()
             if cfg.single_sensor_proximity and d is not None and d <= cfg.monitored_distance_m:
@@ -364,7 +358,6 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
     def _locate(
         self,
         seen: Perception,
-        capsules: tuple[np.ndarray, np.ndarray],
         tool_xy: np.ndarray,
         segs_xy: np.ndarray,
     ) -> WorkerFix | None:
@@ -373,7 +366,7 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
                 return None
             p = seen.points_in_world[:, :2].mean(axis=0)
             return WorkerFix(seen.newest_reading_t, p, ("oracle",), 0.0)
-        seeing = self.localizer.seeing(seen, capsules)
+        seeing = self.localizer.seeing(seen)
         return self.localizer.locate(
             seeing,
             seen.reading_times,
@@ -383,13 +376,12 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
     def _inconsistent_fix(
         self,
         seen: Perception,
-        capsules: tuple[np.ndarray, np.ndarray],
         tool_xy: np.ndarray,
         segs_xy: np.ndarray,
     ) -> Decision:
         """Ranges that give no consistent position: slow to at most
         ``inconsistent_fix_override``, and lower still if an echo arc comes near the robot."""
-        d = self._partial_distance(seen, capsules, tool_xy, segs_xy)
+        d = self._partial_distance(seen, tool_xy, segs_xy)
         near = self._decision(None, math.inf if d is None else d, None, "inconsistent_fix")
         s = min(near.override, self.config.inconsistent_fix_override)
         return Decision(s, "inconsistent_fix", near.info)
@@ -420,13 +412,12 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
     def _partial_distance(
         self,
         seen: Perception,
-        capsules: tuple[np.ndarray, np.ndarray],
         tool_xy: np.ndarray,
         segs_xy: np.ndarray,
     ) -> float | None:
         """Smallest D over the echo arcs of the seeing sensors (no fix), or None."""
         best: float | None = None
-        for i, rng in self.localizer.seeing(seen, capsules):
+        for i, rng in self.localizer.seeing(seen):
             centres = self.localizer.echo_arc(i, rng)
             d = float(self._distance_to_robot(centres, tool_xy, segs_xy).min())
             best = d if best is None else min(best, d)

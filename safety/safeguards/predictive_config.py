@@ -15,6 +15,7 @@ from fenceless.safety.base import SafeguardConfig
 from fenceless.safety.errors import SafetyError
 from fenceless.safety.method.collision import DEFAULT_HORIZON_BACKEND, HORIZON_BACKENDS, SHAPE_KINDS
 from fenceless.safety.method.cost import CostConfig, inverse_attenuation
+from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
 
 PAPER_ATTENUATOR_A = 1.0 / 0.24
 """The paper's attenuator: ``1/A = 0.24`` (A = max C over its case study)."""
@@ -97,9 +98,10 @@ class PredictiveConfig(SafeguardConfig):
             two samples is not stepped over), ``"sampled"`` (the areas at the samples only) or
             ``"fcl"`` (the swept areas through
             python-fcl: the reference, about 100x slower).
-        self_filter_margin_m: when set, a sensor whose echo arc comes within link radius + this
-            of a link capsule (3-D) may be seeing the robot and is treated as not seeing the
-            worker [m]; None = off (sensors mounted so that they never see the robot).
+        self_filter_margin_m: the self-filter's margin [m]
+            (:mod:`fenceless.safety.perception.self_filter`): an echo no nearer than the robot's
+            own nearest point in the beam (its link capsules at the reading's time, from the
+            planned path) minus this is the robot's, not a worker's; None = off.
     """
 
     stale_after_s: float = 0.1
@@ -132,7 +134,7 @@ class PredictiveConfig(SafeguardConfig):
     acceleration_time_s: float = 0.5
     hold_s: float = 0.3
     single_sensor_proximity: bool = True
-    self_filter_margin_m: float | None = None
+    self_filter_margin_m: float | None = DEFAULT_SELF_FILTER_MARGIN_M
     inconsistent_fix_override: float = 0.5
     collision_backend: str = DEFAULT_HORIZON_BACKEND
 

@@ -69,14 +69,11 @@ import numpy as np
 from fenceless.safety.base import Safeguard, SafeguardConfig, SafeguardContext
 from fenceless.safety.decision import Decision, fault_reason
 from fenceless.safety.errors import SafetyError
-from fenceless.safety.geometry import (
-    horizontal_distances_to_segments,
-    points_near_capsules,
-    segment_distances,
-)
+from fenceless.safety.geometry import horizontal_distances_to_segments, segment_distances
 from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.presence import PresenceMonitor
 from fenceless.safety.perception.scanner_filter import scanner_filter
+from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry
 from fenceless.safety.sensing import SCANNER_MIN_OBJECT_BEAMS
@@ -162,9 +159,10 @@ class SsmConfig(SafeguardConfig):
         max_nan_run: longest run of NaN rays tolerated per reading (0: any NaN is a fault).
         min_object_beams: adjacent foreground beams that make an object (the scanner's
             resolution; see :data:`fenceless.safety.sensing.SCANNER_MIN_OBJECT_BEAMS`).
-        self_filter_margin_m: when set, foreground points within (link radius + this) of a link
-            capsule in 3-D are taken as the robot itself and dropped [m]; None = off (for
-            sensors whose background reference already contains what they see of the robot).
+        self_filter_margin_m: the self-filter's margin [m]
+            (:mod:`fenceless.safety.perception.self_filter`): foreground points within link
+            radius + this of a link capsule (3-D, at the reading's time) are the robot itself and
+            dropped; None = off.
     """
 
     scanners: tuple[str, ...] = ()
@@ -181,7 +179,7 @@ class SsmConfig(SafeguardConfig):
     background_margin_m: float = 0.05
     max_nan_run: int = 0
     min_object_beams: int = SCANNER_MIN_OBJECT_BEAMS
-    self_filter_margin_m: float | None = None
+    self_filter_margin_m: float | None = DEFAULT_SELF_FILTER_MARGIN_M
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -379,11 +377,7 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         self._speed_floor = self.context.stopping.speed_bound_after(
             ps, pa if math.isfinite(pa) else self.context.stopping.max_path_acceleration, 0.0
         )
-        points = seen.points_in_world
-        if self.config.self_filter_margin_m is not None and points.shape[0]:
-            points = points[
-                ~points_near_capsules(points, segments, radii, self.config.self_filter_margin_m)
-            ]
+        points = seen.points_in_world  # the robot's own echoes are gone (Safeguard.update)
         if points.shape[0] == 0:
             self._speed.reset()
             if self.presence.update(t, None) == "lost":

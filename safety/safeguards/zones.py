@@ -53,6 +53,7 @@ from fenceless.safety.geometry import horizontal_distances_to_axis
 from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.presence import PresenceMonitor
 from fenceless.safety.perception.scanner_filter import scanner_filter
+from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState
 from fenceless.safety.sensing import SCANNER_MIN_OBJECT_BEAMS
@@ -96,6 +97,10 @@ class ZonesConfig(SafeguardConfig):
         max_nan_run: longest run of NaN rays tolerated per reading (0: any NaN is a fault).
         min_object_beams: adjacent foreground beams that make an object (the scanner's
             resolution; see :data:`fenceless.safety.sensing.SCANNER_MIN_OBJECT_BEAMS`).
+        self_filter_margin_m: the self-filter's margin [m]
+            (:mod:`fenceless.safety.perception.self_filter`): foreground points within link
+            radius + this of a link capsule (3-D, at the reading's time) are the robot itself,
+            not an occupant of a field; None = off.
     """
 
     envelope_radius_m: float | None = None
@@ -115,10 +120,13 @@ class ZonesConfig(SafeguardConfig):
     background_margin_m: float = 0.05
     max_nan_run: int = 0
     min_object_beams: int = SCANNER_MIN_OBJECT_BEAMS
+    self_filter_margin_m: float | None = DEFAULT_SELF_FILTER_MARGIN_M
 
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "scanners", tuple(self.scanners))
+        if self.self_filter_margin_m is not None:
+            check_nonneg("self_filter_margin_m", self.self_filter_margin_m)
         if not all(isinstance(n, str) for n in self.scanners):
             raise SafetyError(f"scanners={self.scanners!r}, expected sensor names (strings)")
         if self.axis_xy_m is not None:

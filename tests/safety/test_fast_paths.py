@@ -382,9 +382,7 @@ def test_cached_roots_equal_locate_two() -> None:
                 f"u{k}", "ultrasonic", rng.uniform(-1, 1, 3), d, 0.2, 7.0, 40.0, 0.0, 0.0, True
             )
         )
-    loc = RangeLocalizer(
-        specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1, self_filter_margin_m=None
-    )
+    loc = RangeLocalizer(specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1)
     met = 0
     for _ in range(3000):
         i, j = (int(v) for v in rng.choice(4, 2, replace=False))

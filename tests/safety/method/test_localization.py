@@ -155,7 +155,7 @@ def _cone(name: str, xy: tuple[float, float], heading_deg: float, half_deg: floa
 
 def _localizer(specs, **kw: float) -> RangeLocalizer:
     args = {"body_radius_m": 0.15, "fov_margin_deg": 3.0, "max_residual_m": 0.1, **kw}
-    return RangeLocalizer(specs, self_filter_margin_m=None, **args)
+    return RangeLocalizer(specs, **args)
 
 
 def _seeing(loc: RangeLocalizer, centre: np.ndarray) -> list[tuple[int, float]]:

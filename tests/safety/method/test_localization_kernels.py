@@ -35,9 +35,7 @@ def test_field_of_view_kernel_equals_fov_excess() -> None:
                 f"u{k}", "ultrasonic", rng.uniform(-1, 1, 3), d, 0.2, 7.0, 40.0, 0.0, 0.0, True
             )
         )
-    loc = RangeLocalizer(
-        specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1, self_filter_margin_m=None
-    )
+    loc = RangeLocalizer(specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1)
     for _ in range(500):
         idx = [int(v) for v in rng.choice(5, int(rng.integers(1, 6)), replace=False)]
         pts = rng.uniform(-3.0, 3.0, (int(rng.integers(1, 4)), 2)) * rng.choice([1.0, 0.05])
@@ -82,7 +80,6 @@ def test_locate_kernel_equals_the_python_fix() -> None:
             body_radius_m=0.15,
             fov_margin_deg=3.0,
             max_residual_m=0.1,
-            self_filter_margin_m=None,
         )
         for _ in range(10):
             idx = sorted(int(v) for v in rng.choice(6, int(rng.integers(2, 7)), replace=False))
@@ -126,15 +123,13 @@ def test_seeing_kernel_equals_the_python_loop() -> None:
         )
         for k in range(6)
     ]
-    loc = RangeLocalizer(
-        specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1, self_filter_margin_m=None
-    )
+    loc = RangeLocalizer(specs, body_radius_m=0.15, fov_margin_deg=3.0, max_residual_m=0.1)
     for _ in range(2000):
         n = int(rng.integers(0, 30))
         index = rng.integers(0, 8, n).astype(np.intp)
         points = rng.uniform(-4, 4, (n, 3)) * rng.choice([1.0, 1e-3, 1e3])
         seen = Perception(points, index, tuple(s.name for s in specs), (), 0.0)
         loc.fast = True
-        got = loc.seeing(seen, None)
+        got = loc.seeing(seen)
         loc.fast = False
-        assert got == loc.seeing(seen, None)
+        assert got == loc.seeing(seen)

@@ -273,22 +273,19 @@ def _arm_watcher() -> SensorSpec:
 
 
 def test_the_self_filter_drops_a_sensor_that_sees_the_arm(rig: Rig) -> None:
-    """A sensor whose echo arc lies on an arm capsule is the robot, not a worker, when the
-    self-filter is on; off, the same echo slows the robot as a nearby worker."""
+    """A sensor whose echo comes from an arm capsule is the robot, not a worker, with the
+    self-filter on (the default); off, the same echo slows the robot as a nearby worker."""
     spec = _arm_watcher()
     robot = rig.robot(0.0)
     arm1_y_surface = -0.06  # arm 1 along +x at y = 0, radius 0.06
     reading = {spec.name: SensorReading(spec.name, 0.0, np.array([1.5 + arm1_y_surface]))}
-    on = rig.make([spec], self_filter_margin_m=0.05)
+    on = rig.make([spec])
     d_on = on.update(Observation(0.0, reading, robot, rig.planned_path()))
     assert d_on.reason == "clear" and d_on.override == 1.0
-    assert (
-        on.localizer.seeing(
-            on.filter(0.0, reading), (robot.link_segments_in_world, robot.link_radii)
-        )
-        == []
-    )
-    off = rig.make([spec])
+    assert on.self_filter is not None
+    seen = on.self_filter(0.0, on.filter(0.0, reading), robot, rig.planned_path())
+    assert on.localizer.seeing(seen) == [] and on.self_filter.removed == spec.n_rays
+    off = rig.make([spec], self_filter_margin_m=None)
     d_off = off.update(Observation(0.0, reading, robot, rig.planned_path()))
     assert d_off.reason == "near_partial" and d_off.override < 1.0
 
@@ -297,7 +294,7 @@ def test_the_self_filter_keeps_a_worker_away_from_the_arm(rig: Rig) -> None:
     """The self-filter drops only echoes on the robot: a worker 1 m from the arm still counts."""
     spec = _arm_watcher()
     reading = {spec.name: SensorReading(spec.name, 0.0, np.array([0.5]))}  # 1 m short of the arm
-    on = rig.make([spec], self_filter_margin_m=0.05)
+    on = rig.make([spec])
     d = on.update(Observation(0.0, reading, rig.robot(0.0), rig.planned_path()))
     assert d.reason == "near_partial" and d.override < 1.0
 

@@ -489,7 +489,7 @@ def test_self_filter_drops_points_on_the_robot(stopping, robot_state, planned_pa
     reading = {"arm_beam": SensorReading("arm_beam", 0.0, np.array([0.94]))}  # arm 1 surface
     one = {"scanners": ("arm_beam",), "min_object_beams": 1}  # a one-beam scanner
     on = SsmSafeguard(SsmConfig(**one, self_filter_margin_m=0.03), context)
-    off = SsmSafeguard(SsmConfig(**one), context)
+    off = SsmSafeguard(SsmConfig(**one, self_filter_margin_m=None), context)
     assert on.update(Observation(0.0, reading, robot, planned_path())).override == 1.0
     assert off.update(Observation(0.0, reading, robot, planned_path())).override == 0.0
     assert on.c_m == pytest.approx(1.2)  # ISO 13855:2024: 1.2 m at any height

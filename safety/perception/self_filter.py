@@ -1,0 +1,267 @@
+"""The robot removed from what the sensors show, by its known pose (the self-filter).
+
+A range sensor whose beam crosses the arm's sweep echoes off the arm: against the empty-cell
+reference (the static scene, without the moving links) that echo is foreground, and a
+safeguard would stop for the robot itself. Real speed-and-separation systems subtract the robot's
+known pose from what they perceive; :class:`SelfFilter` does it from what a safeguard may see:
+the link capsules of the :class:`~fenceless.safety.robot.RobotState` (radii) placed by the
+:class:`~fenceless.safety.robot.PlannedPathView` at each reading's own time.
+
+**Where the robot was when the reading was taken.** A reading is up to ``stale_after_s`` old and
+the arm moves meanwhile (up to ``V`` = ``StoppingBehaviour.max_point_speed`` per unit path
+speed). The capsules are taken from the planned path at ``dt = t_reading - t`` at the current
+path speed τ̇. While τ̇ changes by at most ``A`` = ``max_path_acceleration`` per second, the path
+time so found is off by at most ``A age² / 2``, so every robot point by at most
+``V A age² / 2`` (0.16 mm for a 10 ms old reading of the SCARA cell, 4 mm at 50 ms); this bound
+is added to the margin, per reading.
+
+**What is removed** (``margin_m``, default 0.05 m: five standard deviations of the cell's 1 cm
+range noise):
+
+* a sensor with one range per ray (scanners, a laser): every foreground point within
+  ``link radius + margin`` of a link capsule, in 3-D (the capsules contain every collision
+  primitive of their links, so an echo off a link is inside them, up to noise);
+* a nearest-echo sensor (ultrasonic: one range, no direction): its echo, when it is no nearer
+  than the nearest point of a capsule inside its beam minus the margin (the robot would have
+  answered first). That nearest point is computed on balls covering each capsule (grown by at
+  most 1 mm: :data:`BALL_GROWTH_M`) inside the beam's pyramid
+  (``SensorSpec.beam_half_angles_rad``; without one, along the spec's rays).
+
+**Fail-safe limits (what the filter can hide).** A scanner or laser does not see a body part
+inside the filtered tubes: ``link radius + margin`` from the capsule axes (the SCARA's arm 1, arm
+2 and quill: 0.081 + 0.05, 0.068 + 0.05, 0.043 + 0.05 m). A person touching the arm is still
+seen by every beam that meets them outside the tubes (a body is wider than a tube), and the
+safeguard then measures them at the robot. A nearest-echo sensor whose beam holds a capsule
+cannot see anything farther than the capsule's nearest point minus the margin: a person there
+is behind the robot's own echo, which a real sensor would hear first wherever the link itself
+is in the beam; where only the capsule is (its radius exceeds the link's outline) the filter
+hides a little more than physics does. Everything nearer than that is seen. A malformed robot
+state or path leaves the perception unfiltered (the safeguard then stops for the state).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from fenceless.safety.errors import SafetyError
+from fenceless.safety.geometry import points_near_capsules
+from fenceless.safety.perception.foreground import Perception
+from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry
+from fenceless.safety.sensing import SensorSpec
+
+DEFAULT_SELF_FILTER_MARGIN_M = 0.05
+"""Self-filter margin [m]: five standard deviations of the cell's 1 cm range noise."""
+
+BALL_GROWTH_M = 1e-3
+"""How much the balls covering a capsule stick out of it at most [m] (their spacing follows)."""
+
+
+def capsule_balls(segments: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Balls whose union contains the capsules and lies within ``BALL_GROWTH_M`` of them.
+
+    Along an axis of length L, balls of radius ``sqrt(r^2 + (h/2)^2)`` at spacing ``h <= L``
+    cover the capsule of radius r (every point is within ``h/2`` of a centre along the axis);
+    ``h = 2 sqrt((r + g)^2 - r^2)`` keeps the growth at ``g``.
+
+    Args:
+        segments: capsule axes [m], shape (m, 2, 3).
+        radii: capsule radii [m], shape (m,).
+
+    Returns:
+        centres [m], shape (b, 3), and radii [m], shape (b,).
+    """
+    centres, out = [], []
+    g = BALL_GROWTH_M
+    for (a, b), r in zip(segments, radii, strict=True):
+        length = float(np.linalg.norm(b - a))
+        h_max = 2.0 * math.sqrt((r + g) ** 2 - r * r)
+        n = max(2, math.ceil(length / h_max) + 1)
+        h = length / (n - 1)
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        centres.append(a + s * (b - a))
+        out.append(np.full(n, math.sqrt(r * r + 0.25 * h * h)))
+    return np.concatenate(centres), np.concatenate(out)
+
+
+def _pyramid(spec: SensorSpec) -> tuple[np.ndarray, np.ndarray] | None:
+    """The beam's inward unit plane normals (4, 3) and unit edge rays (4, 3) in the world, or
+    None for a sensor without a pyramid beam."""
+    R, half = spec.R_world_sensor, spec.beam_half_angles_rad
+    if R is None or half is None:
+        return None
+    ta, te = math.tan(half[0]), math.tan(half[1])
+    na, ne = math.hypot(1.0, ta), math.hypot(1.0, te)
+    normals = np.array(
+        [
+            [ta / na, -1.0 / na, 0.0],
+            [ta / na, 1.0 / na, 0.0],
+            [te / ne, 0.0, -1.0 / ne],
+            [te / ne, 0.0, 1.0 / ne],
+        ]
+    )
+    edges = np.array([[1.0, sy * ta, sz * te] for sy in (1, -1) for sz in (1, -1)])
+    edges /= np.linalg.norm(edges, axis=1, keepdims=True)
+    return normals @ R.T, edges @ R.T
+
+
+def nearest_ball_range_in_pyramid(
+    normals: np.ndarray, edges: np.ndarray, centres: np.ndarray, radii: np.ndarray
+) -> float:
+    """Smallest distance [m] from the apex (the origin) to a point of the balls inside the
+    pyramid ``{p : normals @ p >= 0}`` (edges: its four edge rays); inf if none.
+
+    Exact: the nearest point of a ball ∩ pyramid is the ball's point nearest the apex, or on a
+    face plane the nearest point of the disc it cuts from the ball, or on an edge ray the ray's
+    entry point (the candidates of :mod:`fenceless.cell.sensors.round_geometry` for a ball); the
+    answer is the nearest candidate inside both.
+    """
+    c, rho = centres, radii
+    tol = 1e-9
+    norm_c = np.linalg.norm(c, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cand = [c * np.maximum(0.0, 1.0 - rho / norm_c)[:, None]]
+        d = c @ normals.T  # (b, 4) centres' distances from the face planes
+        disc = rho[:, None] ** 2 - d * d
+        foot = c[:, None, :] - d[..., None] * normals[None]
+        r_disc = np.sqrt(np.where(disc >= 0.0, disc, math.nan))
+        norm_f = np.linalg.norm(foot, axis=-1)
+        cand.append((foot * np.maximum(0.0, 1.0 - r_disc / norm_f)[..., None]).reshape(-1, 3))
+        B = c @ edges.T  # (b, 4): entry t = B - sqrt(B^2 - |c|^2 + rho^2) along each edge ray
+        q = B * B - (norm_c * norm_c - rho * rho)[:, None]
+        t = np.maximum(B - np.sqrt(np.where(q >= 0.0, q, math.nan)), 0.0)
+        cand.append((t[..., None] * edges[None]).reshape(-1, 3))
+        owner = np.concatenate(
+            [
+                np.arange(c.shape[0]),
+                np.repeat(np.arange(c.shape[0]), 4),
+                np.repeat(np.arange(c.shape[0]), 4),
+            ]
+        )
+        p = np.concatenate(cand)
+        inside = np.linalg.norm(p - c[owner], axis=1) <= rho[owner] + tol
+        in_beam = (p @ normals.T >= -tol).all(axis=1)
+        ok = inside & in_beam & np.isfinite(p).all(axis=1)
+    if not ok.any():
+        return math.inf
+    return float(np.linalg.norm(p[ok], axis=1).min())
+
+
+def nearest_ball_range_on_rays(
+    directions: np.ndarray, centres: np.ndarray, radii: np.ndarray
+) -> float:
+    """Smallest distance [m] from the origin along any unit ray ``directions`` (n, 3) to the
+    balls (0 if the origin is in one); inf if no ray meets one."""
+    B = directions @ centres.T  # (n, b)
+    c2 = (centres * centres).sum(axis=1) - radii * radii
+    q = B * B - c2[None, :]
+    if (c2 <= 0.0).any():
+        return 0.0
+    with np.errstate(invalid="ignore"):
+        t = B - np.sqrt(np.where(q >= 0.0, q, math.nan))
+    ok = np.isfinite(t) & (t >= 0.0)
+    return float(t[ok].min()) if ok.any() else math.inf
+
+
+class SelfFilter:
+    """Removes the robot itself from a :class:`Perception` (see the module docstring).
+
+    Args:
+        sensors: the perception's sensors, in its ``sensor_names`` order.
+        margin_m: the margin [m], >= 0.
+        max_point_speed_mps: ``V``, the fastest robot point per unit path speed [m/s].
+        max_path_acceleration: ``A``, the bound on ``|τ̈|`` [1/s].
+    """
+
+    def __init__(
+        self,
+        sensors: Sequence[SensorSpec],
+        margin_m: float,
+        *,
+        max_point_speed_mps: float,
+        max_path_acceleration: float,
+    ) -> None:
+        if not (math.isfinite(margin_m) and margin_m >= 0.0):
+            raise SafetyError(f"self_filter_margin_m={margin_m}, expected None or a value >= 0")
+        for name, v in (
+            ("max_point_speed_mps", max_point_speed_mps),
+            ("max_path_acceleration", max_path_acceleration),
+        ):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise SafetyError(f"self-filter {name}={v}, expected a finite value >= 0")
+        self.sensors = tuple(sensors)
+        self.margin_m = float(margin_m)
+        self._drift = 0.5 * float(max_point_speed_mps) * float(max_path_acceleration)
+        self._pyramids = [_pyramid(s) for s in self.sensors]
+        self.removed = 0
+        """Points removed by the last call."""
+
+    def grow_m(self, age_s: float) -> float:
+        """The margin plus the timing bound for a reading ``age_s`` [s] old [m]."""
+        return self.margin_m + self._drift * age_s * age_s
+
+    def __call__(self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView):
+        """``seen`` without the points the robot explains at each reading's time (a new
+        Perception; ``seen`` itself when nothing is removed or the robot state or the path is
+        malformed)."""
+        self.removed = 0
+        points = seen.points_in_world
+        if points.shape[0] == 0 or seen.is_oracle:
+            return seen
+        geometry = robot_geometry(robot)
+        if geometry is None:
+            return seen
+        radii = geometry.radii
+        keep = np.ones(points.shape[0], dtype=bool)
+        idx = seen.sensor_index
+        for i in np.unique(idx).tolist():
+            spec = self.sensors[i]
+            t_read = seen.reading_times.get(spec.name, t)
+            age = max(0.0, float(t) - float(t_read))
+            segs = _segments_at(path, -age, radii.shape[0])
+            if segs is None:
+                return seen
+            mine = idx == i
+            grow = self.grow_m(age)
+            if spec.nearest_echo:
+                if self._explains_echo(i, points[mine][0], segs, radii, grow):
+                    keep &= ~mine
+            else:
+                near = points_near_capsules(points[mine], segs, radii, grow)
+                where = np.flatnonzero(mine)
+                keep[where[near]] = False
+        if keep.all():
+            return seen
+        self.removed = int((~keep).sum())
+        return replace(seen, points_in_world=points[keep], sensor_index=idx[keep])
+
+    def _explains_echo(
+        self, i: int, point: np.ndarray, segs: np.ndarray, radii: np.ndarray, grow: float
+    ) -> bool:
+        """Whether sensor i's echo (one of its arc points) is no nearer than the robot's
+        nearest point in its beam minus ``grow``."""
+        spec = self.sensors[i]
+        o = spec.position_in_world
+        echo = float(np.linalg.norm(point - o))
+        centres, rho = capsule_balls(segs - o, radii)
+        pyramid = self._pyramids[i]
+        if pyramid is not None:
+            robot_range = nearest_ball_range_in_pyramid(*pyramid, centres, rho)
+        else:
+            robot_range = nearest_ball_range_on_rays(spec.ray_directions_in_world, centres, rho)
+        return echo >= robot_range - grow
+
+
+def _segments_at(path: PlannedPathView, dt: float, m: int) -> np.ndarray | None:
+    """The link capsule axes at ``t + dt`` [s] from the planned path (current path speed),
+    shape (m, 2, 3); None if the path gives a malformed or non-finite answer."""
+    try:
+        segs = np.asarray(path.link_segments(np.array([dt])), dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if segs.shape != (1, m, 2, 3) or not np.all(np.isfinite(segs)):
+        return None
+    return segs[0]
