@@ -11,7 +11,11 @@ Public API:
 * the simulations (:mod:`~fenceless.cell.sensors.sim`: PyBullet rays, and the analytic model
   of :mod:`~fenceless.cell.sensors.beam_geometry` with its kernels
   :mod:`~fenceless.cell.sensors.beam_kernels` and shapes
-  :mod:`~fenceless.cell.sensors.beam_shapes`), built by :mod:`~fenceless.cell.sensors.setup`.
+  :mod:`~fenceless.cell.sensors.beam_shapes`; the moving robot's links as
+  :mod:`~fenceless.cell.sensors.robot_solids`, their cylinders and balls by
+  :mod:`~fenceless.cell.sensors.round_geometry` and :mod:`~fenceless.cell.sensors.round_kernels`;
+  the static scene without them, :mod:`~fenceless.cell.sensors.static_scene`), built by
+  :mod:`~fenceless.cell.sensors.setup`.
 """
 
 from __future__ import annotations

@@ -12,8 +12,9 @@ the arm moves meanwhile (up to ``V`` = ``StoppingBehaviour.max_point_speed`` per
 speed). The capsules are taken from the planned path at ``dt = t_reading - t`` at the current
 path speed τ̇. While τ̇ changes by at most ``A`` = ``max_path_acceleration`` per second, the path
 time so found is off by at most ``A age² / 2``, so every robot point by at most
-``V A age² / 2`` (0.16 mm for a 10 ms old reading of the SCARA cell, 4 mm at 50 ms); this bound
-is added to the margin, per reading.
+``V A age² / 2`` (SCARA cell, V = 1.98 m/s, A = 5 /s: 0.5 mm for a 10 ms old reading, 7.9 mm
+for a scanner's 40 ms period); this bound is added to the margin, per reading (it is 0 while
+τ̇ cannot change, and it widens what the filter can hide only by the robot's possible motion).
 
 **What is removed** (``margin_m``, default 0.05 m: five standard deviations of the cell's 1 cm
 range noise):
@@ -37,6 +38,15 @@ is behind the robot's own echo, which a real sensor would hear first wherever th
 is in the beam; where only the capsule is (its radius exceeds the link's outline) the filter
 hides a little more than physics does. Everything nearer than that is seen. A malformed robot
 state or path leaves the perception unfiltered (the safeguard then stops for the state).
+
+**Measured** (the SCARA cell, ``tests/experiments/test_sensors_across_the_sweep.py``'s beams): along
+the issue's laser (z = 1.1 m, x = 0) over one program cycle (600 firings), an echo up to 61 mm
+in front of the link's true surface (median; 120 mm at most, where the beam grazes a capsule)
+counts as the robot with the default margin (11 mm, 34 mm at most, with no margin: the capsules'
+own looseness). The margin is needed: in a 6.4 s empty-cell cycle with a scanner in the arm's
+plane, 0.02 m (2 noise sigmas) let noise push pairs of adjacent beams out of the tubes and zones
+and ssm were stopped or slowed in 90 % of the safety cycles; 0.05 m: in none (predictive's
+ranger and laser: 0.01 m sufficed; 0 m: 95 % of the cycles).
 """
 
 from __future__ import annotations
@@ -87,7 +97,7 @@ def capsule_balls(segments: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, 
     return np.concatenate(centres), np.concatenate(out)
 
 
-def _pyramid(spec: SensorSpec) -> tuple[np.ndarray, np.ndarray] | None:
+def beam_pyramid(spec: SensorSpec) -> tuple[np.ndarray, np.ndarray] | None:
     """The beam's inward unit plane normals (4, 3) and unit edge rays (4, 3) in the world, or
     None for a sensor without a pyramid beam."""
     R, half = spec.R_world_sensor, spec.beam_half_angles_rad
@@ -195,7 +205,7 @@ class SelfFilter:
         self.sensors = tuple(sensors)
         self.margin_m = float(margin_m)
         self._drift = 0.5 * float(max_point_speed_mps) * float(max_path_acceleration)
-        self._pyramids = [_pyramid(s) for s in self.sensors]
+        self._pyramids = [beam_pyramid(s) for s in self.sensors]
         self.removed = 0
         """Points removed by the last call."""
 
