@@ -205,6 +205,7 @@ class SelfFilter:
         self.sensors = tuple(sensors)
         self.margin_m = float(margin_m)
         self._drift = 0.5 * float(max_point_speed_mps) * float(max_path_acceleration)
+        self._speed = float(max_point_speed_mps)
         self._pyramids = [beam_pyramid(s) for s in self.sensors]
         self.removed = 0
         """Points removed by the last call."""
@@ -227,15 +228,23 @@ class SelfFilter:
         radii = geometry.radii
         keep = np.ones(points.shape[0], dtype=bool)
         idx = seen.sensor_index
+        # The robot now, as a box: no link point was outside it grown by V age (τ̇ <= 1)
+        lo = geometry.segments_in_world.min(axis=(0, 1)) - float(radii.max())
+        hi = geometry.segments_in_world.max(axis=(0, 1)) + float(radii.max())
         for i in np.unique(idx).tolist():
             spec = self.sensors[i]
             t_read = seen.reading_times.get(spec.name, t)
             age = max(0.0, float(t) - float(t_read))
+            mine = idx == i
+            grow = self.grow_m(age)
+            if not spec.nearest_echo:
+                pad = grow + self._speed * age
+                pts = points[mine]
+                if not ((pts >= lo - pad) & (pts <= hi + pad)).all(axis=1).any():
+                    continue  # every point is farther than the tubes from the robot
             segs = _segments_at(path, -age, radii.shape[0])
             if segs is None:
                 return seen
-            mine = idx == i
-            grow = self.grow_m(age)
             if spec.nearest_echo:
                 if self._explains_echo(i, points[mine][0], segs, radii, grow):
                     keep &= ~mine
