@@ -54,9 +54,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from types import ModuleType
 
 import numpy as np
 
+from fenceless.safety import jit
 from fenceless.safety.errors import SafetyError
 from fenceless.safety.geometry import points_near_capsules
 from fenceless.safety.perception.foreground import Perception
@@ -207,6 +209,8 @@ class SelfFilter:
         self._drift = 0.5 * float(max_point_speed_mps) * float(max_path_acceleration)
         self._speed = float(max_point_speed_mps)
         self._pyramids = [beam_pyramid(s) for s in self.sensors]
+        if jit.ENABLED:
+            _kernels()  # compiled or loaded now, not in the first control cycle
         self.removed = 0
         """Points removed by the last call."""
 
@@ -214,7 +218,9 @@ class SelfFilter:
         """The margin plus the timing bound for a reading ``age_s`` [s] old [m]."""
         return self.margin_m + self._drift * age_s * age_s
 
-    def __call__(self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView):
+    def __call__(
+        self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView
+    ) -> Perception:
         """``seen`` without the points the robot explains at each reading's time (a new
         Perception; ``seen`` itself when nothing is removed or the robot state or the path is
         malformed)."""
@@ -222,40 +228,79 @@ class SelfFilter:
         points = seen.points_in_world
         if points.shape[0] == 0 or seen.is_oracle:
             return seen
+        idx = seen.sensor_index
+        counts = np.bincount(idx, minlength=len(self.sensors))
+        present = np.flatnonzero(counts).tolist()
+        ages = [
+            max(0.0, float(t) - float(seen.reading_times.get(self.sensors[i].name, t)))
+            for i in present
+        ]
+        pads = [self.grow_m(a) + self._speed * a for a in ages]
+        if not any(self.sensors[i].nearest_echo for i in present) and _far_from(
+            points, robot, max(pads)
+        ):
+            return seen  # the usual case: what is seen is nowhere near the robot
         geometry = robot_geometry(robot)
         if geometry is None:
             return seen
         radii = geometry.radii
-        keep = np.ones(points.shape[0], dtype=bool)
-        idx = seen.sensor_index
-        # The robot now, as a box: no link point was outside it grown by V age (τ̇ <= 1)
-        lo = geometry.segments_in_world.min(axis=(0, 1)) - float(radii.max())
-        hi = geometry.segments_in_world.max(axis=(0, 1)) + float(radii.max())
-        for i in np.unique(idx).tolist():
+        # The robot now: no link point was farther from it than V age at the reading (τ̇ <= 1).
+        now = geometry.segments_in_world
+        lo = now.min(axis=(0, 1)) - float(radii.max())
+        hi = now.max(axis=(0, 1)) + float(radii.max())
+        grouped = bool(np.all(idx[1:] >= idx[:-1]))  # each sensor's points together (the rule)
+        ends = np.cumsum(counts)
+        keep: np.ndarray | None = None
+        for i, age, pad in zip(present, ages, pads, strict=True):
             spec = self.sensors[i]
-            t_read = seen.reading_times.get(spec.name, t)
-            age = max(0.0, float(t) - float(t_read))
-            mine = idx == i
             grow = self.grow_m(age)
-            if not spec.nearest_echo:
-                pad = grow + self._speed * age
-                pts = points[mine]
-                if not ((pts >= lo - pad) & (pts <= hi + pad)).all(axis=1).any():
-                    continue  # every point is farther than the tubes from the robot
+            if grouped:
+                mine: slice | np.ndarray = slice(int(ends[i] - counts[i]), int(ends[i]))
+            else:
+                mine = np.flatnonzero(idx == i)
+            pts = points[mine]
+            if spec.nearest_echo:
+                if not self._may_be_in_beam(i, now, radii, pad):
+                    continue  # no capsule can be in the beam: the echo is not the robot's
+            elif not ((pts >= lo - pad) & (pts <= hi + pad)).all(axis=1).any():
+                continue  # every point is farther than the tubes from the robot
             segs = _segments_at(path, -age, radii.shape[0])
             if segs is None:
                 return seen
             if spec.nearest_echo:
-                if self._explains_echo(i, points[mine][0], segs, radii, grow):
-                    keep &= ~mine
+                drop = np.full(pts.shape[0], self._explains_echo(i, pts[0], segs, radii, grow))
             else:
-                near = points_near_capsules(points[mine], segs, radii, grow)
-                where = np.flatnonzero(mine)
-                keep[where[near]] = False
-        if keep.all():
+                drop = points_near_capsules(pts, segs, radii, grow)
+            if drop.any():
+                if keep is None:
+                    keep = np.ones(points.shape[0], dtype=bool)
+                keep[np.arange(points.shape[0])[mine][drop]] = False
+        if keep is None:
             return seen
         self.removed = int((~keep).sum())
         return replace(seen, points_in_world=points[keep], sensor_index=idx[keep])
+
+    def _may_be_in_beam(self, i: int, segs: np.ndarray, radii: np.ndarray, pad: float) -> bool:
+        """Whether a link capsule grown by ``pad`` [m] may meet sensor i's beam (conservative:
+        False means it cannot). A capsule's farthest reach across a face plane is at an end of
+        its axis plus its radius, so it is outside the pyramid if both ends are outside one face
+        plane by more than that; outside a ray fan if its bounding sphere meets no ray."""
+        spec = self.sensors[i]
+        pyramid = self._pyramids[i]
+        if pyramid is not None and jit.ENABLED:
+            return not _kernels().outside_beam(segs, spec.position_in_world, pyramid[0], radii, pad)
+        e = segs - spec.position_in_world  # (m, 2, 3)
+        reach = radii + pad
+        if pyramid is not None:
+            side = (e @ pyramid[0].T).max(axis=1)  # (m, 4): each face plane's farthest end
+            return bool((side >= -reach[:, None]).all(axis=1).any())
+        c = 0.5 * (e[:, 0] + e[:, 1])
+        R = 0.5 * np.linalg.norm(e[:, 1] - e[:, 0], axis=1) + reach
+        dist = np.linalg.norm(c, axis=1)
+        if (dist <= R).any():
+            return True
+        thr = np.sqrt(dist * dist - R * R)
+        return bool((c @ spec.ray_directions_in_world.T >= thr[:, None]).any())
 
     def _explains_echo(
         self, i: int, point: np.ndarray, segs: np.ndarray, radii: np.ndarray, grow: float
@@ -272,6 +317,38 @@ class SelfFilter:
         else:
             robot_range = nearest_ball_range_on_rays(spec.ray_directions_in_world, centres, rho)
         return echo >= robot_range - grow
+
+
+def _far_from(points: np.ndarray, robot: RobotState, pad: float) -> bool:
+    """Whether the points' bounding box is farther than ``pad`` [m] + the largest link radius
+    from the link axes' bounding box along some axis (False when the state is malformed: the
+    full check decides); compiled in :func:`~fenceless.safety.perception.self_filter_kernels.
+    far_from`."""
+    try:
+        segs = np.asarray(robot.link_segments_in_world, dtype=float)
+        radii = np.asarray(robot.link_radii, dtype=float)
+        if segs.ndim != 3 or segs.shape[1:] != (2, 3) or radii.shape != (segs.shape[0],):
+            return False
+        if jit.ENABLED and points.dtype == np.float64 and radii.size:
+            return bool(_kernels().far_from(points, segs, radii, pad))
+        reach = float(np.max(radii)) + pad
+        lo, hi = segs.min(axis=(0, 1)) - reach, segs.max(axis=(0, 1)) + reach
+    except (TypeError, ValueError):
+        return False
+    return bool(((points.max(axis=0) < lo) | (points.min(axis=0) > hi)).any())
+
+
+def _kernels() -> ModuleType:
+    """:mod:`fenceless.safety.perception.self_filter_kernels`, imported at the first use."""
+    global _KERNELS
+    if _KERNELS is None:
+        from fenceless.safety.perception import self_filter_kernels
+
+        _KERNELS = self_filter_kernels
+    return _KERNELS
+
+
+_KERNELS: ModuleType | None = None
 
 
 def _segments_at(path: PlannedPathView, dt: float, m: int) -> np.ndarray | None:

@@ -10,11 +10,13 @@ import pytest
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
+from fenceless.safety import jit
 from fenceless.safety.geometry import segment_distances
 from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.self_filter import (
     BALL_GROWTH_M,
     SelfFilter,
+    _far_from,
     beam_pyramid,
     capsule_balls,
     nearest_ball_range_in_pyramid,
@@ -262,3 +264,27 @@ def test_the_filter_runs_in_update_after_the_foreground_filter(
         [spec], ctx.background, names=[spec.name], margin_m=0.05, stale_after_s=0.05
     )
     assert f(0.0, reading).points_in_world.shape[0] == int(arm.sum())
+
+
+@pytest.mark.skipif(not jit.enabled(), reason="the kernels are switched off")
+def test_the_quick_rejections_kernels_equal_their_numpy_references(stopping, robot_state) -> None:
+    """Points far from or near the arm, capsules in or out of a pyramid: the compiled quick
+    rejections answer as the numpy references do (each answer seen both ways)."""
+    rng = np.random.default_rng(7)
+    spec = arm_ultrasonic()
+    sf = self_filter(spec, stopping)
+    answers: dict[str, set[bool]] = {"far": set(), "beam": set()}
+    for _ in range(300):
+        state = robot_state(0.0, angle_rad=float(rng.uniform(-math.pi, math.pi)))
+        pts = rng.normal(scale=0.4, size=(int(rng.integers(1, 40)), 3)) + rng.normal(
+            scale=1.0, size=3
+        )
+        pad = float(rng.uniform(0.0, 0.2))
+        segs = state.link_segments_in_world + rng.normal(scale=0.5, size=3)
+        got = (_far_from(pts, state, pad), sf._may_be_in_beam(0, segs, state.link_radii, pad))
+        with jit.reference():
+            ref = (_far_from(pts, state, pad), sf._may_be_in_beam(0, segs, state.link_radii, pad))
+        assert got == ref
+        answers["far"].add(got[0])
+        answers["beam"].add(got[1])
+    assert answers == {"far": {True, False}, "beam": {True, False}}
