@@ -42,7 +42,7 @@ reduced set never is. Ranges are in metres, ``inf`` = nothing within ``max_range
 
 **Kernels.** After validating their inputs the functions below run the same arithmetic
 compiled by numba (:mod:`fenceless.cell.sensors.round_kernels`) unless :mod:`fenceless.safety.jit`
-selects this numpy reference; ``tests/cell/test_round_geometry.py`` compares both.
+selects this numpy reference; ``tests/cell/sensors/test_round_geometry.py`` compares both.
 """
 
 from __future__ import annotations

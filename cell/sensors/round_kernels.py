@@ -6,7 +6,7 @@ same candidates in the same constructions, the same feasibility tests against th
 tolerances (passed in, never copied), the same bounding-sphere culls. The references compute a
 few small matrix products with BLAS; the kernels sum left to right, so values agree to rounding
 and a decision can differ only where a constraint lies within rounding of its threshold (a ray
-grazing a surface, a candidate on the feasibility tolerance). ``tests/cell/test_round_geometry.py``
+grazing a surface, a candidate on the feasibility tolerance). ``tests/cell/sensors/test_round_geometry.py``
 compares them.
 
 Array arguments are typed read-only with any layout (one compiled version for every caller).

@@ -39,7 +39,7 @@ is in the beam; where only the capsule is (its radius exceeds the link's outline
 hides a little more than physics does. Everything nearer than that is seen. A malformed robot
 state or path leaves the perception unfiltered (the safeguard then stops for the state).
 
-**Measured** (the SCARA cell, ``tests/experiments/test_sensors_across_the_sweep.py``'s beams): along
+**Measured** (the SCARA cell, ``tests/experiments/episode/test_sensors_across_the_sweep.py``'s beams): along
 the issue's laser (z = 1.1 m, x = 0) over one program cycle (600 firings), an echo up to 61 mm
 in front of the link's true surface (median; 120 mm at most, where the beam grazes a capsule)
 counts as the robot with the default margin (11 mm, 34 mm at most, with no margin: the capsules'
