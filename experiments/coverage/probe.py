@@ -16,7 +16,8 @@ import numpy as np
 
 from fenceless.cell.cell import Cell
 from fenceless.cell.sensors.beam_shapes import OrientedBoxes
-from fenceless.cell.sensors.sim import AnalyticSensorSim, dense_beam_directions
+from fenceless.cell.sensors.sim import AnalyticSensorSim
+from fenceless.cell.sensors.static_scene import dense_beam_directions
 from fenceless.experiments.coverage.sight import Fan, echo_seen, fan_seen
 from fenceless.experiments.coverage.standing import link_boxes, penetration_depths
 from fenceless.experiments.errors import ScenarioError

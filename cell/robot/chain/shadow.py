@@ -129,7 +129,7 @@ def shadow_ratio(
     uncovered = 0.0
     for q, seg in zip(qs, segs, strict=True):
         true = np.zeros(grid.shape[0], dtype=bool)
-        for shape, T in kinematics.moving_shapes(q):
+        for shape, T in kinematics.moving_link_shapes(q):
             true |= _in_polygon(grid, shape_outline(shape, T))
         proj = np.zeros(grid.shape[0], dtype=bool)
         for k in range(seg.shape[0]):
