@@ -6,6 +6,15 @@ A range sensor gives ranges only [m]: ``inf`` when no echo comes back within its
 its beam, without a direction (an ultrasonic ranger hears the first echo). The cell's sensor
 kinds (``fenceless.cell.sensors.kinds``) fill these structures; the safety code never imports the
 simulator.
+
+**Safety-rated sensors.** A sensor may be *safety-rated* (``SensorSpec.safety_rated``): an
+electro-sensitive protective device of type 3 under IEC 61496-1/-3 (a safety laser scanner) tests
+itself and, when a single fault would leave it unable to switch off (a frozen or stuck
+measurement), goes to *lock-out* within its response time (``SensorSpec.response_time_s``). Such a
+sensor marks its readings from then on with ``SensorReading.lockout``; the safeguards' reading
+checks (:class:`fenceless.safety.perception.foreground.ForegroundFilter`) turn a lock-out into the
+fault ``fault:sensor_self_test`` and stop the robot. An unrated sensor (an ultrasonic ranger, a
+laser distance sensor) never sets it: its failures show only where its ranges do.
 """
 
 from __future__ import annotations
@@ -40,6 +49,10 @@ class SensorSpec:
         beam_half_angles_rad: a nearest-echo sensor's beam as a rectangular pyramid about the
             boresight, half angles (azimuth, elevation) [rad] (``ray_directions_in_world`` are
             then a sample of it), or None.
+        safety_rated: the sensor tests itself (type 3 ESPE, IEC 61496-1/-3): a frozen or stuck
+            measurement puts it in lock-out within ``response_time_s`` (see the module doc).
+        response_time_s: a safety-rated sensor's response time [s] (at least one update
+            period); None for an unrated sensor.
     """
 
     name: str
@@ -54,6 +67,8 @@ class SensorSpec:
     nearest_echo: bool = False
     R_world_sensor: np.ndarray | None = None
     beam_half_angles_rad: tuple[float, float] | None = None
+    safety_rated: bool = False
+    response_time_s: float | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.kind, str) and self.kind):
@@ -105,6 +120,28 @@ class SensorSpec:
                     "expected two angles in (0, pi/2)"
                 )
             object.__setattr__(self, "beam_half_angles_rad", h)
+        self._check_rating()
+
+    def _check_rating(self) -> None:
+        if not isinstance(self.safety_rated, bool):
+            raise SafetyError(
+                f"sensor {self.name!r}: safety_rated={self.safety_rated!r}, expected true or false"
+            )
+        rt = self.response_time_s
+        if not self.safety_rated:
+            if rt is not None:
+                raise SafetyError(
+                    f"sensor {self.name!r}: response_time_s={rt!r} on a sensor that is not "
+                    "safety-rated; expected None (or safety_rated=True)"
+                )
+            return
+        period = 1.0 / self.rate_hz
+        if rt is None or isinstance(rt, bool) or not (math.isfinite(rt) and rt >= period - 1e-12):
+            raise SafetyError(
+                f"sensor {self.name!r}: response_time_s={rt!r} on a safety-rated sensor, "
+                f"expected a finite time >= its update period {period:.4g} s"
+            )
+        object.__setattr__(self, "response_time_s", float(rt))
 
     @property
     def n_rays(self) -> int:
@@ -127,11 +164,15 @@ class SensorReading:
         ranges: range per reported ray [m], shape (n_ranges,) (a read-only view when an
             array); ``inf`` = no echo within range, ``nan`` = no valid reading (dropout, fault).
             Not validated here: a safeguard checks every reading it uses.
+        lockout: the sensor's own self-test found a fault and the sensor is in lock-out
+            (a safety-rated sensor only, see the module doc): the ranges must not be used.
+            False by default, so readings made without it mean what they always meant.
     """
 
     sensor: str
     t: float
     ranges: np.ndarray
+    lockout: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ranges", readonly(self.ranges))

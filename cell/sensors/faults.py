@@ -16,6 +16,11 @@ end_s)`` and transforms what they report:
 * ``occluder`` -- an object (``position`` [m], ``size`` [m], a box) stands in the scene from
   ``start_s``: every sensor sees it; it is not a person (the ground truth ignores it).
 
+A safety-rated sensor (``SensorSpec.safety_rated``, the scanners) tests itself: a ``stuck`` fault
+puts it in lock-out within its response time, and its readings are then marked
+(``SensorReading.lockout``; :mod:`fenceless.cell.sensors.self_test`). ``self_test = false`` on
+the fault models a rated sensor whose self-test itself failed: its readings stay unmarked.
+
 Random draws come from the injector's own seeded generator, so the other streams of an episode
 (workers, sensor noise) are the same with and without faults.
 """
@@ -31,6 +36,7 @@ import numpy as np
 
 from fenceless.cell.errors import CellError
 from fenceless.cell.sensors.beam_shapes import OrientedBoxes
+from fenceless.cell.sensors.self_test import SELF_TESTED_FAULTS, SelfTest
 from fenceless.safety.sensing import SensorReading, SensorSpec
 
 FAULT_KINDS = ("noise", "dropout", "stuck", "blind", "latency", "dies", "occluder")
@@ -50,6 +56,9 @@ class FaultSpec:
         hidden: for ``latency``: stamp readings on arrival.
         position: for ``occluder``: the box's centre in the world [m], (x, y, z).
         size: for ``occluder``: its edge lengths [m], (x, y, z).
+        self_test: for a self-tested kind (``stuck``): a safety-rated sensor's self-test
+            reveals it (False: the self-test itself failed; see
+            :mod:`fenceless.cell.sensors.self_test`).
     """
 
     kind: str
@@ -60,10 +69,18 @@ class FaultSpec:
     hidden: bool = False
     position: tuple[float, float, float] | None = None
     size: tuple[float, float, float] | None = None
+    self_test: bool = True
 
     def __post_init__(self) -> None:
         if self.kind not in FAULT_KINDS:
             raise CellError(f"fault kind {self.kind!r}, expected one of {FAULT_KINDS}")
+        if not isinstance(self.self_test, bool):
+            raise CellError(f"fault {self.kind!r}: self_test={self.self_test!r}, expected a bool")
+        if not self.self_test and self.kind not in SELF_TESTED_FAULTS:
+            raise CellError(
+                f"fault {self.kind!r}: self_test=false, but a sensor's self-test reveals only "
+                f"{list(SELF_TESTED_FAULTS)} faults; expected self_test only on those"
+            )
         object.__setattr__(self, "sensors", tuple(self.sensors))
         if not (math.isfinite(self.start_s) and self.start_s >= 0.0 and self.end_s > self.start_s):
             raise CellError(
@@ -139,6 +156,7 @@ class FaultInjector:
             for s in self.sensors
         }
         self._specs = {s.name: s for s in self.sensors}
+        self.self_test = SelfTest(self.faults, self.sensors)
         occluders = [f for f in self.faults if f.kind == "occluder"]
         self._occluders = occluders
         self._occluder_boxes = (
@@ -180,9 +198,10 @@ class FaultInjector:
 
     def _transform(self, t: float, name: str, reading: SensorReading) -> SensorReading | None:
         faults = [f for f in self._by_sensor.get(name, ()) if f.active(t)]
+        lockout = self.self_test.lockout(reading.t, name)
         if not faults:
             self._last[name] = reading
-            return reading
+            return SensorReading(name, reading.t, reading.ranges, lockout) if lockout else reading
         spec = self._specs[name]
         ranges = np.array(reading.ranges, dtype=float)
         stamp = reading.t
@@ -217,7 +236,7 @@ class FaultInjector:
             self._last[name] = reading
         if delay > 0.0:
             release = reading.t + delay
-            stamped = SensorReading(name, release if hidden else stamp, ranges)
+            stamped = SensorReading(name, release if hidden else stamp, ranges, lockout)
             self._queues.setdefault(name, deque()).append(_Pending(release, stamped))
             return None
-        return SensorReading(name, stamp, ranges)
+        return SensorReading(name, stamp, ranges, lockout)

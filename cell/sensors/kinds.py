@@ -5,7 +5,9 @@
 * ``ultrasonic`` (:func:`ultrasonic_sensor`) -- a cone or fan of rays around the x axis; ONE range
   per update, the nearest echo over the beam (a sonar hears the first echo, not a direction).
 * ``scanner`` (:func:`safety_laser_scanner`) -- a fan of rays in the sensor's x-y plane, one range
-  per ray.
+  per ray; **safety-rated** (``SensorSpec.safety_rated``: a type 3 ESPE that locks out within its
+  response time when its measurement freezes, :mod:`fenceless.cell.sensors.self_test`). The
+  rangers and the laser are not.
 
 **Adding a kind** is one factory here, registered with :func:`register_sensor_kind` under its
 name, the prefix of the fixture frames that mount it (``mount_<prefix>...``) and the cell's
@@ -237,6 +239,17 @@ def scanner_angles(fov_deg: float, resolution_deg: float) -> np.ndarray:
     return np.radians(np.linspace(-fov_deg / 2.0, fov_deg / 2.0, n_steps + 1))
 
 
+SCANNER_MULTIPLE_SAMPLING = 2
+"""Scans a safety laser scanner needs to switch (SICK's "multiple sampling", preset n = 2)."""
+
+S300_BASIC_RESPONSE_TIME_S = 0.080
+"""SICK S300's basic response time t_B [s] with 2x multiple sampling: Operating Instructions
+8010948/YY96/2016-02-17, pp. 58, 64 and 118 ("after a half basic response time (40 ms)");
+Rockwell 442L-UM005B-EN-P (SafeZone Mini, the S300 Mini), p. 84, Table 16: 80 ms at 2x sampling,
++40 ms per further sample (so 40 ms per scan). The cell's scanner scans at 25 Hz (40 ms), so
+its default response time, :data:`SCANNER_MULTIPLE_SAMPLING` scan periods, is this figure."""
+
+
 def safety_laser_scanner(
     name: str,
     T_world_sensor: np.ndarray,
@@ -247,6 +260,8 @@ def safety_laser_scanner(
     rate_hz: float = 25.0,
     noise_std: float = 0.01,
     dropout: float = 0.0,
+    safety_rated: bool = True,
+    response_time_s: float | None = None,
 ) -> SensorSpec:
     """A 2D safety laser scanner: a fan of rays in the sensor's x-y plane, centred on +x.
 
@@ -260,8 +275,15 @@ def safety_laser_scanner(
         fov_deg: scan angle [deg]. resolution_deg: angle between beams [deg].
         max_range, min_range: range limits [m]. rate_hz: scans per second [Hz].
         noise_std: Gaussian noise per beam [m]. dropout: probability that a beam gives NaN.
+        safety_rated: a type 3 ESPE that tests itself (default); False for a measurement
+            LiDAR without self-test.
+        response_time_s: a rated scanner's response time [s] (default
+            :data:`SCANNER_MULTIPLE_SAMPLING` scan periods: 80 ms at 25 Hz, the SICK S300's
+            basic response time :data:`S300_BASIC_RESPONSE_TIME_S`).
     """
     T = _check_pose(name, T_world_sensor)
+    if safety_rated and response_time_s is None:
+        response_time_s = SCANNER_MULTIPLE_SAMPLING / rate_hz if rate_hz > 0.0 else None
     a = scanner_angles(fov_deg, resolution_deg)
     local = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
     return SensorSpec(
@@ -275,6 +297,8 @@ def safety_laser_scanner(
         rate_hz=rate_hz,
         noise_std=noise_std,
         dropout=dropout,
+        safety_rated=safety_rated,
+        response_time_s=response_time_s,
     )
 
 

@@ -13,7 +13,8 @@ is TOML::
     ]
 
 Fault tables are read by :func:`fenceless.experiments.scenarios.scenario.faults_from` (``kind``,
-``sensors``, ``start_s``, ``end_s``, ``value``, ``hidden``, ``position``, ``size``; see
+``sensors``, ``start_s``, ``end_s``, ``value``, ``hidden``, ``position``, ``size``,
+``self_test``; see
 :mod:`fenceless.cell.sensors.faults`) and the set's faults are injected on top of the scenario's
 own. The name ``none`` is reserved for the empty set (:data:`NO_FAULTS`): its episodes keep the ids
 of a grid without fault sets, so a batch run before fault sets existed resumes. Every error is one

@@ -285,10 +285,12 @@ def fault_section(df: pd.DataFrame) -> list[str]:
         f"⚠ {HIT} marks every cell in which a **moving** robot touched the worker; `no motion`: "
         "the robot never moved near the worker. The second table gives the share of safety "
         "cycles in which the safeguard stopped for a fault (`fault:*` reasons: a sensor failed "
-        "its checks -- `nan`, `stale`, `missing`, `contour`, ... -- or, `lost_track`, a worker "
-        "seen near the robot vanished from every sensor): the safeguard knew it could not see. "
-        "Frozen readings (`stuck` without a value) and hidden latency are not detectable by "
-        "design.",
+        "its checks -- `nan`, `stale`, `missing`, `contour`, `sensor_self_test`, ... -- or, "
+        "`lost_track`, a worker seen near the robot vanished from every sensor): the safeguard "
+        "knew it could not see. The safety-rated sensors (the scanners) report their own frozen "
+        "or stuck measurement within their response time (`fault:sensor_self_test`) unless the "
+        "fault says `self_test = false`; frozen readings of unrated sensors (the rangers) and "
+        "hidden latency are not detectable by design.",
         "",
     ]
     for sc in dict.fromkeys(df["scenario"]):

@@ -12,9 +12,9 @@ A scenario is a TOML table (a file given by path, or one of the built-in library
   [...], extra = [{name, kind, position, yaw_deg, pitch_deg, settings}]}``;
 * ``program_speed``: share of the catalogue joint speeds the robot's program runs at (0.5);
 * ``faults``: sensor faults to inject, ``[{kind, sensors, start_s, end_s, value, hidden,
-  position, size}]`` (:mod:`fenceless.cell.sensors.faults`: ``noise``, ``dropout``, ``stuck``,
-  ``blind``, ``latency``, ``dies``, ``occluder``; ``sensors`` a list of names, ``kind:<kind>`` or
-  ``*``);
+  position, size, self_test}]`` (:mod:`fenceless.cell.sensors.faults`: ``noise``, ``dropout``,
+  ``stuck``, ``blind``, ``latency``, ``dies``, ``occluder``; ``sensors`` a list of names,
+  ``kind:<kind>`` or ``*``);
 * ``resets``: times [s] of a manual reset (a person outside the hazard zone presses the reset
   button; it releases a safeguard that holds the robot for a person it lost from view);
 * ``[worker]`` or ``[[workers]]``: each with a ``model``
@@ -214,7 +214,17 @@ def _worker(w: Where, key: str, raw: Any, base_dir: Path | None) -> WorkerSpec:
     )
 
 
-_FAULT_KEYS = ("kind", "sensors", "start_s", "end_s", "value", "hidden", "position", "size")
+_FAULT_KEYS = (
+    "kind",
+    "sensors",
+    "start_s",
+    "end_s",
+    "value",
+    "hidden",
+    "position",
+    "size",
+    "self_test",
+)
 
 
 def faults_from(w: Where, key: str, raw: Any) -> tuple[FaultSpec, ...]:
@@ -244,10 +254,11 @@ def faults_from(w: Where, key: str, raw: Any) -> tuple[FaultSpec, ...]:
             args["end_s"] = number(w, f"{k}.end_s", f["end_s"], positive=True)
         if "value" in f:
             args["value"] = number(w, f"{k}.value", f["value"], positive=True)
-        if "hidden" in f:
-            if not isinstance(f["hidden"], bool):
-                raise w.error(f"{k}.hidden", f["hidden"], "true or false")
-            args["hidden"] = f["hidden"]
+        for flag in ("hidden", "self_test"):
+            if flag in f:
+                if not isinstance(f[flag], bool):
+                    raise w.error(f"{k}.{flag}", f[flag], "true or false")
+                args[flag] = f[flag]
         for name in ("position", "size"):
             if name in f:
                 args[name] = point(w, f"{k}.{name}", f[name], dims=3)

@@ -21,8 +21,10 @@ Every reading is checked before use. A sensor whose reading is missing, stale
 in the future or not finite, a range outside ``[min_range, max_range]`` or ``-inf``), with too
 many consecutive NaN rays (dropout), or beyond its reference contour (a range farther than a
 finite empty-cell reference by more than ``contour_margin_m``, or no echo where the reference
-has one: stuck, blinded or masked) is reported as a :class:`SensorFault`; safeguards react to any
-fault by stopping the robot (fail safe). Isolated NaN rays are tolerated only when a setting says
+has one: stuck, blinded or masked) is reported as a :class:`SensorFault`; so is a reading that a
+safety-rated sensor marked as in lock-out (``SensorReading.lockout``: its own self-test found a
+frozen or stuck measurement; ``fault:sensor_self_test``). Safeguards react to any fault by
+stopping the robot (fail safe). Isolated NaN rays are tolerated only when a setting says
 so (``max_nan_run``): a body wider than the run of missing rays still shows up in the rays next to
 it, which is how a scanner's detection capability is specified.
 
@@ -50,7 +52,15 @@ from fenceless.safety.errors import SafetyError
 from fenceless.safety.sensing import SensorReading, SensorSpec, object_runs
 from fenceless.safety.validation import check_count
 
-FAULT_KINDS = ("missing", "stale", "nan", "wrong_shape", "inconsistent", "contour")
+FAULT_KINDS = (
+    "missing",
+    "stale",
+    "nan",
+    "wrong_shape",
+    "inconsistent",
+    "contour",
+    "sensor_self_test",
+)
 
 
 DEFAULT_CONTOUR_MARGIN_M = 0.25
@@ -307,6 +317,14 @@ class ForegroundFilter:
                 "inconsistent",
                 f"reading filed under {name!r} names sensor {reading.sensor!r}",
             ), None
+        if reading.lockout:
+            rated = "" if spec.safety_rated else " (a sensor that is not safety-rated)"
+            return SensorFault(
+                name,
+                "sensor_self_test",
+                f"sensor {name!r}{rated} reports lock-out at t={reading.t} s: its self-test "
+                "found a frozen or stuck measurement",
+            ), None
         t_read = float(reading.t)
         if not math.isfinite(t_read) or t_read > t + 1e-9:
             return SensorFault(
@@ -372,7 +390,7 @@ class ForegroundFilter:
         :func:`fenceless.safety.perception.foreground_kernels.screen_ranges` for the others
         (``foreground`` the mask; with the kernels off, None: the full check).
         """
-        if reading is None or reading.sensor != self.sensor_names[i]:
+        if reading is None or reading.lockout or reading.sensor != self.sensor_names[i]:
             return None
         t_read = float(reading.t)
         if not (t_read <= t + 1e-9 and t - t_read <= self.stale_after_s and t_read > -math.inf):

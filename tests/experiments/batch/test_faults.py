@@ -693,40 +693,66 @@ LATE_VISITOR = {
     },
 }
 FROZEN = FaultSet("frozen", (FaultSpec("stuck", ("*",), start_s=0.3),), "frozen from 0.3 s")
+FROZEN_UNTESTED = FaultSet(
+    "frozen_untested",
+    (FaultSpec("stuck", ("*",), start_s=0.3, self_test=False),),
+    "frozen from 0.3 s, the scanners' self-test failed",
+)
+SCANNER_SAFEGUARDS = ["zones", "ssm", "predictive_zones"]
+"""The safeguards that read the (safety-rated) scanners."""
 
 
 @pytest.fixture(scope="module")
 def frozen(tmp_path_factory):
-    """The late visitor with and without every sensor frozen from 0.3 s (the field is empty
-    then), every sensor-reading safeguard, 5 s, seed 0."""
+    """The late visitor with no fault, with every sensor frozen from 0.3 s (the field is empty
+    then; the scanners' self-test on), and frozen with the self-test failed; every
+    sensor-reading safeguard, 5 s, seed 0."""
     out = tmp_path_factory.mktemp("frozen") / "out"
     sc = scenario_from_mapping("late_visitor", LATE_VISITOR)
-    grid = build_grid([sc], SENSING, [0], duration_s=5.0, fault_sets=[NO_FAULTS, FROZEN])
+    grid = build_grid(
+        [sc], SENSING, [0], duration_s=5.0, fault_sets=[NO_FAULTS, FROZEN, FROZEN_UNTESTED]
+    )
     result = compare(grid, out, workers=2, trace="none", render=False)
     assert not result.batch.failed
     return out, result.table
 
 
-# DOCUMENTED LIMITATION (cell/faults.py, safety/perception.py): a frozen sensor repeats a valid
-# reading with fresh time stamps, so no check can tell it from a sensor watching an empty cell.
-# This pins the current outcome; a safeguard that learns to detect frozen sensors makes it fail.
-def test_frozen_sensors_are_undetectable_and_the_report_shows_the_hits(frozen):
-    """Frozen sensors (undetectable by design) let every safeguard run into the worker: pinned."""
+def test_rated_scanners_report_their_frozen_measurement_and_the_scanner_safeguards_stop(frozen):
+    """Frozen rated scanners lock out: zones, ssm, predictive_zones stop for
+    fault:sensor_self_test and never touch the worker; predictive (rangers only) does not."""
     out, table = frozen
     clean = table[table["fault_set"] == "none"].set_index("safeguard")
     bad = table[table["fault_set"] == "frozen"].set_index("safeguard")
     assert (clean["contacts_moving"] == 0).all(), "premise: each safeguard protects unfaulted"
+    reason = "decision_reasons.fault:sensor_self_test"
+    # 0.3 s + 80 ms response to the end at 5 s: about 462 cycles at 100 Hz, all stopped
+    assert (bad.loc[SCANNER_SAFEGUARDS, reason] >= 450).all(), bad[reason]
+    assert (bad.loc[SCANNER_SAFEGUARDS, "contacts_moving"] == 0).all()
+    assert bad.loc["predictive", reason] == 0, "the rangers are not safety-rated"
+    assert bad.loc["predictive", "contacts_moving"] > 0, "frozen rangers go unnoticed"
+    text = (out / "report.md").read_text()
+    assert "`predictive` under `frozen`" in text
+
+
+# DOCUMENTED LIMITATION (cell/sensors/self_test.py, safety/perception/foreground.py): a frozen
+# sensor without a working self-test repeats a valid reading with fresh time stamps, so no
+# check can tell it from a sensor watching an empty cell. This pins the outcome; a safeguard
+# that learns to detect frozen sensors by itself makes it fail.
+def test_frozen_sensors_without_self_test_are_undetectable_and_the_report_shows_the_hits(frozen):
+    """Frozen sensors whose self-test failed let every safeguard run into the worker: pinned."""
+    out, table = frozen
+    bad = table[table["fault_set"] == "frozen_untested"].set_index("safeguard")
     fault_cols = [c for c in table.columns if c.startswith("decision_reasons.fault:")]
     assert bad[fault_cols].fillna(0).to_numpy().sum() == 0, "frozen readings look alive"
     hit = sorted(bad.index[bad["contacts_moving"] > 0])
     assert hit == sorted(SENSING), (
-        "documented limitation (frozen readings are undetectable by design): every safeguard "
-        f"lets the moving robot hit the worker; this time only {hit} did"
+        "documented limitation (frozen readings without self-test are undetectable): every "
+        f"safeguard lets the moving robot hit the worker; this time only {hit} did"
     )
     assert (bad["productivity_ratio"] > 0.99).all(), "documented limitation: full speed"
     text = (out / "report.md").read_text()
     for g in SENSING:
-        assert f"`{g}` under `frozen`" in text and "the fault was never detected" in text
+        assert f"`{g}` under `frozen_untested`" in text and "the fault was never detected" in text
 
 
 # --------------------------------------------------------------------------- large batches
