@@ -9,8 +9,8 @@ exceptions it allows, "at the latest on the next demand", are not modelled). SIC
 describe such self-tests: the OSSD shut-down test every 120 ms (S300 Operating Instructions
 8010948/YY96/2016-02-17, p. 118), reference-contour monitoring (microScan3 Core I/O, p. 30)
 and lock-out on manipulation (microScan3 EFI-pro, ``ManipulationStatus``, p. 166). The
-simulator does not model the scanner's mirror, encoder or reference target: an injected fault of a kind in
-:data:`SELF_TESTED_FAULTS` *is* the internal fault, and :class:`SelfTest` reveals it after the
+simulator does not model the scanner's mirror, encoder or reference target: an injected fault
+of a kind in :data:`SELF_TESTED_FAULTS` *is* the internal fault, and :class:`SelfTest` reveals it after the
 sensor's ``response_time_s`` at the latest (the worst case the type allows). Simplifications,
 each making the sensor look worse, never better:
 
