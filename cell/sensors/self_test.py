@@ -10,9 +10,9 @@ describe such self-tests: the OSSD shut-down test every 120 ms (S300 Operating I
 8010948/YY96/2016-02-17, p. 118), reference-contour monitoring (microScan3 Core I/O, p. 30)
 and lock-out on manipulation (microScan3 EFI-pro, ``ManipulationStatus``, p. 166). The
 simulator does not model the scanner's mirror, encoder or reference target: an injected fault
-of a kind in :data:`SELF_TESTED_FAULTS` *is* the internal fault, and :class:`SelfTest` reveals it after the
-sensor's ``response_time_s`` at the latest (the worst case the type allows). Simplifications,
-each making the sensor look worse, never better:
+of a kind in :data:`SELF_TESTED_FAULTS` *is* the internal fault, and :class:`SelfTest` reveals
+it after the sensor's ``response_time_s`` at the latest (the worst case the type allows).
+Simplifications, each making the sensor look worse, never better:
 
 * detection takes the whole response time (a real scanner often locks out sooner);
 * a lock-out latches for the rest of the episode: a real scanner leaves it only on a reset or a
