@@ -8,12 +8,25 @@ processes started with ``forkserver`` (pybullet and a plain fork do not mix); a 
 row tasks run one per pool so the episode that kills its worker is found and recorded as failed.
 On Dask, tasks are submitted to the scheduler's workers, which must have the project installed
 (they need no access to the batch folder).
+
+**No orphans.** A local worker asks the kernel for SIGKILL when its parent dies
+(:func:`die_with_parent`, Linux ``prctl(PR_SET_PDEATHSIG)``); its parent is the forkserver,
+which exits when the batch process does (CPython's forkserver watches its client's pipe). So a
+batch killed by SIGKILL takes its workers with it instead of leaving them blocked on a pipe
+nobody reads. Any exception in the batch process (Ctrl-C, a failed write, a broken pipe on
+stdout) shuts the pool down without waiting.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import multiprocessing
+import os
+import signal
+import sys
 import tempfile
+import time
 import traceback
 import uuid
 from collections.abc import Callable, Sequence
@@ -21,7 +34,9 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+from fenceless.experiments.batch.dask_address import check_scheduler_address
 from fenceless.experiments.batch.grid import EpisodeSpec
 from fenceless.experiments.errors import ScenarioError
 
@@ -123,6 +138,27 @@ def run_in_process(tasks: Sequence[Task], on_done: OnDone) -> None:
         on_done(task, execute(task))
 
 
+PR_SET_PDEATHSIG = 1
+"""``prctl`` option: the signal the kernel sends a process when its parent dies (linux/prctl.h)."""
+
+
+def die_with_parent() -> bool:
+    """Ask the kernel to SIGKILL this process when its parent dies (Linux; elsewhere a no-op).
+
+    Run in each local worker (the pool's initializer). If the parent died before the request
+    took effect, exit at once. Returns whether the request was made.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    parent = os.getppid()
+    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) != 0:
+        return False
+    if os.getppid() != parent:  # the parent died between getppid and prctl
+        os._exit(1)
+    return True
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
     ctx = multiprocessing.get_context(START_METHOD)
     if START_METHOD == "forkserver":
@@ -133,7 +169,7 @@ def _pool(workers: int) -> ProcessPoolExecutor:
                 "fenceless.cell.sim.world",
             ]
         )
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=die_with_parent)
 
 
 def run_pool(tasks: Sequence[Task], workers: int, on_done: OnDone) -> None:
@@ -184,8 +220,25 @@ def run_pool(tasks: Sequence[Task], workers: int, on_done: OnDone) -> None:
             return
 
 
+CONNECT_TIMEOUT_S = 10.0
+"""How long to wait for a Dask scheduler to answer [s]."""
+
+FIRST_WORKER_TIMEOUT_S = 30.0
+"""How long to wait for a first Dask worker to connect [s]."""
+
+NO_WORKERS_TIMEOUT_S = 60.0
+"""A batch on Dask gives up when the scheduler has had no worker for this long [s]: every
+worker died or left, and the unfinished episodes would wait forever (the finished ones are
+kept, so the same command resumes)."""
+
+POLL_S = 0.2
+"""How often a batch on Dask looks for finished episodes and for workers [s]."""
+
+
 def require_distributed(address: str) -> None:
-    """Raise the one-line error telling the user to install the extra when Dask is missing."""
+    """Check the address's form (:func:`check_scheduler_address`), then raise the one-line error
+    telling the user to install the extra when Dask is missing."""
+    check_scheduler_address(address)
     try:
         import distributed  # noqa: F401
     except ImportError:
@@ -195,29 +248,58 @@ def require_distributed(address: str) -> None:
         ) from None
 
 
-def run_dask(tasks: Sequence[Task], address: str, on_done: OnDone) -> None:
+def _connect(address: str):  # -> distributed.Client
+    """A client of the scheduler at ``address``, in bounded time, or a one-line error.
+
+    A peer that speaks another protocol (an HTTP server) makes Dask read a frame length from
+    its reply, e.g. 3 EiB from ``HTTP/1.0``: the MemoryError, like every other failure to
+    connect, becomes the one line.
+    """
+    import dask.config
+    from distributed import Client
+
+    timeout = f"{CONNECT_TIMEOUT_S:g}s"
+    try:
+        with dask.config.set(
+            {"distributed.comm.timeouts.connect": timeout, "distributed.comm.retry.count": 0}
+        ):
+            return Client(address, timeout=timeout, set_as_default=False)
+    except Exception as exc:  # OSError, TimeoutError, MemoryError, CommClosedError, ...
+        raise ScenarioError(
+            f"--scheduler {address}: cannot connect to a Dask scheduler within "
+            f"{CONNECT_TIMEOUT_S:g} s ({type(exc).__name__}: {one_line(exc)}); expected the "
+            "address of a running dask scheduler"
+        ) from None
+
+
+def run_dask(
+    tasks: Sequence[Task],
+    address: str,
+    on_done: OnDone,
+    no_workers_timeout_s: float | None = None,
+) -> None:
     """Run ``tasks`` on the Dask cluster whose scheduler is at ``address``.
 
+    Args:
+        no_workers_timeout_s: give up after this long without any worker [s] (default
+            :data:`NO_WORKERS_TIMEOUT_S`).
+
     Raises:
-        ScenarioError: Dask missing, the scheduler unreachable, no worker, or a worker that
-            cannot import the project.
+        ScenarioError: Dask missing, a malformed address, the scheduler unreachable or not a
+            Dask scheduler, no worker, a worker that cannot import the project, or no worker
+            left for ``no_workers_timeout_s`` (the episodes done so far were passed to
+            ``on_done``).
     """
     require_distributed(address)
-    from distributed import Client
-    from distributed import as_completed as dask_completed
-
-    try:
-        client = Client(address, timeout="10s", set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise ScenarioError(
-            f"--scheduler {address}: cannot connect to a Dask scheduler ({one_line(exc)})"
-        ) from None
+    limit_s = NO_WORKERS_TIMEOUT_S if no_workers_timeout_s is None else no_workers_timeout_s
+    client = _connect(address)
     with client:
         try:
-            client.wait_for_workers(1, timeout=30)
+            client.wait_for_workers(1, timeout=FIRST_WORKER_TIMEOUT_S)
         except TimeoutError:
             raise ScenarioError(
-                f"--scheduler {address}: no Dask worker connected within 30 s"
+                f"--scheduler {address}: no Dask worker connected within "
+                f"{FIRST_WORKER_TIMEOUT_S:g} s"
             ) from None
         try:
             client.run(_probe)
@@ -231,13 +313,43 @@ def run_dask(tasks: Sequence[Task], address: str, on_done: OnDone) -> None:
             client.submit(execute, t, key=f"fenceless-{token}-{t.spec.episode_id}", pure=False): t
             for t in tasks
         }
-        for fut in dask_completed(list(futures), loop=client.loop):
-            task = futures[fut]
+        try:
+            _collect(client, futures, address, on_done, limit_s)
+        finally:
+            client.cancel([f for f in futures if not f.done()])
+
+
+def _collect(
+    client: Any, futures: dict[Any, Task], address: str, on_done: OnDone, limit_s: float
+) -> None:
+    """Pass each finished future's outcome to ``on_done``; raise when no worker is left for
+    ``limit_s`` [s]."""
+    pending = dict(futures)
+    alone_since: float | None = None
+    while pending:
+        finished = [f for f in pending if f.done()]
+        for fut in finished:
+            task = pending.pop(fut)
             try:
                 outcome = fut.result()
             except Exception as exc:  # e.g. KilledWorker: the batch goes on
                 outcome = failure(task.spec.episode_id, exc)
             on_done(task, outcome)
+        if not pending:
+            return
+        if finished or client.nthreads():
+            alone_since = None
+        else:
+            now = time.monotonic()
+            alone_since = now if alone_since is None else alone_since
+            if now - alone_since >= limit_s:
+                done = len(futures) - len(pending)
+                raise ScenarioError(
+                    f"--scheduler {address}: no Dask worker left for {limit_s:g} s with "
+                    f"{len(pending)} episodes unfinished; the {done} finished are kept: run the "
+                    "same command again (with workers) to resume"
+                )
+        time.sleep(POLL_S)
 
 
 def _probe() -> str:

@@ -15,6 +15,13 @@ Columns, in this order:
 Rows are in grid order, so the table is a pure function of the episodes' files: bit-identical
 whatever ran them, apart from the wall-clock columns (:data:`TIMING_COLUMNS`). Both files are
 written atomically (temporary file in the folder, then rename).
+
+**Counts and types.** A ``decision_reasons.<reason>`` column counts safety cycles: an episode
+that ran (``status`` ok) without that reason has 0 there, not NaN (a failed episode has NaN:
+nothing was counted). A column's type does not depend on which values the batch happened to
+produce: the columns that may hold None in every row (``error``, ``max_cost``, ...) have the
+type :data:`DECLARED_TYPES` gives them, and any other column whose every value is None is
+stored as text, never as parquet's ``null`` type.
 """
 
 from __future__ import annotations
@@ -55,6 +62,29 @@ TIMING_COLUMNS: tuple[str, ...] = ("wall_time_s", "cost_per_step_us", "cost_per_
 """Timing columns (wall clock, CPU): the only ones that differ between two runs of the same
 grid."""
 
+DECLARED_TYPES: dict[str, str] = {
+    "episode_id": "string",
+    "scenario": "string",
+    "safeguard": "string",
+    "sweep": "string",
+    "variant": "string",
+    "status": "string",
+    "error": "string",
+    "error_type": "string",
+    "fault_set": "string",
+    "worker_csv": "string",
+    "min_ssm_margin_m": "double",
+    "max_cost": "double",
+    "calibrated_attenuator_A": "double",
+    "min_override_requested": "double",
+    "wall_time_s": "double",
+}
+"""The type (parquet/Arrow ``string`` or ``double``) of the columns that can be None in every
+row of a batch (a batch without failures, a safeguard without a cost, ...)."""
+
+COUNT_PREFIXES: tuple[str, ...] = ("decision_reasons.",)
+"""Columns of counts: 0 where an episode that ran had none."""
+
 _IDENTITY_KEYS = {
     "id": "episode_id",
     "scenario": "scenario",
@@ -93,7 +123,41 @@ def results_table(out_dir: Path, records: Sequence[dict[str, Any]]) -> pd.DataFr
             df[col] = None
     rest = [c for c in df.columns if c not in IDENTITY_COLUMNS]
     df = df[list(IDENTITY_COLUMNS) + rest]
-    return _storable(df)
+    return _counted(_declared(_storable(df)))
+
+
+def _declared(df: pd.DataFrame) -> pd.DataFrame:
+    """The :data:`DECLARED_TYPES` ``double`` columns as float64 (None -> NaN)."""
+    for col, kind in DECLARED_TYPES.items():
+        if kind == "double" and col in df.columns and df[col].dtype != "float64":
+            df[col] = pd.to_numeric(df[col], errors="raise").astype("float64")
+    return df
+
+
+def _counted(df: pd.DataFrame) -> pd.DataFrame:
+    """The count columns with 0 in every row of an episode that ran and lacked the reason."""
+    ran = (df["status"] == "ok").to_numpy()
+    for col in df.columns:
+        if col.startswith(COUNT_PREFIXES):
+            values = pd.to_numeric(df[col], errors="raise").astype("float64")
+            df[col] = values.mask(ran & values.isna().to_numpy(), 0.0)
+    return df
+
+
+def arrow_table(df: pd.DataFrame):  # -> pyarrow.Table
+    """``df`` as an Arrow table in which no column has the ``null`` type: an all-None column
+    gets its :data:`DECLARED_TYPES` type, text when it has none."""
+    import pyarrow as pa
+
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    types = {"string": pa.string(), "double": pa.float64()}
+    fields = [
+        pa.field(f.name, types[DECLARED_TYPES.get(f.name, "string")])
+        if pa.types.is_null(f.type)
+        else f
+        for f in table.schema
+    ]
+    return table.cast(pa.schema(fields, metadata=table.schema.metadata))
 
 
 def _storable(df: pd.DataFrame) -> pd.DataFrame:
@@ -139,8 +203,10 @@ def _plain(v: Any) -> Any:
 def write_results(out_dir: Path, df: pd.DataFrame) -> tuple[Path, Path]:
     """Write ``results.parquet`` and ``results.csv`` atomically; returns their paths."""
     out_dir = Path(out_dir)
+    import pyarrow.parquet as pq
+
     buf = io.BytesIO()
-    df.to_parquet(buf, index=False)
+    pq.write_table(arrow_table(df), buf)
     parquet = out_dir / RESULTS_PARQUET
     atomic_write_bytes(parquet, buf.getvalue())
     csv = out_dir / RESULTS_CSV

@@ -104,6 +104,11 @@ def prepare(grid: Grid, out_dir: Path) -> None:
             old = json.loads(path.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise ScenarioError(f"{str(path)!r} is not valid JSON: {exc}") from None
+        if not isinstance(old, dict):
+            raise ScenarioError(
+                f"{str(path)!r} holds a JSON {type(old).__name__}, expected the grid object "
+                "fenceless compare writes; use another --out"
+            )
         diff = grid_difference(old, json.loads(json.dumps(new)))
         if diff is not None:
             raise ScenarioError(

@@ -16,6 +16,7 @@ from fenceless.experiments.cli.options import (
     SafeguardChoice,
     duration_option,
     prepare_out_dir,
+    scheduler_address,
     scenario_option,
     seed_option,
     workers_option,
@@ -57,6 +58,7 @@ from fenceless.experiments.cli.options import (
     "--scheduler",
     default=None,
     metavar="ADDRESS",
+    callback=scheduler_address,
     help="Evaluate on a Dask cluster (e.g. tcp://host:8786) whose workers see --out.",
 )
 def falsify_command(

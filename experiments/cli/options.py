@@ -102,12 +102,26 @@ def workers_option() -> Callable[[F], F]:
     )
 
 
+def scheduler_address(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    """The ``--scheduler`` callback: the address, its form checked (a click.BadParameter)."""
+    from fenceless.experiments.batch.dask_address import check_scheduler_address
+    from fenceless.experiments.errors import ScenarioError
+
+    if value is None:
+        return None
+    try:
+        return check_scheduler_address(value)
+    except ScenarioError as exc:
+        raise click.BadParameter(str(exc).removeprefix(f"--scheduler {value!r}: ")) from None
+
+
 def scheduler_option() -> Callable[[F], F]:
-    """``--scheduler ADDRESS`` of a Dask distributed cluster."""
+    """``--scheduler ADDRESS`` of a Dask distributed cluster (its form checked when parsed)."""
     return click.option(
         "--scheduler",
         default=None,
         metavar="ADDRESS",
+        callback=scheduler_address,
         help="Run on a Dask distributed cluster (e.g. tcp://host:8786); needs fenceless[dask].",
     )
 

@@ -21,5 +21,7 @@ def plot_command(run_dir: Path, out: Path | None) -> None:
     """Plot one run (override, speeds, separation) from its saved trace.csv."""
     from fenceless.experiments.report.plots import plot_episode
 
-    prepare_out_file(run_dir / "episode.png" if out is None else out)
+    prepare_out_file(
+        run_dir / "episode.png" if out is None else out, "RUN_DIR" if out is None else "--out"
+    )
     click.echo(str(plot_episode(run_dir, out)))

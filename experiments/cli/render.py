@@ -37,5 +37,7 @@ def render_command(run_dir: Path, out: Path | None, fps: int, every: int) -> Non
     from fenceless.experiments.report.render import render_episode
 
     if run_dir.is_dir():
-        prepare_out_file(run_dir / "episode.gif" if out is None else out)
+        prepare_out_file(
+            run_dir / "episode.gif" if out is None else out, "RUN_DIR" if out is None else "--out"
+        )
     click.echo(str(render_episode(run_dir, out, fps=fps, every=every)))

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import click
 
+from fenceless.experiments.cli.options import prepare_out_dir
+
 
 @click.command("report")
 @click.argument("out_dir", type=click.Path(file_okay=False, path_type=Path))
@@ -16,6 +18,8 @@ def report_command(out_dir: Path) -> None:
     from fenceless.experiments.report.markdown import write_report
     from fenceless.experiments.report.tables import overall_table
 
+    if out_dir.is_dir():  # a missing folder: load_results names the missing results file
+        prepare_out_dir(out_dir, "OUT_DIR")
     table = load_results(out_dir)
     path = write_report(out_dir, table)
     clean = fault_free(table)

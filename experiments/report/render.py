@@ -357,7 +357,7 @@ def render_folders(run_dirs: Sequence[Path], workers: int = 1) -> dict[Path, str
     when there are more than :data:`POOL_MIN_FRAMES` frames in all: a process's start-up
     (importing matplotlib and the kinematics, ~1-2 s) costs more than a few short GIFs.
     """
-    from fenceless.experiments.batch.executors import START_METHOD
+    from fenceless.experiments.batch.executors import START_METHOD, die_with_parent
 
     dirs = [Path(d) for d in run_dirs]
     frames = 0
@@ -369,7 +369,9 @@ def render_folders(run_dirs: Sequence[Path], workers: int = 1) -> dict[Path, str
     else:
         ctx = multiprocessing.get_context(START_METHOD)
         try:
-            with ProcessPoolExecutor(min(workers, len(dirs)), mp_context=ctx) as pool:
+            with ProcessPoolExecutor(
+                min(workers, len(dirs)), mp_context=ctx, initializer=die_with_parent
+            ) as pool:
                 errors = list(pool.map(_render_one, dirs))
         except BrokenProcessPool as exc:  # a process died in native code
             errors = [f"BrokenProcessPool: {exc}"] * len(dirs)
