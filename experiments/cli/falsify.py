@@ -17,6 +17,7 @@ from fenceless.experiments.cli.options import (
     cell_option,
     duration_option,
     prepare_out_dir,
+    scheduler_address,
     scenario_option,
     seed_option,
     workers_option,
@@ -62,6 +63,7 @@ from fenceless.experiments.cli.options import (
     "--scheduler",
     default=None,
     metavar="ADDRESS",
+    callback=scheduler_address,
     help="Evaluate on a Dask cluster (e.g. tcp://host:8786) whose workers see --out.",
 )
 def falsify_command(
