@@ -9,6 +9,8 @@
     and swept key, in sweep-value order).
 (c) ``figures/moving_contacts.png``: scenario × safeguard-variant heatmap of moving contacts
     (sum over seeds), numbers in the cells.
+(d) ``figures/pareto.png``: library productivity versus safety margin, one point per variant,
+    the non-dominated front marked (:mod:`fenceless.experiments.report.pareto`).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import pandas as pd
 from fenceless.experiments.atomic import atomic_write_bytes
 from fenceless.experiments.batch.grid import path_part
 from fenceless.experiments.errors import ScenarioError
+from fenceless.experiments.report.pareto import pareto_figure
 from fenceless.experiments.report.plots import read_trace
 
 FIGURES_DIR = "figures"
@@ -42,12 +45,14 @@ class Figures:
         missing_traces: per scenario, the first-seed episodes whose trace is missing.
         tradeoff: figure (b).
         heatmap: figure (c).
+        pareto: figure (d).
     """
 
     timelines: dict[str, str] = field(default_factory=dict)
     missing_traces: dict[str, list[str]] = field(default_factory=dict)
     tradeoff: str | None = None
     heatmap: str | None = None
+    pareto: str | None = None
 
 
 def _plt() -> Any:
@@ -73,7 +78,7 @@ def _variants(df: pd.DataFrame) -> list[str]:
 
 
 def draw_figures(df: pd.DataFrame, out_dir: Path) -> Figures:
-    """Draw (a), (b) and (c) into ``out_dir/figures``; returns where they are."""
+    """Draw (a), (b), (c) and (d) into ``out_dir/figures``; returns where they are."""
     out = Figures()
     for sc in dict.fromkeys(df["scenario"]):
         rel, missing = timeline(df[df["scenario"] == sc], out_dir, str(sc))
@@ -83,6 +88,7 @@ def draw_figures(df: pd.DataFrame, out_dir: Path) -> Figures:
             out.missing_traces[str(sc)] = missing
     out.tradeoff = tradeoff(df, out_dir)
     out.heatmap = heatmap(df, out_dir)
+    out.pareto = pareto_figure(df, out_dir, FIGURES_DIR)
     return out
 
 

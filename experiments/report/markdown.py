@@ -37,6 +37,7 @@ from fenceless.experiments.batch.faultsets import NONE_NAME
 from fenceless.experiments.batch.results import load_results
 from fenceless.experiments.report.faults import fault_free, fault_section, has_faults, set_order
 from fenceless.experiments.report.figures import draw_figures
+from fenceless.experiments.report.pareto import pareto_points
 from fenceless.experiments.report.tables import (
     SCENARIO_HEADERS,
     failed_text,
@@ -122,6 +123,7 @@ def render(df: pd.DataFrame, out_dir: Path) -> str:
         else "No completed episode.",
         "",
     ]
+    lines += pareto_section(df, figures.pareto)
     lines += fault_section(all_df)
     lines += [
         "## Failed episodes",
@@ -130,6 +132,32 @@ def render(df: pd.DataFrame, out_dir: Path) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def pareto_section(df: pd.DataFrame, figure: str | None) -> list[str]:
+    """The Pareto section: the figure and its points (productivity, margin, on the front)."""
+    lines = ["## Productivity versus safety margin (Pareto front)", ""]
+    if figure is None or df.empty:
+        return [*lines, "No variant has both a productivity and a separation.", ""]
+    points, skipped = pareto_points(df)
+    rows = [
+        [
+            f"`{r.variant}`",
+            f"{r.productivity:.3f}",
+            f"{r.margin_m:.3f}",
+            str(r.contacts_moving),
+            "yes" if r.on_front else "",
+        ]
+        for r in points.itertuples()
+    ]
+    headers = ["variant", "productivity (library mean)", "worst min separation moving [m]"]
+    headers += ["moving contacts", "on the front"]
+    lines += [f"![productivity versus safety margin]({figure})", ""]
+    lines += [tabulate(rows, headers, tablefmt="github", disable_numparse=True), ""]
+    if skipped:
+        names = ", ".join(f"`{v}`" for v in skipped)
+        lines += [f"Not compared (did not run on every scenario): {names}.", ""]
+    return lines
 
 
 def write_report(out_dir: str | Path, df: pd.DataFrame | None = None) -> Path:
