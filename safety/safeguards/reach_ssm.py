@@ -311,18 +311,7 @@ class ReachSsmSafeguard(Safeguard[ReachSsmConfig]):
             ratio = max(float(geometry.speeds.max()), float(robot.tool_speed)) / ps
             if math.isfinite(ratio):
                 self.robot_speed_bound = max(self.robot_speed_bound, ratio)
-        times = dict(seen.reading_times)
-        if times != self._last_times:
-            self._last_times = times
-            pts = np.ascontiguousarray(seen.points_in_world[:, :2])
-
-            def distance(p: np.ndarray) -> float:
-                return float((segment_distances(p, segs_xy)[0] - radii[None, :]).min())
-
-            self.tracker.update(seen.newest_reading_t, pts, distance)
-            if self.shaping is not None:
-                tracks = [(tr.id, tr.t_seen, tr.centroid_xy) for tr in self.tracker.tracks]
-                self.shaping.observe(self.tracker.t_update, tracks)
+        self._update_people(seen, segs_xy, radii)
         n_tracks = len(self.tracker.tracks)
         if self.tracker.lost:
             return self._stop(
@@ -378,6 +367,22 @@ class ReachSsmSafeguard(Safeguard[ReachSsmConfig]):
                 s, reason = shaped, "shaped"
         self._stopped = False
         return Decision(s, reason, info)
+
+    def _update_people(self, seen: Perception, segs_xy: np.ndarray, radii: np.ndarray) -> None:
+        """Fold a new scan's foreground into the tracker (once per new reading time)."""
+        times = dict(seen.reading_times)
+        if times == self._last_times:
+            return
+        self._last_times = times
+        pts = np.ascontiguousarray(seen.points_in_world[:, :2])
+
+        def distance(p: np.ndarray) -> float:
+            return float((segment_distances(p, segs_xy)[0] - radii[None, :]).min())
+
+        self.tracker.update(seen.newest_reading_t, pts, distance)
+        if self.shaping is not None:
+            tracks = [(tr.id, tr.t_seen, tr.centroid_xy) for tr in self.tracker.tracks]
+            self.shaping.observe(self.tracker.t_update, tracks)
 
     def _window(self, path: PlannedPathView, segments_now: np.ndarray, m: int) -> np.ndarray | None:
         """The planned link axes over the window in the floor plane, shape (k, m, 2, 2)
