@@ -146,6 +146,9 @@ def faulty_readings(
         ranges = a.ranges.copy()
         ranges[int(np.flatnonzero(np.isfinite(ranges))[0])] = np.inf
         r[name] = SensorReading(name, t, ranges)
+    elif kind == "sensor_self_test":
+        # The sensor's own self-test switched its output off (a safety-rated scanner's lockout).
+        r[name] = SensorReading(name, t, a.ranges, lockout=True)
     else:
         raise ValueError(f"unknown fault kind {kind!r}")
     return r

@@ -42,9 +42,14 @@ _EPS_S = 1e-9
 class TestedFault(Protocol):
     """What the self-test reads of a fault (:class:`fenceless.cell.sensors.faults.FaultSpec`)."""
 
-    kind: str
-    start_s: float
-    self_test: bool
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def start_s(self) -> float: ...
+
+    @property
+    def self_test(self) -> bool: ...
 
     def active(self, t: float) -> bool: ...
 

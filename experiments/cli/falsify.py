@@ -17,8 +17,8 @@ from fenceless.experiments.cli.options import (
     cell_option,
     duration_option,
     prepare_out_dir,
-    scheduler_address,
     scenario_option,
+    scheduler_address,
     seed_option,
     workers_option,
 )

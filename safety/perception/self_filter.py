@@ -39,9 +39,9 @@ is in the beam; where only the capsule is (its radius exceeds the link's outline
 hides a little more than physics does. Everything nearer than that is seen. A malformed robot
 state or path leaves the perception unfiltered (the safeguard then stops for the state).
 
-**Measured** (the SCARA cell, ``tests/experiments/episode/test_sensors_across_the_sweep.py``'s beams): along
-the issue's laser (z = 1.1 m, x = 0) over one program cycle (600 firings), an echo up to 61 mm
-in front of the link's true surface (median; 120 mm at most, where the beam grazes a capsule)
+**Measured** (the SCARA cell, the beams of
+``tests/experiments/episode/test_sensors_across_the_sweep.py``): along the issue's laser
+(z = 1.1 m, x = 0) over one program cycle (600 firings), an echo up to 61 mm in front of the link's true surface (median; 120 mm at most, where the beam grazes a capsule)
 counts as the robot with the default margin (11 mm, 34 mm at most, with no margin: the capsules'
 own looseness). The margin is needed: in a 6.4 s empty-cell cycle with a scanner in the arm's
 plane, 0.02 m (2 noise sigmas) let noise push pairs of adjacent beams out of the tubes and zones

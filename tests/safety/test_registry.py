@@ -119,7 +119,7 @@ def test_make_safeguard_builds_each_with_its_settings(scanner_context) -> None:
 def test_unknown_name_lists_the_valid_choices(scanner_context) -> None:
     """An unknown safeguard name raises SafetyError naming it and the choices."""
     with pytest.raises(
-        SafetyError, match=r"'fence'.*none, predictive, predictive_zones, ssm, zones"
+        SafetyError, match=r"'fence'.*none, predictive, predictive_zones, reach_ssm, ssm, zones"
     ):
         make_safeguard("fence", scanner_context)
     with pytest.raises(SafetyError, match="'fence'"):
