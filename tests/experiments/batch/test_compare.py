@@ -542,8 +542,9 @@ def _row(markdown: str, label: str) -> list[str]:
 
 
 def test_user_check_predictive_never_hits_and_keeps_productivity_outside(tmp_path):
-    """README example of a user's own check: on `outside`, predictive has no moving contact
-    and keeps at least 95 % of nominal productivity, on every seed."""
+    """The manual's example of a user's own check (docs/python_api.md): on `outside`,
+    predictive has no moving contact and keeps at least 95 % of nominal productivity, on every
+    seed."""
     df = run_grid(["outside"], ["predictive"], seeds=2, duration_s=3.0, out_dir=tmp_path)
     assert (df.status == "ok").all() and len(df) == 2
     assert df.contacts_moving.sum() == 0
