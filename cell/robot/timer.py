@@ -31,8 +31,8 @@ class PathTimerConfig:
 
     Attributes:
         dt: control period [s], > 0.
-        max_path_acceleration: bound on |τ̈| [1/s], > 0.
-        max_path_jerk: bound on the path jerk |τ⃛| [1/s²], > 0.
+        max_path_acceleration: bound on ``|τ̈|`` [1/s], > 0.
+        max_path_jerk: bound on the path jerk ``|τ⃛|`` [1/s²], > 0.
     """
 
     dt: float = 1e-3

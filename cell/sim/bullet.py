@@ -31,7 +31,7 @@ class ContactPoint(NamedTuple):
 
 
 def contact_points(raw: object) -> list[ContactPoint]:
-    """PyBullet's list of contact/closest-point tuples as :class:`ContactPoint`s."""
+    """PyBullet's list of contact/closest-point tuples as :class:`ContactPoint` records."""
     return [ContactPoint._make(p) for p in raw or ()]  # type: ignore[attr-defined]
 
 

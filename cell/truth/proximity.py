@@ -296,7 +296,7 @@ def worker_lower_bounds(
             distances are returned (valid bounds, not tight) and nothing more is computed [m].
 
     Returns:
-        (static, moving, tight): bounds on the distance to the static and to the moving links
+        ``(static, moving, tight)``, bounds on the distance to the static and to the moving links
         [m]; ``tight``: they come from the boxes (the static one is then exact when the
         static links are boxes and the arms hang).
     """

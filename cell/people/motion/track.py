@@ -30,7 +30,7 @@ REACH_COLUMNS = ("reach_x", "reach_y", "reach_z", "reach_side")
 """Optional columns of a worker track CSV file (a reach target per row, and the arm)."""
 
 TRACK_BOUND_M = 10.0
-"""Largest |x| and |y| of a track [m] (the cell is 8 x 8 m; its sensors reach 7 m)."""
+"""Largest ``|x|`` and ``|y|`` of a track [m] (the cell is 8 x 8 m; its sensors reach 7 m)."""
 
 TRACK_MAX_SPEED_MPS = 3.0
 """Largest speed between two track rows [m/s]: a person running (ISO 13855 assumes 1.6 m/s
