@@ -148,8 +148,8 @@ class TrackerSettings:
         difference_dt_s: baseline h of the backward differences [s] (paper: one sensor period).
         smoothing_s: each difference sample is the mean of the fixes of this preceding window
             [s]; 0 = raw fixes (paper).
-        acceleration_deadband_mps2: soft threshold subtracted from |a| [m/s²]; 0 = paper.
-        max_acceleration_mps2: cap on the estimated |acceleration| [m/s²].
+        acceleration_deadband_mps2: soft threshold subtracted from ``|a|`` [m/s²]; 0 = paper.
+        max_acceleration_mps2: cap on the estimated ``|acceleration|`` [m/s²].
         max_speed_mps: cap on the estimated and predicted speed [m/s].
         acceleration_time_s: the acceleration acts for this long in the prediction, then the
             velocity stays constant [s]; >= the horizon = paper.

@@ -79,10 +79,10 @@ class PredictiveConfig(SafeguardConfig):
         difference_dt_s: baseline h of the backward differences [s] (paper: one sensor period).
         smoothing_s: each difference sample is the mean of the fixes of this preceding window
             [s]; 0 = raw fixes (paper).
-        acceleration_deadband_mps2: soft threshold subtracted from |a| [m/s²]; 0 = paper.
+        acceleration_deadband_mps2: soft threshold subtracted from ``|a|`` [m/s²]; 0 = paper.
         acceleration_time_s: the acceleration acts for this long in the prediction, then the
             velocity stays constant [s]; >= the horizon = paper.
-        max_acceleration_mps2: cap on the estimated |acceleration| [m/s²].
+        max_acceleration_mps2: cap on the estimated ``|acceleration|`` [m/s²].
         max_speed_mps: cap on the estimated and predicted worker speed [m/s].
         hold_s: a vanished fix keeps its prediction this long [s] (0 = release at once).
         single_sensor_proximity: without a fix, use one seeing sensor's echo arc for x2.

@@ -1,11 +1,11 @@
 """The collision model (paper eqs 9-11) and the live horizon check.
 
 * :mod:`~fenceless.safety.method.collision.shapes`: planar areas and closed-form overlap queries
-(numpy);
+  (numpy);
 * :mod:`~fenceless.safety.method.collision.fcl_pair`: the same queries through python-fcl
-(cross-check);
+  (cross-check);
 * :mod:`~fenceless.safety.method.collision.assess`: the paper's first overlap, time to impact, S_c,
-distance;
+  distance;
 * :mod:`~fenceless.safety.method.collision.horizon`: the live predictive safeguard's tool and link
   check, with
   backends ``"sampled"`` (at the samples), ``"swept"`` (the default: areas swept between samples,

@@ -124,7 +124,7 @@ def scan(cores: np.ndarray, worker_c: np.ndarray) -> SweptScan:
     Every point of a part's hull over interval k is within ``δ = max(|Δa|, |Δb|)`` of its core at
     ``t_k`` (map each point at ``t_{k+1}`` to its counterpart at ``t_k``) and every point of the
     worker's segment within ``|Δw|`` of its centre at ``t_k``; so the swept cores are at least
-    ``max(d_k, d_{k+1}) - δ - |Δw|`` apart, ``d_k`` the sampled distance (δ and |Δw| taken as
+    ``max(d_k, d_{k+1}) - δ - |Δw|`` apart, ``d_k`` the sampled distance (δ and ``|Δw|`` taken as
     their largest over the horizon and the parts). The distances use the arithmetic, so the bits,
     of :func:`fenceless.safety.geometry.segment_distances`.
 
