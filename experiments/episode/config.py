@@ -42,7 +42,7 @@ class EpisodeConfig:
         all_sensors: simulate every sensor of the layout (for a full trace); by default only
             the sensors the safeguard reads are simulated (the others change nothing).
         faults: sensor faults injected on top of the scenario's
-        (:mod:`fenceless.cell.sensors.faults`).
+            (:mod:`fenceless.cell.sensors.faults`).
     """
 
     scenario: Scenario

@@ -17,7 +17,7 @@ from fenceless.cell.people.motion.track import TRACK_BOUND_M
 from fenceless.experiments.errors import ScenarioError
 
 POSITION_BOUND_M = TRACK_BOUND_M
-"""Largest |coordinate| of a scenario position [m] (a worker's point, a reach target, a sensor
+"""Largest ``|coordinate|`` of a scenario position [m] (a worker's point, a reach target, a sensor
 mount): the cell's surroundings, as for a CSV track."""
 
 
@@ -84,7 +84,7 @@ def text(w: Where, key: str, v: Any, choices: tuple[str, ...] | None = None) -> 
 def model_params(
     w: Where, prefix: str, model: str, raw: Mapping[str, Any], base_dir: Path | None
 ) -> dict[str, Any]:
-    """The parameters of motion model ``model`` from ``raw`` (its registered :class:`Param`s).
+    """The parameters of motion model ``model`` from ``raw`` (its registered :class:`Param` list).
 
     Raises:
         ScenarioError: a required parameter missing or a value of the wrong kind.
