@@ -1,15 +1,17 @@
 """The manual (``docs/``): it builds with warnings as errors, its module map is the package on
 disk, and its reference tables say what the code does (the commands' options, the scenarios,
 ``summary.json``'s keys, the fault kinds and sets, the bench's keys, the sensors, the kernels),
-so none of them can drift from the code.
+and every file path and ``fenceless.…`` name that the pages, the README and CONTRIBUTING mention
+exists, so none of them can drift from the code.
 
-The default run builds the pages with the API objects they document (``FENCELESS_DOCS_QUICK``,
-about 7 s of CPU); the whole manual, with an API page for every module, takes about 50 s of CPU
-and is ``slow``.
+The default run builds the pages with the API objects they document (``FENCELESS_DOCS_QUICK``:
+7 s of CPU on this project's 2-core VM); the whole manual with an API page for every module takes
+85-107 s of CPU there (about 50 s with Sphinx's ``dummy`` builder) and is ``slow``.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import re
@@ -234,6 +236,40 @@ def test_every_file_the_manual_the_readme_and_contributing_name_exists() -> None
     assert named_paths("`cell/robot/path.py` `experiments/scenarios/library/*.toml` `x/y.py`") == {
         "cell/robot/path.py"
     }
+
+
+NOT_OBJECTS = {"fenceless.safeguards": "the entry-point group of installed safeguards"}
+
+
+def _resolves(dotted: str) -> bool:
+    """Whether ``dotted`` is a module of ours or an attribute reached from one."""
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        try:
+            for attr in parts[i:]:
+                obj = getattr(obj, attr)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+def test_every_dotted_name_the_manual_the_readme_and_contributing_name_exists() -> None:
+    """Every ``fenceless.…`` name in inline code of the pages is a module or an object of the
+    package (a renamed function or a moved class shows up here)."""
+    pages = [REPO / "README.md", REPO / "CONTRIBUTING.md", *sorted(DOCS.glob("*.md"))]
+    names = {
+        (page.name, name)
+        for page in pages
+        for name in re.findall(r"`(fenceless(?:\.\w+)+)", page.read_text(encoding="utf-8"))
+    }
+    assert len(names) > 30
+    assert sorted((p, n) for p, n in names if n not in NOT_OBJECTS and not _resolves(n)) == []
+    assert not _resolves("fenceless.cell.robot.no_such_thing")
 
 
 # ------------------------------------------------------------------ the reference tables
