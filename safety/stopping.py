@@ -326,6 +326,11 @@ def worst_case_stop(
                 time_state=state,
                 distance_state=state,
             )
+    return _worst_on_arc(A, J, V, a_m)
+
+
+def _worst_on_arc(A: float, J: float, V: float, a_m: float) -> WorstCaseStop:
+    """:func:`worst_case_stop` without a speed bound: the 1-D search along the upper arc."""
 
     def on_arc(a: float) -> tuple[float, float]:
         a = min(a_m, max(-a_m, a))

@@ -306,45 +306,80 @@ def time_path(
     t = 0.0
     for s in range(k):
         a, b = s, (s + 1) % k
-        if np.array_equal(w[a], w[b]):
-            traj, motion = None, 0.0
-        else:
-            inp = ruckig.InputParameter(n)
-            inp.current_position = w[a].tolist()
-            inp.current_velocity = [0.0] * n
-            inp.current_acceleration = [0.0] * n
-            inp.target_position = w[b].tolist()
-            inp.target_velocity = [0.0] * n
-            inp.target_acceleration = [0.0] * n
-            inp.max_velocity = limits.max_velocity.tolist()
-            inp.max_acceleration = limits.max_acceleration.tolist()
-            inp.max_jerk = limits.max_jerk.tolist()
-            inp.synchronization = ruckig.Synchronization.Time
-            traj = ruckig.Trajectory(n)
-            result = otg.calculate(inp, traj)
-            if result != ruckig.Result.Working:
-                raise CellError(
-                    f"Ruckig could not time segment {s} (waypoint {a} -> {b}): {result}"
-                )
-            motion = float(traj.duration)
-            if limits.lower is not None and limits.upper is not None:
-                for c, ext in enumerate(traj.position_extrema):
-                    span = limits.upper[c] - limits.lower[c]
-                    tol = _LIMIT_RTOL * (1.0 + abs(span) if math.isfinite(span) else 1.0)
-                    if ext.min < limits.lower[c] - tol or ext.max > limits.upper[c] + tol:
-                        raise CellError(
-                            f"segment {s} (waypoint {a} -> {b}): joint {limits.names[c]!r} "
-                            f"moves over [{ext.min}, {ext.max}], outside its limits "
-                            f"[{limits.lower[c]}, {limits.upper[c]}]"
-                        )
+        traj = None if np.array_equal(w[a], w[b]) else _segment(otg, (s, a, b), w[a], w[b], limits)
+        motion = 0.0 if traj is None else float(traj.duration)
         segments.append(PathSegment(s, a, b, t, t + motion, t + motion + float(dwell[b])))
         trajectories.append(traj)
         t += motion + float(dwell[b])
     duration = t
     if duration <= 0.0:
         raise CellError("the cycle has zero duration: all waypoints are equal and dwell_s is 0")
+    grid = _nodes(segments, trajectories, duration, table_step)
+    m_nodes = grid.shape[0]
+    q = np.empty((m_nodes, n))
+    dq = np.zeros((m_nodes, n))
+    ddq = np.zeros((m_nodes, n))
+    starts = [seg.start for seg in segments]
+    for m, tau in enumerate(grid):
+        seg = segments[max(0, min(bisect.bisect_right(starts, tau) - 1, k - 1))]
+        traj = trajectories[seg.index]
+        t_local = tau - seg.start
+        if traj is None or t_local >= seg.motion_duration:
+            q[m] = w[seg.to_waypoint]
+        else:
+            p, v, acc = traj.at_time(max(t_local, 0.0))
+            q[m], dq[m], ddq[m] = p, v, acc
+    q[-1] = w[0]  # exactly closed
+    return TimedPath(grid, q, dq, ddq, segments, w, limits.names)
 
-    # Nodes: a uniform grid plus every jerk switch of every joint, so each interval is one cubic.
+
+def _segment(
+    otg: ruckig.Ruckig,
+    index: tuple[int, int, int],
+    qa: np.ndarray,
+    qb: np.ndarray,
+    limits: MotionLimits,
+) -> ruckig.Trajectory:
+    """Ruckig's time-optimal rest-to-rest trajectory of segment ``index`` = (segment, from
+    waypoint, to waypoint) from ``qa`` to ``qb``, checked against the position limits."""
+    n = qa.shape[0]
+    inp = ruckig.InputParameter(n)
+    inp.current_position = qa.tolist()
+    inp.current_velocity = [0.0] * n
+    inp.current_acceleration = [0.0] * n
+    inp.target_position = qb.tolist()
+    inp.target_velocity = [0.0] * n
+    inp.target_acceleration = [0.0] * n
+    inp.max_velocity = limits.max_velocity.tolist()
+    inp.max_acceleration = limits.max_acceleration.tolist()
+    inp.max_jerk = limits.max_jerk.tolist()
+    inp.synchronization = ruckig.Synchronization.Time
+    traj = ruckig.Trajectory(n)
+    result = otg.calculate(inp, traj)
+    s, a, b = index
+    if result != ruckig.Result.Working:
+        raise CellError(f"Ruckig could not time segment {s} (waypoint {a} -> {b}): {result}")
+    if limits.lower is not None and limits.upper is not None:
+        for c, ext in enumerate(traj.position_extrema):
+            span = limits.upper[c] - limits.lower[c]
+            tol = _LIMIT_RTOL * (1.0 + abs(span) if math.isfinite(span) else 1.0)
+            if ext.min < limits.lower[c] - tol or ext.max > limits.upper[c] + tol:
+                raise CellError(
+                    f"segment {s} (waypoint {a} -> {b}): joint {limits.names[c]!r} "
+                    f"moves over [{ext.min}, {ext.max}], outside its limits "
+                    f"[{limits.lower[c]}, {limits.upper[c]}]"
+                )
+    return traj
+
+
+def _nodes(
+    segments: list[PathSegment],
+    trajectories: list[ruckig.Trajectory | None],
+    duration: float,
+    table_step: float,
+) -> np.ndarray:
+    """The path table's nodes: a uniform grid plus every jerk switch of every joint, so each
+    interval is one cubic."""
     n_uniform = max(1, math.ceil(duration / table_step - 1e-9))
     nodes = [np.linspace(0.0, duration, n_uniform + 1)]
     for seg, traj in zip(segments, trajectories, strict=True):
@@ -365,19 +400,4 @@ def time_path(
         grid[-1] = duration
     else:
         grid = np.append(grid, duration)
-    m_nodes = grid.shape[0]
-    q = np.empty((m_nodes, n))
-    dq = np.zeros((m_nodes, n))
-    ddq = np.zeros((m_nodes, n))
-    starts = [seg.start for seg in segments]
-    for m, tau in enumerate(grid):
-        seg = segments[max(0, min(bisect.bisect_right(starts, tau) - 1, k - 1))]
-        traj = trajectories[seg.index]
-        t_local = tau - seg.start
-        if traj is None or t_local >= seg.motion_duration:
-            q[m] = w[seg.to_waypoint]
-        else:
-            p, v, acc = traj.at_time(max(t_local, 0.0))
-            q[m], dq[m], ddq[m] = p, v, acc
-    q[-1] = w[0]  # exactly closed
-    return TimedPath(grid, q, dq, ddq, segments, w, limits.names)
+    return grid

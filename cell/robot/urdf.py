@@ -14,8 +14,9 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from lxml import etree
@@ -47,9 +48,45 @@ def read_robot_spec(
             selected joint that is not a movable joint of that chain.
     """
     p = Path(path).resolve()
-    urdf = _load(p)
-    robot = urdf.robot
+    robot = _load(p).robot
     where = f"URDF {str(p)!r}"
+    joint_by_name = {j.name: j for j in robot.joints}
+    parent_joint, base_link = _tree(where, robot, tool_frame)
+    masses: dict[str, float] = {}
+    shapes: dict[str, tuple[CollisionShape, ...]] = {}
+    for lk in robot.links:
+        masses[lk.name] = _check_inertial(where, lk)
+        shapes[lk.name] = _collision_shapes(where, lk)
+    chain = _chain(where, joint_by_name, parent_joint, base_link, tool_frame)
+    actuated = _actuated(where, robot, joint_by_name, chain, joints, base_link, tool_frame)
+    locked = [j.name for j in robot.joints if j.type in ACTUATED_TYPES and j.name not in actuated]
+    lower, upper, vel, eff = _limits(where, joint_by_name, actuated)
+    link_lengths = _scara_link_lengths(where, joint_by_name, chain, actuated)
+    return RobotSpec(
+        urdf_path=p,
+        name=str(robot.name),
+        joint_names=tuple(actuated),
+        joint_types=tuple(str(joint_by_name[jn].type) for jn in actuated),
+        lower=np.array(lower),
+        upper=np.array(upper),
+        max_velocity=np.array(vel),
+        max_effort=np.array(eff),
+        link_lengths=link_lengths,
+        joint_axes=np.array([_axis(where, joint_by_name[jn]) for jn in actuated]),
+        base_link=base_link,
+        tool_frame=tool_frame,
+        link_names=tuple(_tree_order(base_link, robot.joints)),
+        parent_joint=parent_joint,
+        masses=masses,
+        collision_shapes=shapes,
+        max_acceleration=_read_acceleration_limits(p, actuated),
+        locked_joints=tuple(locked),
+    )
+
+
+def _tree(where: str, robot: Any, tool_frame: str) -> tuple[dict[str, str], str]:
+    """Check that the joints name defined links and supported types, that the tool frame
+    exists and that the links form a tree; each link's parent joint and the root link."""
     link_names = [lk.name for lk in robot.links]
     link_set = set(link_names)
     for j in robot.joints:
@@ -71,7 +108,6 @@ def read_robot_spec(
             f"{tool_frame!r}; links: {link_names}"
         )
     parent_joint: dict[str, str] = {}
-    joint_by_name = {j.name: j for j in robot.joints}
     for j in robot.joints:
         if j.child in parent_joint:
             raise CellError(
@@ -82,15 +118,17 @@ def read_robot_spec(
     roots = [name for name in link_names if name not in parent_joint]
     if len(roots) != 1:
         raise CellError(f"{where}: root links {roots}, expected exactly one")
-    base_link = roots[0]
+    return parent_joint, roots[0]
 
-    masses: dict[str, float] = {}
-    shapes: dict[str, tuple[CollisionShape, ...]] = {}
-    for lk in robot.links:
-        masses[lk.name] = _check_inertial(where, lk)
-        shapes[lk.name] = _collision_shapes(where, lk)
 
-    # chain from the root to the tool frame
+def _chain(
+    where: str,
+    joint_by_name: Mapping[str, Any],
+    parent_joint: Mapping[str, str],
+    base_link: str,
+    tool_frame: str,
+) -> list[str]:
+    """The joints from the root link to the tool frame, in chain order."""
     chain: list[str] = []
     link = tool_frame
     seen = {link}
@@ -102,6 +140,19 @@ def read_robot_spec(
             raise CellError(f"{where}: kinematic loop through link {link!r}, expected a tree")
         seen.add(link)
     chain.reverse()
+    return chain
+
+
+def _actuated(
+    where: str,
+    robot: Any,
+    joint_by_name: Mapping[str, Any],
+    chain: list[str],
+    joints: Sequence[str] | None,
+    base_link: str,
+    tool_frame: str,
+) -> list[str]:
+    """The actuated joints: the chain's movable ones, or the selected ``joints`` among them."""
     movable = [jn for jn in chain if joint_by_name[jn].type in ACTUATED_TYPES]
     if joints is None:
         actuated = movable
@@ -127,7 +178,13 @@ def read_robot_spec(
         raise CellError(
             f"{where}: no actuated joint on the chain to {tool_frame!r}, expected at least one"
         )
-    locked = [j.name for j in robot.joints if j.type in ACTUATED_TYPES and j.name not in actuated]
+    return actuated
+
+
+def _limits(
+    where: str, joint_by_name: Mapping[str, Any], actuated: list[str]
+) -> tuple[list[float], list[float], list[float], list[float]]:
+    """Each actuated joint's lower, upper, velocity and effort limits (all four required)."""
     lower, upper, vel, eff = [], [], [], []
     for jn in actuated:
         lim = joint_by_name[jn].limit
@@ -142,28 +199,7 @@ def read_robot_spec(
         upper.append(float(lim.upper))
         vel.append(float(lim.velocity))
         eff.append(float(lim.effort))
-
-    link_lengths = _scara_link_lengths(where, joint_by_name, chain, actuated)
-    return RobotSpec(
-        urdf_path=p,
-        name=str(robot.name),
-        joint_names=tuple(actuated),
-        joint_types=tuple(str(joint_by_name[jn].type) for jn in actuated),
-        lower=np.array(lower),
-        upper=np.array(upper),
-        max_velocity=np.array(vel),
-        max_effort=np.array(eff),
-        link_lengths=link_lengths,
-        joint_axes=np.array([_axis(where, joint_by_name[jn]) for jn in actuated]),
-        base_link=base_link,
-        tool_frame=tool_frame,
-        link_names=tuple(_tree_order(base_link, robot.joints)),
-        parent_joint=parent_joint,
-        masses=masses,
-        collision_shapes=shapes,
-        max_acceleration=_read_acceleration_limits(p, actuated),
-        locked_joints=tuple(locked),
-    )
+    return lower, upper, vel, eff
 
 
 def _read_acceleration_limits(urdf: Path, joints: list[str]) -> np.ndarray | None:

@@ -79,39 +79,8 @@ def plot_coverage(m: CoverageMap, summary: dict[str, Any], out: Path) -> Path:
     for d in m.sensor_layout:
         name = str(d["name"])
         _draw_sensor(ax, d, m.background_m[name], m.ray_azimuths_rad[name], reach, Wedge, Polygon)
-    for k, region in enumerate(summary["blind_regions"]):
-        ax.add_patch(Polygon(region["outline_m"], closed=True, fill=False, ec="#7f0000", lw=1.6))
-        if k < _LABELLED_REGIONS:
-            x, y = region["centroid_m"]
-            ax.annotate(
-                f"{region['area_m2']:.2f} m²",
-                (x, y),
-                fontsize=8,
-                color="#7f0000",
-                ha="center",
-                va="center",
-                bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1},
-            )
-    areas = summary["area_m2"]
-    handles = [
-        Patch(fc=COLOURS[1], label=f"seen by 0 sensors: {areas['0']:.2f} m²"),
-        Patch(fc=COLOURS[2], label=f"seen by 1 sensor: {areas['1']:.2f} m²"),
-        Patch(fc=COLOURS[3], label=f"seen by ≥ 2 sensors: {areas['2+']:.2f} m²"),
-        Patch(fc=COLOURS[0], label="body does not fit"),
-        Patch(fc="#404040", label="fixtures, pedestal, posts"),
-        Patch(fc="none", ec="#1f4e9a", hatch="////", label="arm's sweep (one cycle)"),
-        Patch(fc="none", ec="black", ls="--", label=f"region r = {m.region_radius_m:.2f} m"),
-        *(
-            Patch(
-                fc="none",
-                ec="#b35900",
-                ls="-." if f.protective else ":",
-                label=f"{f.name}: r = {f.radius_m:.2f} m",
-            )
-            for f in own
-        ),
-        Patch(fc="none", ec="#7f0000", lw=1.6, label="blind regions"),
-    ]
+    _draw_blind_regions(ax, summary["blind_regions"], Polygon)
+    handles = _legend(m, summary["area_m2"], own, Patch)
     ax.legend(handles=handles, loc="upper left", fontsize=7.5, framealpha=0.9)
     title = (
         f"{m.config.safeguard} ({m.config.layout.name} layout): sensors that see a standing "
@@ -133,6 +102,46 @@ def plot_coverage(m: CoverageMap, summary: dict[str, Any], out: Path) -> Path:
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _draw_blind_regions(ax: Any, regions: list[dict[str, Any]], Polygon: Any) -> None:
+    """Outline each blind region; label the largest with their areas."""
+    for k, region in enumerate(regions):
+        ax.add_patch(Polygon(region["outline_m"], closed=True, fill=False, ec="#7f0000", lw=1.6))
+        if k < _LABELLED_REGIONS:
+            x, y = region["centroid_m"]
+            ax.annotate(
+                f"{region['area_m2']:.2f} m²",
+                (x, y),
+                fontsize=8,
+                color="#7f0000",
+                ha="center",
+                va="center",
+                bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 1},
+            )
+
+
+def _legend(m: CoverageMap, areas: dict[str, float], own: list[Any], Patch: Any) -> list[Any]:
+    """The legend's entries: the categories with their areas, the drawn outlines, the fields."""
+    return [
+        Patch(fc=COLOURS[1], label=f"seen by 0 sensors: {areas['0']:.2f} m²"),
+        Patch(fc=COLOURS[2], label=f"seen by 1 sensor: {areas['1']:.2f} m²"),
+        Patch(fc=COLOURS[3], label=f"seen by ≥ 2 sensors: {areas['2+']:.2f} m²"),
+        Patch(fc=COLOURS[0], label="body does not fit"),
+        Patch(fc="#404040", label="fixtures, pedestal, posts"),
+        Patch(fc="none", ec="#1f4e9a", hatch="////", label="arm's sweep (one cycle)"),
+        Patch(fc="none", ec="black", ls="--", label=f"region r = {m.region_radius_m:.2f} m"),
+        *(
+            Patch(
+                fc="none",
+                ec="#b35900",
+                ls="-." if f.protective else ":",
+                label=f"{f.name}: r = {f.radius_m:.2f} m",
+            )
+            for f in own
+        ),
+        Patch(fc="none", ec="#7f0000", lw=1.6, label="blind regions"),
+    ]
 
 
 def _draw_sensor(

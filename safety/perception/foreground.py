@@ -204,16 +204,7 @@ class ForegroundFilter:
         min_object_beams: int = 1,
     ) -> None:
         by_name = {s.name: s for s in sensors}
-        if not names:
-            raise SafetyError(
-                f"no sensors to use; expected at least one of {sorted(by_name)} "
-                "(for zones/ssm: sensors of kind 'scanner' by default)"
-            )
-        unknown = [n for n in names if n not in by_name]
-        if unknown:
-            raise SafetyError(f"unknown sensor name(s) {unknown}; valid choices: {sorted(by_name)}")
-        if len(set(names)) != len(names):
-            raise SafetyError(f"sensor names {list(names)} contain duplicates")
+        _check_names(by_name, names)
         if not (math.isfinite(margin_m) and margin_m >= 0.0):
             raise SafetyError(f"background margin {margin_m} m, expected a finite value >= 0")
         if not (math.isfinite(stale_after_s) and stale_after_s > 0.0):
@@ -231,6 +222,27 @@ class ForegroundFilter:
         self.margin_m = float(margin_m)
         self.stale_after_s = float(stale_after_s)
         self._specs = [by_name[n] for n in self.sensor_names]
+        self._check_specs(stale_after_s)
+        self._thresholds: list[np.ndarray] = []
+        self._contour: list[np.ndarray] = []
+        for spec in self._specs:
+            ref = _reference(spec, background)
+            self._thresholds.append(np.where(np.isnan(ref), np.inf, ref - self.margin_m))
+            # Reference contour: a range past a finite reference by more than the margin (or no
+            # echo where the reference has one) is impossible in the cell: a fault.
+            limit = (
+                np.full(ref.shape, np.inf)
+                if contour_margin_m is None
+                else np.where(np.isfinite(ref), ref + contour_margin_m, np.inf)
+            )
+            self._contour.append(limit)
+        self._screen_constants()
+        self.fast = True
+        """Screen valid readings with :meth:`_screen` (False: the full check for every reading,
+        the reference the screen is tested against)."""
+
+    def _check_specs(self, stale_after_s: float) -> None:
+        """Every used sensor can see an object and fires within ``stale_after_s``."""
         for spec in self._specs:
             if not spec.nearest_echo and spec.n_rays < self.min_object_beams:
                 raise SafetyError(
@@ -244,38 +256,12 @@ class ForegroundFilter:
                     f"update period {1.0 / spec.rate_hz:.4g} s: its readings would fault between "
                     "updates; expected stale_after_s >= the period"
                 )
-        self._thresholds: list[np.ndarray] = []
-        self._contour: list[np.ndarray] = []
-        for spec in self._specs:
-            if spec.name not in background:
-                raise SafetyError(
-                    f"sensor {spec.name!r} has no empty-cell background reference; "
-                    f"references given for {sorted(background)}"
-                )
-            ref = np.asarray(background[spec.name], dtype=float)
-            if ref.shape != (spec.n_ranges,):
-                raise SafetyError(
-                    f"background of sensor {spec.name!r} has shape {ref.shape}, "
-                    f"expected ({spec.n_ranges},)"
-                )
-            if (ref < 0.0).any():
-                raise SafetyError(
-                    f"background of sensor {spec.name!r} has negative ranges "
-                    f"(min {float(np.nanmin(ref))} m), expected >= 0, inf or NaN"
-                )
-            self._thresholds.append(np.where(np.isnan(ref), np.inf, ref - self.margin_m))
-            # Reference contour: a range past a finite reference by more than the margin (or no
-            # echo where the reference has one) is impossible in the cell: a fault.
-            limit = (
-                np.full(ref.shape, np.inf)
-                if contour_margin_m is None
-                else np.where(np.isfinite(ref), ref + contour_margin_m, np.inf)
-            )
-            self._contour.append(limit)
+
+    def _screen_constants(self) -> None:
+        """The screen's per-sensor constants (see _screen): bounds, and for a one-range sensor
+        its threshold and contour as floats; each sensor's owner indices, mask scratch."""
         # Range tolerance for the consistency check: noise can push a range past its limits.
         self._range_tol = [5.0 * s.noise_std + 1e-6 for s in self._specs]
-        # The screen's per-sensor constants (see _screen): bounds, and for a one-range sensor
-        # its threshold and contour as floats; each sensor's owner indices, mask scratch.
         self._low = [s.min_range - tol for s, tol in zip(self._specs, self._range_tol, strict=True)]
         self._high = [
             s.max_range + tol for s, tol in zip(self._specs, self._range_tol, strict=True)
@@ -295,9 +281,6 @@ class ForegroundFilter:
             self._owners.append(owner)
         self._masks = [np.zeros(s.n_ranges, dtype=bool) for s in self._specs]
         self._runs = [np.zeros(s.n_ranges, dtype=bool) for s in self._specs]
-        self.fast = True
-        """Screen valid readings with :meth:`_screen` (False: the full check for every reading,
-        the reference the screen is tested against)."""
 
     def check(self, t: float, name: str, reading: SensorReading | None) -> SensorFault | None:
         """The fault of one sensor's reading at time ``t`` [s], or None when it is valid."""
@@ -500,3 +483,37 @@ def _kernels() -> ModuleType:
 
 
 _KERNELS: ModuleType | None = None
+
+
+def _check_names(by_name: Mapping[str, SensorSpec], names: Sequence[str]) -> None:
+    """``names`` are some of the sensors, each once."""
+    if not names:
+        raise SafetyError(
+            f"no sensors to use; expected at least one of {sorted(by_name)} "
+            "(for zones/ssm: sensors of kind 'scanner' by default)"
+        )
+    unknown = [n for n in names if n not in by_name]
+    if unknown:
+        raise SafetyError(f"unknown sensor name(s) {unknown}; valid choices: {sorted(by_name)}")
+    if len(set(names)) != len(names):
+        raise SafetyError(f"sensor names {list(names)} contain duplicates")
+
+
+def _reference(spec: SensorSpec, background: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Sensor ``spec``'s empty-cell reference from ``background``, checked."""
+    if spec.name not in background:
+        raise SafetyError(
+            f"sensor {spec.name!r} has no empty-cell background reference; "
+            f"references given for {sorted(background)}"
+        )
+    ref = np.asarray(background[spec.name], dtype=float)
+    if ref.shape != (spec.n_ranges,):
+        raise SafetyError(
+            f"background of sensor {spec.name!r} has shape {ref.shape}, expected ({spec.n_ranges},)"
+        )
+    if (ref < 0.0).any():
+        raise SafetyError(
+            f"background of sensor {spec.name!r} has negative ranges "
+            f"(min {float(np.nanmin(ref))} m), expected >= 0, inf or NaN"
+        )
+    return ref

@@ -178,6 +178,30 @@ class PredictiveConfig(SafeguardConfig):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0.0):
                 raise SafetyError(f"{name}={getattr(self, name)!r}, expected a finite value > 0")
+        self._check_sampling()
+        self._check_choices()
+        if self.weights is not None:
+            if self.alpha != 100.0:
+                raise SafetyError(
+                    f"weights and alpha={self.alpha} both given; alpha only builds the paper's "
+                    "diag(1, 1, alpha, 0): put it in weights instead"
+                )
+            try:
+                rows = tuple(tuple(float(v) for v in row) for row in self.weights)
+            except (TypeError, ValueError) as exc:
+                raise SafetyError(f"weights={self.weights!r} is not a 4x4 numeric matrix") from exc
+            object.__setattr__(self, "weights", rows)
+        if self.self_filter_margin_m is not None and not (
+            math.isfinite(self.self_filter_margin_m) and self.self_filter_margin_m >= 0.0
+        ):
+            raise SafetyError(
+                f"self_filter_margin_m={self.self_filter_margin_m}, expected None or >= 0"
+            )
+        # Validates W (4x4, positive semidefinite) and the constants once, here.
+        self.cost_config()
+
+    def _check_sampling(self) -> None:
+        """The prediction's sampling and the cost's zero-time bounds."""
         if self.prediction_step_s > self.horizon_s:
             raise SafetyError(
                 f"prediction_step_s={self.prediction_step_s} s exceeds horizon_s="
@@ -194,6 +218,9 @@ class PredictiveConfig(SafeguardConfig):
                 f"epsilon={self.epsilon}, delta={self.delta}: expected both > 0 (they bound x1 "
                 "and x2 at zero time to impact / distance)"
             )
+
+    def _check_choices(self) -> None:
+        """The named choices (shapes, backend, distance, attenuator source)."""
         if not math.isfinite(float(self.auxiliary)):
             raise SafetyError(f"auxiliary={self.auxiliary!r}, expected a finite value")
         for name in ("robot_shape", "worker_shape"):
@@ -218,25 +245,6 @@ class PredictiveConfig(SafeguardConfig):
                 f"paper's {PAPER_ATTENUATOR_A:.6g} (1/0.24); set attenuator_source to "
                 "'calibrated' or 'manual' for another value"
             )
-        if self.weights is not None:
-            if self.alpha != 100.0:
-                raise SafetyError(
-                    f"weights and alpha={self.alpha} both given; alpha only builds the paper's "
-                    "diag(1, 1, alpha, 0): put it in weights instead"
-                )
-            try:
-                rows = tuple(tuple(float(v) for v in row) for row in self.weights)
-            except (TypeError, ValueError) as exc:
-                raise SafetyError(f"weights={self.weights!r} is not a 4x4 numeric matrix") from exc
-            object.__setattr__(self, "weights", rows)
-        if self.self_filter_margin_m is not None and not (
-            math.isfinite(self.self_filter_margin_m) and self.self_filter_margin_m >= 0.0
-        ):
-            raise SafetyError(
-                f"self_filter_margin_m={self.self_filter_margin_m}, expected None or >= 0"
-            )
-        # Validates W (4x4, positive semidefinite) and the constants once, here.
-        self.cost_config()
 
     def weight_matrix(self) -> tuple[tuple[float, ...], ...]:
         """W used: ``weights`` or the paper's ``diag(1, 1, alpha, 0)``."""
