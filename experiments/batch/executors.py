@@ -9,12 +9,17 @@ row tasks run one per pool so the episode that kills its worker is found and rec
 On Dask, tasks are submitted to the scheduler's workers, which must have the project installed
 (they need no access to the batch folder).
 
-**No orphans.** A local worker asks the kernel for SIGKILL when its parent dies
-(:func:`die_with_parent`, Linux ``prctl(PR_SET_PDEATHSIG)``); its parent is the forkserver,
-which exits when the batch process does (CPython's forkserver watches its client's pipe). So a
-batch killed by SIGKILL takes its workers with it instead of leaving them blocked on a pipe
-nobody reads. Any exception in the batch process (Ctrl-C, a failed write, a broken pipe on
-stdout) shuts the pool down without waiting.
+**No orphans.** A local worker watches the batch process that started its pool
+(:func:`die_with_parent`: a daemon thread blocked on a Linux pidfd of the batch process, or
+polling it every :data:`WATCH_POLL_S` where pidfds are missing) and exits at once when it dies;
+it also asks the kernel for SIGKILL when its own parent dies (``prctl(PR_SET_PDEATHSIG)``).
+Watching the batch process itself is needed: a worker's parent is CPython's forkserver, and the
+forkserver does not exit while any of its children lives (each child holds the forkserver's
+"alive" pipe), so the parent-death signal alone never fires (measured: after a SIGKILL of a
+``falsify`` the forkserver and both workers ran on, reparented to init). So a batch killed by
+SIGKILL takes its workers with it instead of leaving them blocked on a pipe nobody reads. Any
+exception in the batch process (Ctrl-C, a failed write, a broken pipe on stdout) shuts the pool
+down without waiting.
 """
 
 from __future__ import annotations
@@ -142,12 +147,20 @@ PR_SET_PDEATHSIG = 1
 """``prctl`` option: the signal the kernel sends a process when its parent dies (linux/prctl.h)."""
 
 
-def die_with_parent() -> bool:
-    """Ask the kernel to SIGKILL this process when its parent dies (Linux; elsewhere a no-op).
+WATCH_POLL_S = 0.5
+"""How often a worker looks for its batch process where no pidfd is available [s]."""
 
-    Run in each local worker (the pool's initializer). If the parent died before the request
-    took effect, exit at once. Returns whether the request was made.
+
+def die_with_parent(batch_pid: int | None = None) -> bool:
+    """Exit when the batch process ``batch_pid`` dies, and ask the kernel to SIGKILL this
+    process when its parent dies (Linux; elsewhere only the watch).
+
+    Run in each local worker (the pool's initializer, ``initargs=(os.getpid(),)``). If the
+    batch process or the parent died before the watch took effect, exit at once. Returns
+    whether the parent-death request was made.
     """
+    if batch_pid is not None:
+        _watch(int(batch_pid))
     if not sys.platform.startswith("linux"):
         return False
     parent = os.getppid()
@@ -157,6 +170,43 @@ def die_with_parent() -> bool:
     if os.getppid() != parent:  # the parent died between getppid and prctl
         os._exit(1)
     return True
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _watch(pid: int) -> None:
+    """A daemon thread that ends this process (``os._exit``) when process ``pid`` ends."""
+    import threading
+
+    try:
+        fd = os.pidfd_open(pid)
+    except (AttributeError, OSError):
+        fd = None
+    if fd is None and not _alive(pid):
+        os._exit(1)
+
+    def wait() -> None:
+        if fd is not None:
+            import select
+
+            poller = select.poll()
+            poller.register(fd, select.POLLIN)
+            while not poller.poll():
+                pass
+        else:
+            while _alive(pid):
+                time.sleep(WATCH_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=wait, name="fenceless-watch-batch", daemon=True).start()
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -169,7 +219,12 @@ def _pool(workers: int) -> ProcessPoolExecutor:
                 "fenceless.cell.sim.world",
             ]
         )
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=die_with_parent)
+    return ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=ctx,
+        initializer=die_with_parent,
+        initargs=(os.getpid(),),
+    )
 
 
 def run_pool(tasks: Sequence[Task], workers: int, on_done: OnDone) -> None:

@@ -435,7 +435,10 @@ def render_folders(run_dirs: Sequence[Path], workers: int = 1) -> dict[Path, str
         ctx = multiprocessing.get_context(START_METHOD)
         try:
             with ProcessPoolExecutor(
-                min(workers, len(dirs)), mp_context=ctx, initializer=die_with_parent
+                min(workers, len(dirs)),
+                mp_context=ctx,
+                initializer=die_with_parent,
+                initargs=(os.getpid(),),
             ) as pool:
                 errors = list(pool.map(_render_one, dirs))
         except BrokenProcessPool as exc:  # a process died in native code
