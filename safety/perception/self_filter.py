@@ -40,14 +40,14 @@ hides a little more than physics does. Everything nearer than that is seen. A ma
 state or path leaves the perception unfiltered (the safeguard then stops for the state).
 
 **Measured** (the SCARA cell, the beams of
-``tests/experiments/episode/test_sensors_across_the_sweep.py``): along the issue's laser
-(z = 1.1 m, x = 0) over one program cycle (600 firings), an echo up to 61 mm in front of the
-link's true surface (median; 120 mm at most, where the beam grazes a capsule) counts as the robot with the default margin (11 mm, 34 mm at most, with no margin: the capsules'
-own looseness). The margin is needed: in a 6.4 s empty-cell cycle with a scanner in the arm's
-plane, 0.02 m (2 noise sigmas) let noise push pairs of adjacent beams out of the tubes and zones
-and ssm were stopped or slowed in 90 % of the safety cycles; 0.05 m: in none (predictive's
-ranger and laser: 0.01 m sufficed; 0 m: 95 % of the cycles).
-"""
+``tests/experiments/episode/test_sensors_across_the_sweep.py``): along the issue's laser (z = 1.1 m,
+x = 0) over one program cycle (600 firings), an echo up to 61 mm in front of the link's true surface
+(median; 120 mm at most, where the beam grazes a capsule) counts as the robot with the default
+margin (11 mm, 34 mm at most, with no margin: the capsules' own looseness). The margin is needed: in
+a 6.4 s empty-cell cycle with a scanner in the arm's plane, 0.02 m (2 noise sigmas) let noise push
+pairs of adjacent beams out of the tubes and zones and ssm were stopped or slowed in 90 % of the
+safety cycles; 0.05 m: in none (predictive's ranger and laser: 0.01 m sufficed; 0 m: 95 % of the
+cycles). """
 
 from __future__ import annotations
 
