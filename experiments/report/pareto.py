@@ -56,7 +56,9 @@ def pareto_points(df: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 "contacts_moving": int(moving.sum()),
             }
         )
-    points = pd.DataFrame(rows, columns=list(COLUMNS[:-1]))
+    points = pd.DataFrame(rows, columns=list(COLUMNS[:-1])).astype(
+        {"productivity": float, "margin_m": float, "contacts_moving": int}
+    )  # typed when empty too (every variant skipped)
     points["on_front"] = pareto_front(points["productivity"], points["margin_m"])
     return points, skipped
 

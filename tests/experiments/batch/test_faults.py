@@ -623,6 +623,18 @@ faults = [{ kind = "blind", sensors = "*", start_s = 1.0, end_s = 2.5 }]
 WINDOWS = {"dies": (1.0, 3.0, "fault:stale"), "stuck_far": (1.0, 3.0, "fault:contour")}
 WINDOWS["blind"] = (1.0, 2.5, "fault:contour")
 
+SELF_TESTED = {"stuck_far": ("zones", "ssm")}
+"""Fault sets that the safety-rated scanners' own self-test catches first for the safeguards
+that read only scanners: a stuck scanner locks itself out (fault:sensor_self_test) within its
+response time; the predictive layers read the unrated rangers first (fault:contour)."""
+
+
+def _reason(fault_set: str, safeguard: str) -> str:
+    """The reason ``safeguard`` stops for in ``fault_set``'s window."""
+    if safeguard in SELF_TESTED.get(fault_set, ()):
+        return "fault:sensor_self_test"
+    return WINDOWS[fault_set][2]
+
 
 @pytest.fixture(scope="module")
 def detected(tmp_path_factory):
@@ -647,10 +659,11 @@ def test_detectable_faults_stop_every_safeguard_that_reads_the_sensors(detected,
     # within DETECT_S of the fault: override 0, then path speed 0 after the worst-case stop,
     # the fault's reason in every safety cycle of the window, and no moving contact
     out, table = detected
-    start, end, reason = WINDOWS[fault_set]
+    start, end, _ = WINDOWS[fault_set]
     rows = table[table["fault_set"] == fault_set]
     assert sorted(rows["safeguard"]) == sorted(SENSING)
     for r in rows.itertuples():
+        reason = _reason(fault_set, str(r.safeguard))
         tr = _trace(out, r.episode_id)
         before = tr[tr.t < start - 0.05]  # premise: the robot was moving (zones: slowed)
         assert (before.override > 0.1).all() and before.path_speed.max() > 0.1, r.episode_id
@@ -675,9 +688,11 @@ def test_detected_faults_show_in_the_report_as_fault_stops_without_hits(detected
     section = text.split("## Sensor faults")[1]
     assert not any("HIT" in ln for ln in section.splitlines() if ln.startswith("| `"))
     assert "No safeguard that reads sensors let a moving robot touch the worker" in section
-    for fs, (_, _, reason) in WINDOWS.items():
+    for fs in WINDOWS:
         line = next(ln for ln in section.splitlines() if ln.startswith(f"| `{fs}`") and "%" in ln)
-        assert line.count(f"({reason})") == len(SENSING), line
+        for reason in {_reason(fs, g) for g in SENSING}:
+            n = sum(_reason(fs, g) == reason for g in SENSING)
+            assert line.count(f"({reason})") == n, (reason, line)
 
 
 LATE_VISITOR = {
