@@ -203,7 +203,7 @@ def test_the_kernels_page_names_every_kernel_module_on_disk() -> None:
     """docs/kernels.md names every compiled-kernel module (``*kernels.py``) by its path, and
     every kernel module path it names exists."""
     text = (DOCS / "kernels.md").read_text(encoding="utf-8")
-    named = set(re.findall(r"`((?:cell|safety)/[\w/]*kernels\.py)`", text))
+    named = set(re.findall(r"`((?:cell|safety|experiments)/[\w/]*kernels\.py)`", text))
     on_disk = {e for e in _modules_on_disk() if e.endswith("kernels.py")}
     assert len(on_disk) >= 10
     assert named == on_disk
