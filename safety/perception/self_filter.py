@@ -47,7 +47,7 @@ margin (11 mm, 34 mm at most, with no margin: the capsules' own looseness). The 
 a 6.4 s empty-cell cycle with a scanner in the arm's plane, 0.02 m (2 noise sigmas) let noise push
 pairs of adjacent beams out of the tubes and zones and ssm were stopped or slowed in 90 % of the
 safety cycles; 0.05 m: in none (predictive's ranger and laser: 0.01 m sufficed; 0 m: 95 % of the
-cycles). """
+cycles)."""
 
 from __future__ import annotations
 
