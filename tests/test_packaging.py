@@ -110,6 +110,22 @@ def test_the_wheel_installs_only_the_fenceless_package(wheel: Path):
     assert any(n.startswith("fenceless/urdf/") and n.endswith(".urdf") for n in names)
 
 
+def test_the_wheel_holds_every_module_of_the_source_tree(wheel: Path):
+    """Every ``.py`` file under cell/, safety/, experiments/ and fenceless/ is in the wheel (a
+    folder without ``__init__.py`` is left out by package discovery and its imports fail only
+    in a non-editable install)."""
+    root = Path(__file__).resolve().parents[1]
+    with zipfile.ZipFile(wheel) as z:
+        names = set(z.namelist())
+    want = []
+    for top in ("cell", "safety", "experiments"):
+        want += [f"fenceless/{p.relative_to(root)}" for p in (root / top).rglob("*.py")]
+    want += [str(p.relative_to(root)) for p in (root / "fenceless").glob("*.py")]
+    want += [str(p.relative_to(root)) for p in (root / "fenceless" / "gym").rglob("*.py")]
+    missing = sorted(w for w in want if w not in names and "__pycache__" not in w)
+    assert len(want) > 150 and not missing, missing
+
+
 CHECK = textwrap.dedent(
     """
     import json, sys
