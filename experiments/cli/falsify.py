@@ -1,13 +1,20 @@
 """``fenceless falsify``: the command; the search is :mod:`fenceless.experiments.falsify.search`.
 
-Bad input (unknown safeguard, ``--budget 0``, a speed above the CSV bound, ``--workers`` with
-``--scheduler``, ``--out`` a file) ends with one line ``fenceless: error: ...`` and exit
+With ``--repeats K`` it is the falsification benchmark
+(:mod:`fenceless.experiments.falsify.benchmark`): K searches per ``--safeguard`` and ``--method``
+(both may then be given several times), ``DIR/benchmark.json`` and a table on stdout.
+
+Bad input (unknown safeguard, method or criterion, ``--budget 0``, a speed above the CSV bound,
+``--workers`` with ``--scheduler``, ``--out`` a file, several safeguards or methods without
+``--repeats``, ``--criterion body_limit`` in a cell whose ground truth has no body limits) ends
+with one line ``fenceless: error: ...`` and exit
 status 2 (:func:`fenceless.experiments.cli.main.main`).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -22,6 +29,10 @@ from fenceless.experiments.cli.options import (
     seed_option,
     workers_option,
 )
+from fenceless.experiments.falsify.methods import CRITERIA, METHODS
+
+if TYPE_CHECKING:
+    from fenceless.experiments.falsify.search import FalsifyConfig
 
 
 @click.command("falsify")
@@ -29,7 +40,8 @@ from fenceless.experiments.cli.options import (
     "--safeguard",
     type=SafeguardChoice(),
     required=True,
-    help="The safeguard under test (or policy:package.module:name).",
+    multiple=True,
+    help="The safeguard under test (or policy:package.module:name); with --repeats, repeatable.",
 )
 @click.option("--budget", type=click.IntRange(min=1), required=True, help="Episodes to evaluate.")
 @click.option(
@@ -58,6 +70,32 @@ from fenceless.experiments.cli.options import (
     default=None,
     help="Candidates per generation (default: CMA-ES's, 4 + 3 ln n).",
 )
+@click.option(
+    "--method",
+    type=click.Choice(METHODS),
+    multiple=True,
+    help="Search: cmaes (default), cmame (rewards new hazard kinds) or random; with --repeats, "
+    "repeatable.",
+)
+@click.option(
+    "--criterion",
+    type=click.Choice(CRITERIA),
+    default="moving_contact",
+    show_default=True,
+    help="A failure: any moving contact, or a contact over ISO/TS 15066's body limit.",
+)
+@click.option(
+    "--repeats",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Benchmark: this many searches (seeds SEED..SEED+K-1) per safeguard and method.",
+)
+@click.option(
+    "--hazard-gifs",
+    type=click.IntRange(min=0),
+    default=None,
+    help="GIFs for the first N hazards of the log [default: 3; 0 with --repeats].",
+)
 @workers_option()
 @click.option(
     "--scheduler",
@@ -67,7 +105,7 @@ from fenceless.experiments.cli.options import (
     help="Evaluate on a Dask cluster (e.g. tcp://host:8786) whose workers see --out.",
 )
 def falsify_command(
-    safeguard: str,
+    safeguard: tuple[str, ...],
     budget: int,
     out: Path,
     max_speed: float,
@@ -77,15 +115,27 @@ def falsify_command(
     cell: str | None,
     turns: int,
     popsize: int | None,
+    method: tuple[str, ...],
+    criterion: str,
+    repeats: int | None,
+    hazard_gifs: int | None,
     workers: int | None,
     scheduler: str | None,
 ) -> None:
     """Search worker behaviours for the smallest margin SAFEGUARD leaves to a moving link."""
     from fenceless.experiments.falsify.search import FalsifyConfig, falsify
 
+    methods = method or ("cmaes",)
+    if repeats is None:
+        for name, values in (("--safeguard", safeguard), ("--method", methods)):
+            if len(values) > 1:
+                raise click.UsageError(
+                    f"{name} given {len(values)} times ({', '.join(values)}); expected one "
+                    "without --repeats"
+                )
     prepare_out_dir(out)
     cfg = FalsifyConfig(
-        safeguard=safeguard,
+        safeguard=safeguard[0],
         budget=budget,
         max_speed_mps=max_speed,
         duration_s=duration,
@@ -94,15 +144,52 @@ def falsify_command(
         cell=cell,
         turns=turns,
         popsize=popsize,
+        method=methods[0],
+        criterion=criterion,
+        hazard_gifs=(0 if repeats else 3) if hazard_gifs is None else hazard_gifs,
     )
+    if repeats is not None:
+        _benchmark(cfg, safeguard, methods, repeats, out, workers, scheduler)
+        return
 
     def report(evals: int, margin: float) -> None:
         click.echo(f"{evals}/{budget} evaluations: worst margin {margin:.4f} m", err=True)
 
     data = falsify(cfg, out, workers=workers, scheduler=scheduler, on_generation=report)
     click.echo(
-        f"{safeguard} at {max_speed:g} m/s: worst margin {data['margin_m']:.4f} m, "
+        f"{safeguard[0]} at {max_speed:g} m/s: worst margin {data['margin_m']:.4f} m, "
         f"{data['contacts_moving']} moving contacts, {data['evaluations']} evaluations "
         f"({data['seconds_per_evaluation']:.2f} s each)"
     )
-    click.echo(f"wrote {out / 'falsify.json'}, {out / 'worst_track.csv'}", err=True)
+    click.echo(f"{data['hazard_kinds']} distinct hazards (kinds: region x robot link x phase)")
+    click.echo(
+        f"wrote {out / 'falsify.json'}, {out / 'worst_track.csv'}, {out / 'hazards.json'}",
+        err=True,
+    )
+
+
+def _benchmark(
+    cfg: FalsifyConfig,
+    safeguards: tuple[str, ...],
+    methods: tuple[str, ...],
+    repeats: int,
+    out: Path,
+    workers: int | None,
+    scheduler: str | None,
+) -> None:
+    """``--repeats``: the benchmark's searches, ``benchmark.json`` and the table."""
+    from fenceless.experiments.falsify.benchmark import run_benchmark, table
+
+    def report(safeguard: str, method: str, seed: int, data: dict[str, Any]) -> None:
+        click.echo(
+            f"{safeguard} {method} seed {seed}: worst margin {data['margin_m']:.4f} m, first "
+            f"failure at evaluation {data['first_failure_evaluation']}, "
+            f"{data['hazard_kinds']} hazard kinds",
+            err=True,
+        )
+
+    data = run_benchmark(
+        cfg, safeguards, methods, repeats, out, workers=workers, scheduler=scheduler, on_run=report
+    )
+    click.echo(table(data["rows"]))
+    click.echo(f"wrote {out / 'benchmark.json'}", err=True)

@@ -39,7 +39,6 @@ import os
 import shutil
 import time
 from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -60,7 +59,15 @@ from fenceless.experiments.batch.executors import (
 from fenceless.experiments.batch.grid import EpisodeSpec, known_safeguard
 from fenceless.experiments.episode import EpisodeConfig, run_episode
 from fenceless.experiments.errors import ScenarioError
-from fenceless.experiments.falsify.space import BehaviourSpace, BehaviourTrack
+from fenceless.experiments.falsify.benchmark import first_failure
+from fenceless.experiments.falsify.hazard_log import write_hazard_log
+from fenceless.experiments.falsify.hazards import HazardArchive
+from fenceless.experiments.falsify.methods import CRITERIA, METHODS, Scored, run_search
+from fenceless.experiments.falsify.space import (
+    BehaviourSpace,
+    BehaviourTrack,
+    csv_heading_supported,
+)
 from fenceless.experiments.scenarios.scenario import MAX_DURATION_S, Scenario, load_scenario
 
 CONTACT_TIME_WEIGHT = 0.1
@@ -71,6 +78,12 @@ CONTACT_SPEED_WEIGHT = 0.1
 
 FAILED_OBJECTIVE_M = 100.0
 """The objective of a candidate whose episode failed (worse than any margin)."""
+
+BODY_LIMIT_KEY = "contacts_over_body_limit"
+"""The summary's count of contacts over the body limit (``--criterion body_limit`` needs it)."""
+
+BODY_SPEED_WEIGHT = 0.1
+"""``body_limit``: the objective per m/s of the smallest reserve to a permissible speed [s]."""
 
 KEEP_OUT_SCENARIO = "random_walk"
 """The scenario whose worker's ``keep_out`` discs are the fixtures' (single source of truth)."""
@@ -91,6 +104,9 @@ class FalsifyConfig:
         turns: turn points of a behaviour.
         popsize: candidates per generation (None: CMA-ES's default, 4 + 3 ln n).
         sigma0: CMA-ES's initial step size in the unit box.
+        method: the search (:data:`~fenceless.experiments.falsify.methods.METHODS`).
+        criterion: what a failure is (:data:`CRITERIA`).
+        hazard_gifs: the first this many hazards of the log get a GIF (replayed with a trace).
     """
 
     safeguard: str
@@ -103,9 +119,21 @@ class FalsifyConfig:
     turns: int = 2
     popsize: int | None = None
     sigma0: float = 0.3
+    method: str = "cmaes"
+    criterion: str = "moving_contact"
+    hazard_gifs: int = 3
 
     def __post_init__(self) -> None:
         known_safeguard(self.safeguard, "--safeguard")
+        for option, choice, valid in (
+            ("method", self.method, METHODS),
+            ("criterion", self.criterion, CRITERIA),
+        ):
+            if choice not in valid:
+                raise ScenarioError(f"--{option} {choice!r}: expected one of {', '.join(valid)}")
+        g = self.hazard_gifs
+        if isinstance(g, bool) or not isinstance(g, int) or g < 0:
+            raise ScenarioError(f"--hazard-gifs {g!r}: expected an integer >= 0")
         for name, value, low, high in (
             ("budget", self.budget, 1, 10**9),
             ("seed", self.seed, 0, 2**32 - 1),
@@ -169,6 +197,32 @@ def objective(summary: dict[str, Any]) -> tuple[float, float]:
     return margin - CONTACT_TIME_WEIGHT * duration - CONTACT_SPEED_WEIGHT * speed, margin
 
 
+def criterion_objective(criterion: str, summary: dict[str, Any]) -> tuple[float, float, bool]:
+    """``(objective [m], margin [m], falsified)`` of an episode's summary under ``criterion``.
+
+    ``moving_contact``: :func:`objective`; falsified at a moving contact. ``body_limit``: a
+    failure is a contact over the body limit (the summary's ``contacts_over_body_limit`` > 0),
+    ranked by :func:`objective` over the events that exceed it (all moving events if the events
+    do not say which); below it the objective is the margin plus ``BODY_SPEED_WEIGHT`` times the
+    smallest reserve ``permissible_speed_mps - relative_speed_mps`` of a contact event that
+    reports both (0 if none does), so the search is drawn from a gentle touch to a harder one."""
+    f, margin = objective(summary)
+    if criterion == "moving_contact":
+        return f, margin, any(e.get("moving") for e in summary.get("contact_events", []))
+    events = summary.get("contact_events", [])
+    if int(summary.get(BODY_LIMIT_KEY) or 0) > 0:
+        over = [e for e in events if e.get("exceeds_body_limit")]
+        ranked = objective({**summary, "contact_events": over})[0] if over else f
+        return min(ranked, 0.0), margin, True
+    reserves = [
+        float(e["permissible_speed_mps"]) - float(e["relative_speed_mps"])
+        for e in events
+        if e.get("permissible_speed_mps") is not None and e.get("relative_speed_mps") is not None
+    ]
+    reserve = max(0.0, min(reserves)) if reserves else 0.0
+    return margin + BODY_SPEED_WEIGHT * reserve, margin, False
+
+
 def keep_out_discs(cell: CellSpec | None = None) -> tuple[tuple[float, float, float], ...]:
     """The fixtures' keep-out discs (x, y, radius) [m], from the ``random_walk`` scenario (in
     ``cell``: its ``[cells.<name>]`` positions)."""
@@ -187,29 +241,6 @@ def radius_scale(cell: CellSpec) -> float:
         return Kinematics(c.robot, base=c.base_transform()).envelope_radius()
 
     return envelope(cell) / envelope(load_cell())
-
-
-def robot_cycle_s(scenario: Scenario) -> float:
-    """The robot's nominal cycle in ``scenario`` [s] (from a one-step episode)."""
-    from fenceless.cell.sim.world import quiet_stdout
-
-    cfg = EpisodeConfig(scenario, "none", 1.0 / scenario.physics_hz, trace=False)
-    with quiet_stdout():
-        return float(run_episode(cfg)["path_cycle_s"])
-
-
-@contextmanager
-def _own_global_rng(state: list[Any]) -> Any:
-    """Run with numpy's global generator in ``state[0]`` (updated on exit), then restore it.
-
-    pycma samples from the legacy global generator (hence the legacy calls here)."""
-    saved = np.random.get_state()  # noqa: NPY002
-    np.random.set_state(state[0])  # noqa: NPY002
-    try:
-        yield
-    finally:
-        state[0] = np.random.get_state()  # noqa: NPY002
-        np.random.set_state(saved)  # noqa: NPY002
 
 
 def evaluate(
@@ -240,8 +271,10 @@ def falsify(
     scheduler: str | None = None,
     on_generation: Callable[[int, float], Any] | None = None,
 ) -> dict[str, Any]:
-    """Search, then write ``DIR/worst_track.csv``, ``DIR/falsify.json``, ``DIR/progress.png`` and
-    the worst episode (replayed from the CSV) in ``DIR/worst/``; returns ``falsify.json``'s data.
+    """Search, then write ``DIR/worst_track.csv``, ``DIR/falsify.json``, ``DIR/progress.png``,
+    the worst episode (replayed from the CSV) in ``DIR/worst/`` and the hazard log
+    ``DIR/hazards.json`` (:mod:`~fenceless.experiments.falsify.hazard_log`); returns
+    ``falsify.json``'s data.
 
     Args:
         cfg: the search.
@@ -251,10 +284,9 @@ def falsify(
         on_generation: called with (evaluations so far, best margin so far) after a generation.
 
     Raises:
-        ScenarioError: bad arguments, an unusable scheduler, or every evaluation failed.
+        ScenarioError: bad arguments, an unusable scheduler, a criterion the cell's ground truth
+            does not report, or every evaluation failed.
     """
-    import cma
-
     if workers is not None and (isinstance(workers, bool) or workers < 1):
         raise ScenarioError(f"--workers {workers!r}: expected an integer >= 1")
     if workers is not None and scheduler is not None:
@@ -266,7 +298,9 @@ def falsify(
         raise ScenarioError(f"--out {str(out_dir)!r} is a file; expected a folder")
     t0 = time.perf_counter()
     scenario = load_scenario(cfg.scenario, cfg.cell)
-    cycle = robot_cycle_s(scenario)
+    probe = probe_summary(scenario)
+    check_criterion(cfg.criterion, probe)
+    cycle = float(probe["path_cycle_s"])
     space = BehaviourSpace(
         cfg.max_speed_mps,
         cfg.duration_s,
@@ -274,76 +308,109 @@ def falsify(
         keep_out_discs(scenario.cell),
         cfg.turns,
         radius_scale=radius_scale(scenario.cell),
+        heading=csv_heading_supported(),
     )
-    n = space.n
-    rng_state = [np.random.RandomState(cfg.seed).get_state()]
-    opts: dict[str, Any] = {
-        "bounds": [0.0, 1.0],
-        "seed": np.nan,  # pycma must not reseed the global generator: _own_global_rng does
-        "verbose": -9,
-        "verb_log": 0,
-        "verb_disp": 0,
-    }
-    if cfg.popsize is not None:
-        opts["popsize"] = cfg.popsize
-    with _own_global_rng(rng_state):
-        es = cma.CMAEvolutionStrategy(n * [0.5], cfg.sigma0, opts)
     cand_dir = out_dir / ".candidates"
     shutil.rmtree(cand_dir, ignore_errors=True)
     cand_dir.mkdir(parents=True)
+    archive = HazardArchive(cycle)
     best: dict[str, Any] = {"objective": math.inf}
     progress: list[list[float]] = []
     margins: list[float | None] = []
     failures: list[str] = []
-    evals, generation = 0, 0
+
+    def score(population: list[np.ndarray]) -> list[Scored]:
+        nonlocal best
+        generation = len(margins) // max(1, len(population)) if margins else 0
+        tracks: list[BehaviourTrack] = []
+        specs: list[CandidateSpec] = []
+        for i, x in enumerate(population):
+            track = space.track(space.decode(x))
+            path = cand_dir / f"{len(margins) + i:05d}.csv"
+            track.to_csv(path)
+            tracks.append(track)
+            specs.append(_spec(cfg, scenario, path, f"{generation:04d}-{i:03d}"))
+        out: list[Scored] = []
+        for x, track, outcome in zip(
+            population, tracks, evaluate(specs, workers, scheduler), strict=True
+        ):
+            if outcome.status != "ok" or outcome.summary_text is None:
+                failures.append(outcome.error or "failed")
+                margins.append(None)
+                out.append(Scored(FAILED_OBJECTIVE_M, None, False))
+            else:
+                summary = json.loads(outcome.summary_text)
+                f, margin, falsified = criterion_objective(cfg.criterion, summary)
+                margins.append(margin)
+                status = archive.add(
+                    summary, f, margin, len(margins), track.t, track.xy, (x, track)
+                )
+                out.append(Scored(f, margin, falsified, status))
+                if f < best["objective"]:
+                    best = {"objective": f, "margin": margin, "x": x, "track": track}
+                    best["summary"] = summary
+            if "margin" in best:
+                progress.append([len(margins), best["margin"], best["objective"]])
+        if failures and len(failures) == len(margins):
+            raise ScenarioError(f"every evaluation failed; the first: {failures[0]}")
+        for spec in specs:
+            assert spec.worker_csv is not None
+            spec.worker_csv.unlink(missing_ok=True)
+        return out
+
+    def report(evals: int) -> None:
+        if on_generation is not None and "margin" in best:
+            on_generation(evals, best["margin"])
+
     try:
-        while evals < cfg.budget:
-            with _own_global_rng(rng_state):
-                population = [np.asarray(x, dtype=float) for x in es.ask()]
-            m = min(len(population), cfg.budget - evals)
-            tracks: list[BehaviourTrack] = []
-            specs: list[CandidateSpec] = []
-            for i, x in enumerate(population[:m]):
-                track = space.track(space.decode(np.clip(x, 0.0, 1.0)))
-                label = f"{generation:04d}-{i:03d}"
-                path = cand_dir / f"{label}.csv"
-                track.to_csv(path)
-                tracks.append(track)
-                specs.append(_spec(cfg, scenario, path, label))
-            values: list[float] = []
-            for x, track, outcome in zip(
-                population[:m], tracks, evaluate(specs, workers, scheduler), strict=True
-            ):
-                evals += 1
-                if outcome.status != "ok" or outcome.summary_text is None:
-                    failures.append(outcome.error or "failed")
-                    values.append(FAILED_OBJECTIVE_M)
-                    margins.append(None)
-                else:
-                    summary = json.loads(outcome.summary_text)
-                    f, margin = objective(summary)
-                    values.append(f)
-                    margins.append(margin)
-                    if f < best["objective"]:
-                        best = {"objective": f, "margin": margin, "x": x, "track": track}
-                        best["summary"] = summary
-                if "margin" in best:
-                    progress.append([evals, best["margin"], best["objective"]])
-            if failures and len(failures) == evals:
-                raise ScenarioError(f"every evaluation failed; the first: {failures[0]}")
-            if m == len(population):
-                with _own_global_rng(rng_state):
-                    es.tell(population, values)
-            generation += 1
-            for spec in specs:
-                assert spec.worker_csv is not None
-                spec.worker_csv.unlink(missing_ok=True)
-            if on_generation is not None:
-                on_generation(evals, best["margin"])
+        scores = run_search(
+            cfg.method,
+            space.n,
+            cfg.budget,
+            cfg.seed,
+            score,
+            popsize=cfg.popsize,
+            sigma0=cfg.sigma0,
+            on_generation=report,
+        )
     finally:
         shutil.rmtree(cand_dir, ignore_errors=True)
     search_s = time.perf_counter() - t0
-    return _write(cfg, out_dir, space, best, progress, margins, failures, search_s, cycle)
+    data = _write(cfg, out_dir, space, best, progress, margins, failures, search_s, cycle)
+    data["first_failure_evaluation"] = first_failure(scores)
+    hazards = write_hazard_log(
+        archive, out_dir, lambda path, label: _spec(cfg, scenario, path, label), cfg.hazard_gifs
+    )
+    data["hazard_kinds"] = len(hazards["hazards"])
+    atomic_write_text(out_dir / "falsify.json", json.dumps(data, indent=2))
+    return data
+
+
+def probe_summary(scenario: Scenario) -> dict[str, Any]:
+    """The summary of a one-step episode of ``scenario`` under ``none`` (its cycle, its keys)."""
+    from fenceless.cell.sim.world import quiet_stdout
+
+    cfg = EpisodeConfig(scenario, "none", 1.0 / scenario.physics_hz, trace=False)
+    with quiet_stdout():
+        return dict(run_episode(cfg))
+
+
+def robot_cycle_s(scenario: Scenario) -> float:
+    """The robot's nominal cycle in ``scenario`` [s] (from a one-step episode)."""
+    return float(probe_summary(scenario)["path_cycle_s"])
+
+
+def check_criterion(criterion: str, summary: dict[str, Any]) -> None:
+    """Refuse ``body_limit`` when the cell's ground truth does not report body limits.
+
+    Raises:
+        ScenarioError: ``summary`` (a probe episode's) has no ``contacts_over_body_limit``.
+    """
+    if criterion == "body_limit" and BODY_LIMIT_KEY not in summary:
+        raise ScenarioError(
+            f"--criterion body_limit: the cell's ground truth does not report body limits "
+            f"(no {BODY_LIMIT_KEY!r} in the episode summary); expected --criterion moving_contact"
+        )
 
 
 def _spec(cfg: FalsifyConfig, scenario: Scenario, path: Path, label: str) -> CandidateSpec:
@@ -370,8 +437,6 @@ def _write(
     cycle: float,
 ) -> dict[str, Any]:
     """Write the results (the worst episode replayed from the written CSV)."""
-    import cma
-
     from fenceless.cell.sim.world import quiet_stdout
 
     csv_path = out_dir / "worst_track.csv"
@@ -414,7 +479,9 @@ def _write(
         "path_cycle_s": cycle,
         "turns": cfg.turns,
         "popsize": cfg.popsize,
-        "optimizer": f"CMA-ES (cma {cma.__version__}), sigma0={cfg.sigma0}",
+        "optimizer": _optimizer(cfg),
+        "method": cfg.method,
+        "criterion": cfg.criterion,
         "objective": (
             f"min_separation_moving_m - {CONTACT_TIME_WEIGHT} m/s x moving contact time - "
             f"{CONTACT_SPEED_WEIGHT} s x fastest touching robot point"
@@ -427,3 +494,13 @@ def _write(
 
     plot_progress(data, out_dir / "progress.png")
     return data
+
+
+def _optimizer(cfg: FalsifyConfig) -> str:
+    """The optimizer's description for ``falsify.json``."""
+    if cfg.method == "random":
+        return f"uniform random sampling of the box (numpy default_rng({cfg.seed}))"
+    import cma
+
+    kind = "CMA-ES" if cfg.method == "cmaes" else "CMA-ME (CMA-ES ranked by archive improvement)"
+    return f"{kind} (cma {cma.__version__}), sigma0={cfg.sigma0}"

@@ -17,8 +17,13 @@ centre, 0.9 m, is at the sweep's edge), the speed of the leg that reaches it
 (``reach_on >= 0.5``), at which turn point, its start phase in the robot's nominal cycle
 ([0, 1): the reach starts at the first such instant after the worker arrives there), how long
 the hand stays out before it retracts, the target (azimuth offset from the worker's own
-azimuth, radius, height) and the arm. The heading of each leg is the direction to its turn
-point (a separate heading parameter would duplicate the first turn point's position).
+azimuth, radius, height) and the arm. The body faces the direction of its leg
+unless the space has ``heading`` (set when the installed CSV track reads a ``heading_deg``
+column, :func:`csv_heading_supported`): then each leg has a heading offset
+(``leg{k}_heading_offset_rad``, -pi..pi, the last coordinates of the box) from its walking
+direction, written per row as ``heading_deg`` (side-stepping, stepping back: how a person hides
+in a shadow); the body follows it at the simulator's bounded yaw rate, and standing still it
+keeps the last leg's heading.
 
 **Fixtures.** A person can lean over the table, not walk through it: the body axis never
 enters the keep-out discs (pedestal, feeders, table, grown by the body's half-width; the same
@@ -104,6 +109,7 @@ class Behaviour:
     dwells_s: tuple[float, ...]
     reach: ReachPlan | None
     parameters: dict[str, float]
+    heading_offsets_rad: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -123,6 +129,7 @@ class BehaviourTrack:
     reach_xyz: np.ndarray
     reach_side: str
     reach_s: tuple[float, float] | None
+    heading_rad: np.ndarray | None = None
 
     def max_speed_mps(self) -> float:
         """The largest speed between consecutive rows [m/s]."""
@@ -137,16 +144,22 @@ class BehaviourTrack:
         return float(np.min(d - keep_out[None, :, 2]))
 
     def to_csv(self, path: Path) -> None:
-        """Write the track (``t,x,y,reach_x,reach_y,reach_z,reach_side``, floats round-trip)."""
+        """Write the track (``t,x,y,reach_x,reach_y,reach_z,reach_side`` and, with a heading,
+        ``heading_deg``; floats round-trip)."""
         with Path(path).open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
-            w.writerow(["t", "x", "y", "reach_x", "reach_y", "reach_z", "reach_side"])
-            for ti, (x, y), target in zip(self.t, self.xy, self.reach_xyz, strict=True):
+            head = ["t", "x", "y", "reach_x", "reach_y", "reach_z", "reach_side"]
+            w.writerow(head + (["heading_deg"] if self.heading_rad is not None else []))
+            for k, (ti, (x, y), target) in enumerate(
+                zip(self.t, self.xy, self.reach_xyz, strict=True)
+            ):
                 row = [repr(float(ti)), repr(float(x)), repr(float(y))]
                 if np.all(np.isfinite(target)):
                     row += [repr(float(v)) for v in target] + [self.reach_side]
                 else:
                     row += ["", "", "", ""]
+                if self.heading_rad is not None:
+                    row.append(repr(math.degrees(float(self.heading_rad[k]))))
                 w.writerow(row)
 
 
@@ -173,6 +186,7 @@ class BehaviourSpace:
     turns: int = 2
     rate_hz: float = 50.0
     radius_scale: float = 1.0
+    heading: bool = False
 
     def __post_init__(self) -> None:
         checks = {
@@ -214,6 +228,8 @@ class BehaviourSpace:
             Dim("reach_height_m", 0.8, 1.4),
             Dim("reach_side", 0.0, 1.0),
         ]
+        if self.heading:
+            out += [Dim(f"leg{k}_heading_offset_rad", -pi, pi) for k in range(1, self.turns + 1)]
         return tuple(out)
 
     @property
@@ -252,6 +268,9 @@ class BehaviourSpace:
             dwells_s=tuple(p[f"turn{k}_dwell_s"] for k in ks),
             reach=reach,
             parameters=p,
+            heading_offsets_rad=tuple(p[f"leg{k}_heading_offset_rad"] for k in ks)
+            if self.heading
+            else (),
         )
 
     def track(self, b: Behaviour) -> BehaviourTrack:
@@ -260,10 +279,12 @@ class BehaviourSpace:
         n = max(1, round(self.duration_s * self.rate_hz))
         discs = np.array(self.keep_out, dtype=float).reshape(-1, 3)
         pos = [np.array(b.start_xy, dtype=float)]
+        legs = [0]  # the leg each row belongs to (its heading offset)
 
         def hold(until_s: float) -> None:
             while len(pos) <= n and (len(pos) - 1) * dt < until_s - 1e-9:
                 pos.append(pos[-1].copy())
+                legs.append(legs[-1])
 
         hold(b.start_delay_s)
         reach_rows: tuple[int, int] | None = None
@@ -275,6 +296,7 @@ class BehaviourSpace:
                 if q is None:
                     break
                 pos.append(q)
+                legs.append(j)
             arrive = (len(pos) - 1) * dt
             until = arrive + b.dwells_s[j]
             r = b.reach
@@ -300,7 +322,42 @@ class BehaviourSpace:
             targets[reach_rows[0] : reach_rows[1] + 1] = reach_target
             reach_s = (float(t[reach_rows[0]]), float(t[reach_rows[1]]))
         side = b.reach.side if b.reach is not None else "right"
-        return BehaviourTrack(t, xy, targets, side, reach_s)
+        heading = None
+        if b.heading_offsets_rad:
+            heading = _headings(xy, np.array(legs[: xy.shape[0]]), b)
+        return BehaviourTrack(t, xy, targets, side, reach_s, heading)
+
+
+def _headings(xy: np.ndarray, legs: np.ndarray, b: Behaviour) -> np.ndarray:
+    """Per row: the walking direction (held while standing) plus the row's leg's offset [rad]."""
+    first = np.array(b.turn_xy[0]) - xy[0]
+    walk = math.atan2(first[1], first[0]) if np.hypot(*first) > 0 else 0.0
+    out = np.empty(xy.shape[0])
+    for k in range(xy.shape[0]):
+        if k > 0:
+            d = xy[k] - xy[k - 1]
+            if np.hypot(*d) > 1e-9:
+                walk = math.atan2(d[1], d[0])
+        h = walk + b.heading_offsets_rad[int(legs[k])]
+        out[k] = math.atan2(math.sin(h), math.cos(h))
+    return out
+
+
+def csv_heading_supported() -> bool:
+    """Whether the installed CSV track reads a ``heading_deg`` column (probed on a tiny file)."""
+    import tempfile
+
+    from fenceless.cell.people.motion.track import CsvTrack
+    from fenceless.safety.errors import FencelessError
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "probe.csv"
+        path.write_text("t,x,y,heading_deg\n0,2,0,90\n1,2,0,90\n", encoding="utf-8")
+        try:
+            CsvTrack.from_csv(path)
+        except FencelessError:
+            return False
+    return True
 
 
 def _entry(p: np.ndarray, d: np.ndarray, disc: np.ndarray) -> float | None:

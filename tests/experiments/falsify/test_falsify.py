@@ -26,7 +26,7 @@ from fenceless.experiments.falsify.search import (
     keep_out_discs,
     objective,
 )
-from fenceless.experiments.falsify.space import BehaviourSpace
+from fenceless.experiments.falsify.space import BehaviourSpace, csv_heading_supported
 
 CYCLE_S = 6.4
 TIMING_KEYS = ("search_wall_time_s", "seconds_per_evaluation")
@@ -183,11 +183,36 @@ def test_falsify_json_has_every_key_and_a_monotone_progress_curve(none_run):
     assert (
         m[-1] == data["margin_m"] == min(x for x in data["evaluation_margins_m"] if x is not None)
     )
-    names = [d.name for d in _space().dims()]
-    assert list(data["best_parameters"]) == names
+    space = BehaviourSpace(1.6, 12.0, CYCLE_S, keep_out_discs(), heading=csv_heading_supported())
+    assert list(data["best_parameters"]) == [d.name for d in space.dims()]
     assert (none_run / "progress.png").stat().st_size > 1000
     assert (none_run / "worst" / "trace.csv").is_file()
     assert not (none_run / ".candidates").exists()
+
+
+def test_the_hazard_log_lists_distinct_kinds_with_a_replayable_track_and_gifs(none_run, tmp_path):
+    """hazards.json: one record per kind (no two alike), most severe first, each with its
+    track; the first 3 have a GIF; the first hazard's track replays to a moving contact."""
+    log = json.loads((none_run / "hazards.json").read_text())
+    hazards = log["hazards"]
+    data = json.loads((none_run / "falsify.json").read_text())
+    assert len(hazards) == data["hazard_kinds"] >= 1
+    kinds = [h["kind"] for h in hazards]
+    assert len(set(kinds)) == len(kinds)
+    assert all(h["kind"] == f"{h['region']}/{h['link']}/{h['phase']}" for h in hazards)
+    assert [h["objective_m"] for h in hazards] == sorted(h["objective_m"] for h in hazards)
+    assert hazards[0]["objective_m"] == data["objective_m"]
+    assert data["first_failure_evaluation"] == min(h["found_at_evaluation"] for h in hazards)
+    for k, h in enumerate(hazards):
+        assert (none_run / h["track_csv"]).is_file()
+        assert (h["gif"] is not None) == (k < 3)
+        if h["gif"]:
+            assert (none_run / h["gif"]).read_bytes()[:6] == b"GIF89a"
+    argv = ["run", "--worker-csv", str(none_run / hazards[0]["track_csv"]), "--safeguard", "none"]
+    argv += ["--duration", "5", "--seed", "0", "--max-track-speed", "1.4"]
+    assert main([*argv, "--out", str(tmp_path / "replay"), "--no-trace"]) == 0
+    summary = json.loads((tmp_path / "replay" / "summary.json").read_text())
+    assert summary["contacts_moving"] == hazards[0]["contacts_moving"] >= 1
 
 
 def test_the_worst_track_never_exceeds_max_speed(none_run):
