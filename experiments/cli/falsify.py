@@ -85,6 +85,12 @@ if TYPE_CHECKING:
     help="A failure: any moving contact, or a contact over ISO/TS 15066's body limit.",
 )
 @click.option(
+    "--actions",
+    is_flag=True,
+    help="Search the task too: each turn point may be a visit to a feeder, the table or the "
+    "aisle, or skipped.",
+)
+@click.option(
     "--repeats",
     type=click.IntRange(min=1),
     default=None,
@@ -117,6 +123,7 @@ def falsify_command(
     popsize: int | None,
     method: tuple[str, ...],
     criterion: str,
+    actions: bool,
     repeats: int | None,
     hazard_gifs: int | None,
     workers: int | None,
@@ -146,6 +153,7 @@ def falsify_command(
         popsize=popsize,
         method=methods[0],
         criterion=criterion,
+        actions=actions,
         hazard_gifs=(0 if repeats else 3) if hazard_gifs is None else hazard_gifs,
     )
     if repeats is not None:

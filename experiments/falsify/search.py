@@ -107,6 +107,7 @@ class FalsifyConfig:
         method: the search (:data:`~fenceless.experiments.falsify.methods.METHODS`).
         criterion: what a failure is (:data:`CRITERIA`).
         hazard_gifs: the first this many hazards of the log get a GIF (replayed with a trace).
+        actions: the box gains a visit per turn point (:func:`stations`: reorder, repeat, skip).
     """
 
     safeguard: str
@@ -122,6 +123,7 @@ class FalsifyConfig:
     method: str = "cmaes"
     criterion: str = "moving_contact"
     hazard_gifs: int = 3
+    actions: bool = False
 
     def __post_init__(self) -> None:
         known_safeguard(self.safeguard, "--safeguard")
@@ -230,6 +232,28 @@ def keep_out_discs(cell: CellSpec | None = None) -> tuple[tuple[float, float, fl
     return tuple((float(x), float(y), float(r)) for x, y, r in discs)
 
 
+def stations(cell: CellSpec | None = None) -> tuple[tuple[str, float, float], ...]:
+    """The worker's task stations (name, x, y) [m] for ``--actions``: ``feeder_1`` and
+    ``feeder_2`` (the centres of the keep-out discs 2 and 3 of :func:`keep_out_discs`; a leg
+    toward one stops at its rim), ``table`` (the mean of discs 4 and 5, the table's two discs)
+    and ``aisle`` (the ``default`` scenario's worker start). Assumes the discs' order of the
+    built-in cells' ``random_walk`` (pedestal, two feeders, the table's two discs)."""
+    d = keep_out_discs(cell)
+    if len(d) < 5:
+        raise ScenarioError(
+            f"--actions: the cell's random_walk keep_out has {len(d)} discs, expected 5 "
+            "(pedestal, two feeders, the table's two discs)"
+        )
+    ax, ay = load_scenario("default", cell).worker.params["start"]
+    table = ((d[3][0] + d[4][0]) / 2.0, (d[3][1] + d[4][1]) / 2.0)
+    return (
+        ("feeder_1", d[1][0], d[1][1]),
+        ("feeder_2", d[2][0], d[2][1]),
+        ("table", *table),
+        ("aisle", float(ax), float(ay)),
+    )
+
+
 def radius_scale(cell: CellSpec) -> float:
     """How much larger the cell's hazard envelope is than the default cell's (1 for it)."""
     if cell.is_default:
@@ -309,6 +333,7 @@ def falsify(
         cfg.turns,
         radius_scale=radius_scale(scenario.cell),
         heading=csv_heading_supported(),
+        stations=stations(scenario.cell) if cfg.actions else (),
     )
     cand_dir = out_dir / ".candidates"
     shutil.rmtree(cand_dir, ignore_errors=True)
@@ -473,6 +498,7 @@ def _write(
         "evaluation_margins_m": margins,
         "best_parameters": behaviour.parameters,
         "best_unit_vector": [float(v) for v in np.clip(best["x"], 0.0, 1.0)],
+        "best_visits": list(behaviour.visits),
         "track_max_speed_mps": track.max_speed_mps(),
         "track_min_clearance_m": track.min_clearance_m(np.array(space.keep_out)),
         "reach_s": list(track.reach_s) if track.reach_s else None,

@@ -25,6 +25,15 @@ direction, written per row as ``heading_deg`` (side-stepping, stepping back: how
 in a shadow); the body follows it at the simulator's bounded yaw rate, and standing still it
 keeps the last leg's heading.
 
+**Actions.** With ``stations`` (named points: the feeders, the table, the aisle; ``fenceless
+falsify --actions``) each turn point also has a visit coordinate ``turn{k}_visit`` (appended
+after the others): its range is cut into ``len(stations) + 2`` equal bins: the first keeps the
+free turn point (motion level), one per station makes the leg a visit to that station (walking
+toward it, stopped at the fixture's rim like any leg, then the leg's dwell there: working at the
+feeder), and the last skips the leg (no walk, no dwell, no reach there). So the worker's task is a
+sequence of ``turns`` visits the search can reorder (any station at any turn), repeat (the
+same station at two turns) or skip, besides the motion-level parameters.
+
 **Fixtures.** A person can lean over the table, not walk through it: the body axis never
 enters the keep-out discs (pedestal, feeders, table, grown by the body's half-width; the same
 discs as the ``random_walk`` scenario). A leg that would enter a disc stops at its rim and slides
@@ -110,6 +119,7 @@ class Behaviour:
     reach: ReachPlan | None
     parameters: dict[str, float]
     heading_offsets_rad: tuple[float, ...] = ()
+    visits: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -187,6 +197,7 @@ class BehaviourSpace:
     rate_hz: float = 50.0
     radius_scale: float = 1.0
     heading: bool = False
+    stations: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         checks = {
@@ -202,6 +213,9 @@ class BehaviourSpace:
         if isinstance(self.turns, bool) or not isinstance(self.turns, int) or self.turns < 1:
             raise ScenarioError(f"turns = {self.turns!r}, expected an integer >= 1")
         object.__setattr__(self, "keep_out", tuple(tuple(map(float, d)) for d in self.keep_out))
+        object.__setattr__(
+            self, "stations", tuple((str(n), float(x), float(y)) for n, x, y in self.stations)
+        )
 
     def dims(self) -> tuple[Dim, ...]:
         """The box's coordinates, in order."""
@@ -230,7 +244,14 @@ class BehaviourSpace:
         ]
         if self.heading:
             out += [Dim(f"leg{k}_heading_offset_rad", -pi, pi) for k in range(1, self.turns + 1)]
+        if self.stations:
+            out += [Dim(f"turn{k}_visit", 0.0, 1.0) for k in range(1, self.turns + 1)]
         return tuple(out)
+
+    def visit(self, v: float) -> str:
+        """The visit a ``turn{k}_visit`` value names: ``free``, a station's name or ``skip``."""
+        names = ["free", *(name for name, _, _ in self.stations), "skip"]
+        return names[min(int(v * len(names)), len(names) - 1)]
 
     @property
     def n(self) -> int:
@@ -249,6 +270,8 @@ class BehaviourSpace:
             return (r * math.cos(a), r * math.sin(a))
 
         ks = range(1, self.turns + 1)
+        visits = tuple(self.visit(p[f"turn{k}_visit"]) for k in ks) if self.stations else ()
+        where = {name: (x, y) for name, x, y in self.stations}
         reach = None
         if p["reach_on"] >= 0.5:
             reach = ReachPlan(
@@ -263,7 +286,10 @@ class BehaviourSpace:
         return Behaviour(
             start_xy=polar("start"),
             start_delay_s=p["start_delay_s"],
-            turn_xy=tuple(polar(f"turn{k}") for k in ks),
+            turn_xy=tuple(
+                where.get(visits[k - 1], polar(f"turn{k}")) if visits else polar(f"turn{k}")
+                for k in ks
+            ),
             speeds_mps=tuple(p[f"leg{k}_speed_mps"] for k in ks),
             dwells_s=tuple(p[f"turn{k}_dwell_s"] for k in ks),
             reach=reach,
@@ -271,6 +297,7 @@ class BehaviourSpace:
             heading_offsets_rad=tuple(p[f"leg{k}_heading_offset_rad"] for k in ks)
             if self.heading
             else (),
+            visits=visits,
         )
 
     def track(self, b: Behaviour) -> BehaviourTrack:
@@ -290,6 +317,8 @@ class BehaviourSpace:
         reach_rows: tuple[int, int] | None = None
         reach_target = np.full(3, np.nan)
         for j, goal in enumerate(b.turn_xy):
+            if b.visits and b.visits[j] == "skip":
+                continue
             w, step = np.array(goal), b.speeds_mps[j] * dt
             while len(pos) <= n:
                 q = _step(pos[-1], w, step, discs)

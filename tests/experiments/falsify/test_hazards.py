@@ -263,3 +263,43 @@ def test_body_limit_in_a_cell_without_body_limits_is_one_line_exit_2(tmp_path, c
     assert err.startswith("fenceless: error: --criterion body_limit: the cell's ground truth")
     assert "\n" not in err
     assert not (out / "falsify.json").exists()
+
+
+# --------------------------------------------------------------------------- actions
+
+
+def test_visits_send_the_worker_to_stations_in_any_order_and_skip_legs():
+    """--actions: a turn's visit value picks free / a station / skip in equal bins; a visit
+    ends at the station's fixture rim, a skipped leg neither walks nor dwells."""
+    stations = search.stations()
+    space = BehaviourSpace(1.6, 12.0, CYCLE_S, search.keep_out_discs(), stations=stations)
+    names = [d.name for d in space.dims()]
+    assert names[-2:] == ["turn1_visit", "turn2_visit"]
+    values = (0.0, 0.16, 0.17, 0.34, 0.5, 0.67, 0.84, 1.0)
+    assert [space.visit(v) for v in values] == [
+        "free", "free", "feeder_1", "feeder_2", "table", "aisle", "skip", "skip"
+    ]  # fmt: skip
+    discs = np.array(space.keep_out)
+
+    def run(v1: float, v2: float, start: float = 0.75) -> np.ndarray:
+        u = np.full(space.n, 0.5)
+        u[names.index("reach_on")] = 0.0
+        u[names.index("start_azimuth_rad")] = start  # 0.75: +y (pi/2), 0.25: -y
+        u[names.index("turn1_dwell_s")] = u[names.index("turn2_dwell_s")] = 0.0
+        u[names.index("turn1_visit")], u[names.index("turn2_visit")] = v1, v2
+        return space.track(space.decode(u)).xy
+
+    def nearest_disc(p: np.ndarray) -> int:
+        return int(np.argmin(np.hypot(*(discs[:, :2] - p).T) - discs[:, 2]))
+
+    feeder_1, feeder_2, table, aisle, skip = 0.25, 0.4, 0.55, 0.7, 0.9
+    assert nearest_disc(run(feeder_1, skip)[-1]) == 1  # against feeder_1 (from +y)
+    assert nearest_disc(run(feeder_2, skip, start=0.25)[-1]) == 2  # against feeder_2 (from -y)
+    xy = run(table, skip)
+    assert nearest_disc(xy[-1]) in (3, 4)  # the table's discs, and a skipped leg stays there
+    assert np.hypot(*(xy[-1] - xy[-200])) == 0.0
+    # order matters: aisle then feeder_1 ends at the feeder, feeder_1 then aisle in the aisle
+    assert nearest_disc(run(aisle, feeder_1)[-1]) == 1
+    np.testing.assert_allclose(run(feeder_1, aisle)[-1], stations[3][1:], atol=1e-9)
+    # the same station twice (repeat) ends where one visit does
+    np.testing.assert_allclose(run(table, table)[-1], run(table, skip)[-1], atol=1e-9)
