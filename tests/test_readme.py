@@ -113,3 +113,18 @@ def test_the_readme_script_steps_an_episode_printing_each_cycle(tmp_path: Path) 
     assert times == pytest.approx([0.01 * k for k in range(2, 301)])
     assert all(0.0 <= s <= 1.0 for s in overrides) and min(overrides) < max(overrides)
     assert all(float(m.group(3)) >= 0.0 for m in parsed if m)
+
+
+@pytest.mark.integration
+def test_the_readme_gymnasium_block_runs_verbatim(tmp_path: Path) -> None:
+    """The README's ``gymnasium.make`` block (the ``python`` block that imports fenceless.gym)
+    runs from another folder: it builds the env, resets and steps it."""
+    pytest.importorskip("gymnasium")
+    blocks = re.findall(r"^```python\n(.*?)^```$", readme(), flags=re.S | re.M)
+    gym = [b for b in blocks if "fenceless.gym" in b]
+    assert len(gym) == 1 and len(gym[0].strip().splitlines()) <= 5
+    script = gym[0] + "\nassert env.observation_space.contains(obs) and 0 <= reward\nenv.close()\n"
+    proc = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
