@@ -29,6 +29,7 @@ The machine is shared and noisy: compare figures from one run, not across runs.
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import math
 import time
@@ -80,6 +81,9 @@ class BenchConfig:
         batch_episodes: episodes of the throughput batch (>= 2).
         batch_duration_s: length of each batch episode [s].
         seed: seed of the episodes (the batch uses seed, seed + 1, ...).
+        cell: the cell (a built-in name or a cell file); None: the scenario's own. A cell
+            other than the default also gets the default cell's step costs beside its own
+            (``cell_step_us``), measured in the same run.
     """
 
     scenario: str = "default"
@@ -88,6 +92,7 @@ class BenchConfig:
     batch_episodes: int = 4
     batch_duration_s: float = 10.0
     seed: int = 1
+    cell: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("duration_s", "batch_duration_s"):
@@ -108,7 +113,7 @@ Inputs = list[Observation]
 
 def _episode(cfg: BenchConfig, safeguard: str, **kw: Any) -> EpisodeConfig:
     return EpisodeConfig(
-        scenario=load_scenario(cfg.scenario),
+        scenario=load_scenario(cfg.scenario, cfg.cell),
         safeguard=safeguard,
         duration_s=cfg.duration_s,
         seed=cfg.seed,
@@ -275,7 +280,7 @@ def batch_throughput(cfg: BenchConfig) -> dict[str, Any]:
     from fenceless.experiments.batch.executors import Task, run_pool
     from fenceless.experiments.batch.grid import EpisodeSpec
 
-    sc = load_scenario(cfg.scenario)
+    sc = load_scenario(cfg.scenario, cfg.cell)
     tasks = [
         Task(EpisodeSpec(sc, FULL_STEP_SAFEGUARD, cfg.seed + k, cfg.batch_duration_s), False)
         for k in range(cfg.batch_episodes)
@@ -330,6 +335,14 @@ def run_bench(cfg: BenchConfig, progress: Progress | None = None) -> dict[str, A
     parts = breakdown(cfg)
     say("batch throughput")
     batch = batch_throughput(cfg)
+    cell = load_scenario(cfg.scenario, cfg.cell).cell
+    cells = {cell.name: {"bare_step_us": bare, "full_step_us": full}}
+    if not cell.is_default:
+        say("the default cell's steps, for comparison")
+        default = dataclasses.replace(cfg, cell=None)
+        d_full = run_episode(_episode(default, FULL_STEP_SAFEGUARD))["cost_per_step_cpu_us"]
+        name = load_scenario(cfg.scenario).cell.name
+        cells[name] = {"bare_step_us": bare_step_us(default), "full_step_us": d_full}
     return {
         "eval_p99_us": {k: v["p99_us"] for k, v in latency.items()},
         "eval_median_us": {k: v["median_us"] for k, v in latency.items()},
@@ -346,8 +359,10 @@ def run_bench(cfg: BenchConfig, progress: Progress | None = None) -> dict[str, A
         "eval_by_horizon": by_horizon,
         "real_time_factor_cpu": {k: v["real_time_factor_cpu"] for k, v in rtf.items()},
         "episode_step_us": {k: v["step_us"] for k, v in rtf.items()},
+        "cell_step_us": cells,
         "inputs": {
             "scenario": cfg.scenario,
+            "cell": cell.name,
             "recorded_cycles": len(inputs),
             "evaluations": cfg.evaluations,
             "duration_s": cfg.duration_s,

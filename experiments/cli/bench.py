@@ -18,6 +18,7 @@ from tabulate import tabulate
 from fenceless.experiments.atomic import atomic_write_text
 from fenceless.experiments.bench.measure import HORIZON_INTERVALS, QUICK, BenchConfig, run_bench
 from fenceless.experiments.cli.options import (
+    cell_option,
     duration_option,
     prepare_out_file,
     scenario_option,
@@ -63,6 +64,15 @@ def tables(result: dict[str, Any]) -> str:
         [f"full step ({result['full_step_safeguard']})", result["full_step_us"], ""],
         ["ratio full / bare", result["step_ratio"], "<= 3"],
     ]
+    cells = result.get("cell_step_us", {})
+    if len(cells) > 1:  # a non-default cell beside the default, measured in this run
+        this = result["inputs"]["cell"]
+        for name, row in cells.items():
+            steps.append([f"cell {name}: bare step", row["bare_step_us"], ""])
+            steps.append([f"cell {name}: full step", row["full_step_us"], ""])
+        other = next(n for n in cells if n != this)
+        ratio = cells[this]["full_step_us"] / cells[other]["full_step_us"]
+        steps.append([f"full step {this} / {other}", ratio, "<= 3"])
     rtf = [
         [
             name,
@@ -120,6 +130,7 @@ def tables(result: dict[str, Any]) -> str:
     help="Also write the JSON to this file (atomically).",
 )
 @scenario_option("Scenario name or TOML.")
+@cell_option()
 @duration_option("Episode length [s] (default 30, --quick 3).")
 @click.option(
     "--evaluations",
@@ -132,6 +143,7 @@ def bench_command(
     as_json: bool,
     out: Path | None,
     scenario: str,
+    cell: str | None,
     duration: float | None,
     evaluations: int | None,
     seed: int,
@@ -149,7 +161,11 @@ def bench_command(
         batch_episodes=base.batch_episodes,
         batch_duration_s=base.batch_duration_s,
         seed=seed,
+        cell=cell,
     )
+    from fenceless.experiments.scenarios.scenario import load_scenario
+
+    load_scenario(scenario, cell)  # a bad scenario or cell: the one line, before any work
 
     def say(msg: str) -> None:
         click.echo(f"bench: {msg}", err=True)

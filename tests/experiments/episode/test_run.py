@@ -336,3 +336,22 @@ def test_plot_reads_only_the_saved_run(default_none_run, tmp_path: Path, capsys)
     empty.mkdir()
     assert main(["plot", str(empty)]) == 2
     assert "trace.csv" in capsys.readouterr().err
+
+
+def test_bench_tables_put_a_second_cells_steps_beside_the_default_and_their_ratio(
+    quick_bench,
+) -> None:
+    """`bench --cell kr6` measures the default cell's steps in the same run: the table gives
+    both cells' bare and full steps and the full-step ratio (here from a quick result with a
+    second cell added to ``cell_step_us``)."""
+    _, result, _ = quick_bench
+    assert result["inputs"]["cell"] == "scara" and set(result["cell_step_us"]) == {"scara"}
+    two = dict(result, inputs=dict(result["inputs"], cell="kr6"))
+    two["cell_step_us"] = {
+        "kr6": {"bare_step_us": 120.0, "full_step_us": 250.0},
+        "scara": {"bare_step_us": 70.0, "full_step_us": 125.0},
+    }
+    text = tables(two)
+    assert "cell kr6: full step" in text and "cell scara: bare step" in text
+    row = next(line for line in text.splitlines() if line.startswith("full step kr6 / scara"))
+    assert "2.00" in row
