@@ -9,6 +9,7 @@ import numpy as np
 
 from fenceless.cell.errors import CellError
 from fenceless.cell.people.arm import ARM_JOINT_ORDER
+from fenceless.cell.people.heading import MIN_HEADING_SPEED_MPS, heading_step
 from fenceless.cell.people.motion.base import WorkerMotion, as_xy, nonneg
 from fenceless.cell.sim.bullet import CollisionShapeData, DynamicsInfo, JointInfo, LinkState
 from fenceless.cell.sim.world import World
@@ -30,9 +31,9 @@ class WorkerBody:
     Args:
         world: the world to load into.
         urdf_path: the worker URDF.
-        heading_mode: ``"velocity"`` — face along the velocity when moving faster than
-            ``min_heading_speed`` and keep the last heading otherwise; ``"fixed"`` — always
-            ``initial_heading``.
+        heading_mode: ``"velocity"`` — turn toward the velocity (or a given facing) at a
+            bounded yaw rate (:mod:`fenceless.cell.people.heading`: a slow step back keeps the
+            heading); ``"fixed"`` — always ``initial_heading``.
         initial_heading: yaw about world z [rad] (0 = facing +x).
         min_heading_speed: speed below which the heading is held [m/s].
 
@@ -46,7 +47,7 @@ class WorkerBody:
         urdf_path: str | Path,
         heading_mode: str = "velocity",
         initial_heading: float = 0.0,
-        min_heading_speed: float = 0.05,
+        min_heading_speed: float = MIN_HEADING_SPEED_MPS,
     ) -> None:
         if heading_mode not in HEADING_MODES:
             raise CellError(f"heading_mode={heading_mode!r}: expected one of {HEADING_MODES}")
@@ -87,15 +88,22 @@ class WorkerBody:
         self._arms_hanging = True
         self.set_state(np.zeros(2), np.zeros(2))
 
-    def next_heading(self, heading: float, velocity_xy: np.ndarray | tuple[float, float]) -> float:
-        """The heading [rad] after a step at ``velocity_xy`` [m/s] from ``heading``: along the
-        velocity when faster than ``min_heading_speed`` (``"velocity"`` mode), else kept."""
+    def next_heading(
+        self,
+        heading: float,
+        velocity_xy: np.ndarray | tuple[float, float],
+        facing: float | None = None,
+    ) -> float:
+        """The heading [rad] one physics step after ``heading`` at ``velocity_xy`` [m/s]
+        (``"velocity"`` mode): toward ``facing`` [rad] if given, else the velocity, at the
+        bounded yaw rate (:func:`fenceless.cell.people.heading.heading_step`); ``"fixed"``
+        mode: kept."""
+        if self.heading_mode != "velocity":
+            return heading
         vx, vy = float(velocity_xy[0]), float(velocity_xy[1])
-        if self.heading_mode == "velocity" and math.hypot(vx, vy) > max(
-            self.min_heading_speed, _EPS
-        ):
-            return math.atan2(vy, vx)
-        return heading
+        if facing is None and math.hypot(vx, vy) <= max(self.min_heading_speed, _EPS):
+            return heading
+        return heading_step(heading, vx, vy, self.world.time_step, facing)
 
     def set_state(self, position_xy: np.ndarray, velocity_xy: np.ndarray) -> None:
         """Put the feet at ``position_xy`` [m], shape (2,), moving at ``velocity_xy`` [m/s]

@@ -1,6 +1,7 @@
 """The people's per-step quantities over one chunk of :meth:`fenceless.cell.cell.Cell.advance`:
-where each is, its heading (it follows the velocity), whether its arms may reach, and how far each
-step may close the gap to the robot."""
+where each is, its heading (it turns toward the velocity, or the heading its track gives, at a
+bounded yaw rate: :mod:`fenceless.cell.people.heading`), whether its arms may reach, and how far
+each step may close the gap to the robot."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 from fenceless.cell.people.motion import motion_states
+from fenceless.cell.people.motion.base import motion_facing
 from fenceless.cell.people.state import PeopleState
 from fenceless.cell.truth.broadphase import RobotBounds
 
@@ -54,10 +56,11 @@ def worker_steps(
     worst = np.zeros(n)  # the most any person's parts may move in each step [m]
     for k in range(len(people.workers)):
         vel_k = motion[k][1]
+        facing = motion_facing(people.workers[k].motion, ts)
         h = float(heading[k])
         hk: list[float] = []
-        for vx, vy in vel_k.tolist():
-            h = bodies[k].next_heading(h, (vx, vy))
+        for (vx, vy), f in zip(vel_k.tolist(), facing, strict=True):
+            h = bodies[k].next_heading(h, (vx, vy), f)
             hk.append(h)
         heads.append(hk)
         window = reach_windows[k]

@@ -150,7 +150,9 @@ class _Scene:
         self.yaws = {}
         for pre in worker_prefixes(tr):
             vx, vy = tr.get(f"{pre}vx"), tr.get(f"{pre}vy")
-            self.yaws[pre] = headings(vx, vy) if vx is not None and vy is not None else 0 * tr["t"]
+            self.yaws[pre] = (
+                headings(vx, vy, t=tr["t"]) if vx is not None and vy is not None else 0 * tr["t"]
+            )
 
     def _dyn(self, artist: Any) -> Any:
         artist.set_animated(True)

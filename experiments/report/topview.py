@@ -17,7 +17,7 @@ import numpy as np
 
 from fenceless.experiments.errors import ScenarioError
 
-MIN_HEADING_SPEED_MPS = 0.05  # fenceless.cell.people.body.WorkerBody's default
+MIN_HEADING_SPEED_MPS = 0.05  # fenceless.cell.people.heading.MIN_HEADING_SPEED_MPS
 BASE_COLUMNS = (
     *("t", "tool_x", "tool_y", "override", "separation_m", "contact"),
     *("worker_x", "worker_y", "worker_vx", "worker_vy"),
@@ -163,13 +163,24 @@ def read_run(run_dir: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     return tr, summary
 
 
-def headings(vx: np.ndarray, vy: np.ndarray, initial: float = 0.0) -> np.ndarray:
-    """The body's yaw [rad] per row: along the velocity when faster than
-    :data:`MIN_HEADING_SPEED_MPS`, else the last one (the simulator's ``velocity`` mode)."""
+def headings(
+    vx: np.ndarray, vy: np.ndarray, initial: float = 0.0, t: np.ndarray | None = None
+) -> np.ndarray:
+    """The body's yaw [rad] per row, by the simulator's rule
+    (:func:`fenceless.cell.people.heading.heading_step`): toward the velocity at the bounded
+    yaw rate over the rows' times ``t`` [s]; without ``t``, along the velocity when faster than
+    :data:`MIN_HEADING_SPEED_MPS`, else the last one (the rule before headings were bounded).
+    Sampled at the trace's rows, not at every physics step, so a turn may end up to one row's
+    turn apart from the simulator's."""
+    from fenceless.cell.people.heading import heading_step
+
     out = np.empty(len(vx))
     h = initial
     for i, (a, b) in enumerate(zip(vx, vy, strict=True)):
-        if math.hypot(a, b) > MIN_HEADING_SPEED_MPS:
+        if t is not None:
+            dt = float(t[i] - t[i - 1]) if i > 0 else 0.0
+            h = heading_step(h, float(a), float(b), dt)
+        elif math.hypot(a, b) > MIN_HEADING_SPEED_MPS:
             h = math.atan2(b, a)
         out[i] = h
     return out

@@ -61,6 +61,17 @@ def motion_states(motion: WorkerMotion, ts: np.ndarray) -> tuple[np.ndarray, np.
     )
 
 
+def motion_facing(motion: WorkerMotion, ts: np.ndarray) -> list[float | None]:
+    """The heading [rad] ``motion`` gives at each time ``ts`` [s] (its optional
+    ``facings(ts)``, NaN where it gives none), None where it gives none: the body then turns
+    toward its velocity (:mod:`fenceless.cell.people.heading`)."""
+    many = getattr(motion, "facings", None)
+    if many is None:
+        return [None] * len(ts)
+    out = np.asarray(many(ts), dtype=float).reshape(-1)
+    return [None if math.isnan(f) else f for f in out.tolist()]
+
+
 @dataclass(frozen=True)
 class Param:
     """One parameter of a motion model as a scenario gives it.

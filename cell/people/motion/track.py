@@ -29,6 +29,12 @@ CSV_HEADER = ("t", "x", "y")
 REACH_COLUMNS = ("reach_x", "reach_y", "reach_z", "reach_side")
 """Optional columns of a worker track CSV file (a reach target per row, and the arm)."""
 
+HEADING_COLUMN = "heading_deg"
+"""Optional column of a worker track CSV file: where the body faces from this row on [°]
+(yaw about world z, 0 = facing +x; empty: toward the velocity). The body turns toward it at
+the bounded yaw rate (:mod:`fenceless.cell.people.heading`): a side-step or a step back
+while facing the machine."""
+
 TRACK_BOUND_M = 10.0
 """Largest ``|x|`` and ``|y|`` of a track [m] (the cell is 8 x 8 m; its sensors reach 7 m)."""
 
@@ -47,6 +53,8 @@ class CsvTrack(TrackedMotion):
         xy: floor positions of the body axis, world frame [m], shape (n, 2).
         source: where the track came from (a file name, for messages).
         reaches: reaches read from the file's reach columns.
+        heading_deg: per sample, where the body faces from that sample on [°] (NaN: toward
+            the velocity), shape (n,); None: no heading column.
 
     Before ``t[0]`` the worker stands at ``xy[0]`` and after ``t[-1]`` at ``xy[-1]``, with zero
     velocity; in between the velocity is the slope of the current sample interval.
@@ -56,6 +64,7 @@ class CsvTrack(TrackedMotion):
     xy: np.ndarray
     source: str = "<array>"
     reaches: tuple[Reach, ...] = ()
+    heading_deg: np.ndarray | None = None
     _track: PiecewiseLinear = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -81,6 +90,24 @@ class CsvTrack(TrackedMotion):
         object.__setattr__(self, "t", frozen_array(t))
         object.__setattr__(self, "xy", frozen_array(xy))
         object.__setattr__(self, "_track", PiecewiseLinear(t, xy))
+        if self.heading_deg is not None:
+            h = np.asarray(self.heading_deg, dtype=float)
+            if h.shape != t.shape or np.any(np.isinf(h)):
+                raise CellError(
+                    f"worker track {self.source}: heading_deg has shape {h.shape}, expected "
+                    f"{t.shape} of finite angles [°] or NaN"
+                )
+            object.__setattr__(self, "heading_deg", frozen_array(h))
+
+    def facings(self, ts: np.ndarray) -> np.ndarray:
+        """Where the body faces at times ``ts`` [s] [rad], NaN where the track gives no
+        heading: the value of the last sample at or before each time (the first before
+        ``t[0]``)."""
+        ts = np.asarray(ts, dtype=float)
+        if self.heading_deg is None:
+            return np.full(ts.shape, np.nan)
+        i = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, len(self.t) - 1)
+        return np.radians(self.heading_deg[i])
 
     @classmethod
     def from_csv(cls, path: str | Path, max_speed_mps: float | None = None) -> CsvTrack:
@@ -88,10 +115,12 @@ class CsvTrack(TrackedMotion):
 
         Columns: ``t`` in seconds, ``x`` and ``y`` in metres in the world frame (the worker's
         vertical body axis on the floor); optionally ``reach_x,reach_y,reach_z`` (a fingertip
-        target in the world [m], all three or none; empty cells = no reach) and ``reach_side``
-        (``left`` or ``right``, default ``right``). Rows with the same reach target in a row
-        make one reach (:class:`fenceless.cell.people.reach.Reach` at the ISO 13855 hand speed) from
-        the first row's time to the last's. Blank lines are ignored; spaces around cells are
+        target in the world [m], all three or none; empty cells = no reach), ``reach_side``
+        (``left`` or ``right``, default ``right``) and ``heading_deg`` (where the body faces
+        from that row on [°]; empty = toward the velocity; :data:`HEADING_COLUMN`). Rows with
+        the same reach target in a row make one reach
+        (:class:`fenceless.cell.people.reach.Reach` at the ISO 13855 hand speed) from the first
+        row's time to the last's. Blank lines are ignored; spaces around cells are
         stripped.
 
         Plausibility: positions within ``TRACK_BOUND_M`` of the world origin, and no faster
@@ -132,12 +161,12 @@ class CsvTrack(TrackedMotion):
         if (
             tuple(header[:3]) != CSV_HEADER
             or len(set(extra)) != len(extra)
-            or any(c not in REACH_COLUMNS for c in extra)
+            or any(c not in (*REACH_COLUMNS, HEADING_COLUMN) for c in extra)
         ):
             raise CellError(
                 f"worker track CSV {name!r} line {header_line}: header is {','.join(header)!r}, "
                 f"expected {','.join(CSV_HEADER)!r} then optional columns from "
-                f"{','.join(REACH_COLUMNS)}"
+                f"{','.join((*REACH_COLUMNS, HEADING_COLUMN))}"
             )
         has_target = [c in extra for c in REACH_COLUMNS[:3]]
         if any(has_target) and not all(has_target):
@@ -147,6 +176,7 @@ class CsvTrack(TrackedMotion):
             )
         col = {c: k for k, c in enumerate(header)}
         data = np.empty((len(rows) - 1, 3))
+        heading = np.full(len(rows) - 1, np.nan)
         targets: list[tuple[float, float, float, str] | None] = []
         for i, (lineno, row) in enumerate(rows[1:]):
             if len(row) != len(header):
@@ -158,6 +188,8 @@ class CsvTrack(TrackedMotion):
                 unit = "seconds" if j == 0 else "metres"
                 data[i, j] = _number(name, lineno, cname, row[j], unit)
             targets.append(_reach_target(name, lineno, row, col, all(has_target)))
+            if HEADING_COLUMN in col and row[col[HEADING_COLUMN]]:
+                heading[i] = _number(name, lineno, HEADING_COLUMN, row[col[HEADING_COLUMN]], "°")
         if data.shape[0] < 2:
             raise CellError(
                 f"worker track CSV {name!r}: {data.shape[0]} data row(s), expected at least 2"
@@ -184,7 +216,12 @@ class CsvTrack(TrackedMotion):
                     f"previous row, expected at most {vmax:g} m/s (a person; lift the bound "
                     "with --max-track-speed for stress tests)"
                 )
-        track = cls(data[:, 0], data[:, 1:], source=name)
+        track = cls(
+            data[:, 0],
+            data[:, 1:],
+            source=name,
+            heading_deg=heading[: data.shape[0]] if HEADING_COLUMN in col else None,
+        )
         object.__setattr__(track, "reaches", _reaches(data[:, 0], targets))
         return track
 
@@ -194,12 +231,17 @@ class CsvTrack(TrackedMotion):
         return cls.from_csv(as_path(p["path"]))
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the track as a ``t,x,y`` CSV file (full float precision, round-trips)."""
+        """Write the track as a ``t,x,y`` CSV file, with its ``heading_deg`` column if it has
+        one (full float precision, round-trips; reaches are not written)."""
+        h = self.heading_deg
         with Path(path).open("w", newline="", encoding="utf-8") as fh:
             writer = csv.writer(fh)
-            writer.writerow(CSV_HEADER)
-            for ti, (x, y) in zip(self.t, self.xy, strict=True):
-                writer.writerow([repr(float(ti)), repr(float(x)), repr(float(y))])
+            writer.writerow(CSV_HEADER if h is None else (*CSV_HEADER, HEADING_COLUMN))
+            for i, (ti, (x, y)) in enumerate(zip(self.t, self.xy, strict=True)):
+                row = [repr(float(ti)), repr(float(x)), repr(float(y))]
+                if h is not None:
+                    row.append("" if math.isnan(h[i]) else repr(float(h[i])))
+                writer.writerow(row)
 
     @property
     def end_time(self) -> float:

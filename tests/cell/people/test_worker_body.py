@@ -12,6 +12,7 @@ import pytest
 from fenceless.cell.assets import WORKER_URDF, asset_path
 from fenceless.cell.errors import CellError
 from fenceless.cell.people.body import WorkerBody
+from fenceless.cell.people.heading import MAX_YAW_RATE_DPS
 from fenceless.cell.people.motion import StraightCrossing
 from fenceless.cell.sim.world import World
 
@@ -78,9 +79,15 @@ def _yaw(quat_xyzw: np.ndarray) -> float:
 
 
 def test_worker_body_follows_set_state(world: World, box_urdf: Path) -> None:
-    """The feet frame and velocity in Bullet are the ones set; heading follows the velocity."""
+    """The feet frame and velocity in Bullet are the ones set; heading turns to the velocity
+    at the bounded yaw rate (one step: rate x dt; after 0.3 s: along the velocity)."""
     body = WorkerBody(world, box_urdf)
     body.set_state(np.array([1.0, 2.0]), np.array([0.5, 0.5]))
+    assert _yaw(body.pose()[1]) == pytest.approx(
+        math.radians(MAX_YAW_RATE_DPS) * world.time_step, abs=1e-6
+    )
+    for _ in range(round(0.3 / world.time_step)):
+        body.set_state(np.array([1.0, 2.0]), np.array([0.5, 0.5]))
     pos, quat = body.pose()
     np.testing.assert_allclose(pos, [1.0, 2.0, 0.0], atol=1e-6)
     assert _yaw(quat) == pytest.approx(math.pi / 4, abs=1e-6)
