@@ -222,6 +222,7 @@ class Cell:
             [b.body_id for b in self.bodies],
             self.kinematics,
             static_links=self.kinematics.static_link_names(),
+            fixtures=(self.fixtures,),
         )
         self._last: StepResult | None = None
         self.bounds = RobotBounds(self.geometry, self.kinematics, self.worker_geometry)

@@ -29,6 +29,7 @@ from fenceless.cell.robot.chain.capsules import per_body_capsules
 from fenceless.cell.robot.chain.envelope import sampled_reach
 from fenceless.cell.robot.chain.ik import IkTarget, solve, task_error
 from fenceless.cell.robot.chain.scara import SEGMENT_NAMES, ScaraChain
+from fenceless.cell.robot.effective_mass import effective_mass_kg, point_velocity
 from fenceless.cell.robot.kinematics_kernels import capsules_and_speeds
 from fenceless.cell.robot.model import CollisionShape, RobotSpec
 
@@ -102,6 +103,7 @@ class Kinematics:
         self.data = model.createData()
         self._fids: dict[str, int] = {}
         self._speed_data = model.createData()
+        self._mass_data = model.createData()
         self._speed_key: tuple[bytes, bytes] | None = None
         self._speed_frames: dict[str, tuple[float, ...]] = {}
         n = spec.n_joints
@@ -356,6 +358,34 @@ class Kinematics:
         sy = vy + wz * rx - wx * rz
         sz = vz + wx * ry - wy * rx
         return math.sqrt(sx * sx + sy * sy + sz * sz)
+
+    def effective_mass(
+        self,
+        q: np.ndarray,
+        link: str,
+        point_in_world: Sequence[float],
+        direction: Sequence[float] | np.ndarray,
+    ) -> float:
+        """The robot's effective mass [kg] at ``link``'s point ``point_in_world`` [m] along
+        ``direction`` (:func:`fenceless.cell.robot.effective_mass.effective_mass_kg`)."""
+        data = self._mass_data
+        fid = self._frame_id(link)
+        p, d = np.asarray(point_in_world, float), np.asarray(direction, float)
+        return effective_mass_kg(self.model, data, self._q(q), fid, p, d)
+
+    def point_velocity(
+        self, q: np.ndarray, qd: np.ndarray, link: str, point_in_world: Sequence[float]
+    ) -> np.ndarray:
+        """The world velocity [m/s] (3,) of ``link``'s material point at ``point_in_world``."""
+        fid = self._frame_id(link)
+        return point_velocity(
+            self.model,
+            self._mass_data,
+            self._q(q),
+            self._q(qd),
+            fid,
+            np.asarray(point_in_world, dtype=float),
+        )
 
     def frame_positions(self, q: np.ndarray, frame_names: Sequence[str]) -> np.ndarray:
         """World positions of the named link frames [m], shape (k, 3).

@@ -87,6 +87,10 @@ class LinkState:
     LINK_FRAME_POSITION = 4
     """Link frame origin in the world [m] (what Pinocchio's frame placement gives)."""
     LINK_FRAME_ORIENTATION = 5
+    WORLD_LINEAR_VELOCITY = 6
+    """Velocity of the centre of mass in the world [m/s] (with ``computeLinkVelocity=1``)."""
+    WORLD_ANGULAR_VELOCITY = 7
+    """Angular velocity in the world [rad/s] (with ``computeLinkVelocity=1``)."""
 
 
 class CollisionShapeData:

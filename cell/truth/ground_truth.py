@@ -17,7 +17,8 @@ from typing import Protocol
 import numpy as np
 
 from fenceless.cell.robot.body import Robot
-from fenceless.cell.sim.bullet import BodyInfo, ContactPoint, JointInfo, contact_points
+from fenceless.cell.sim.bullet import BodyInfo, ContactPoint, JointInfo, LinkState, contact_points
+from fenceless.cell.truth.contact_judge import ContactJudgement, is_clamped, judge_point
 from fenceless.cell.truth.exact_distance import ExactDistances
 
 MOVING_CONTACT_SPEED = 0.01
@@ -38,6 +39,9 @@ class ContactEvent:
         worker: index of the worker.
         max_link_speed: largest speed of a touching robot point during the event [m/s].
         tool_speed_at_start: tool speed when the event began [m/s].
+        judgement: the event's contact point closest to (or farthest over) its body limit
+            (:mod:`fenceless.cell.truth.contact_judge`: body region, relative speed, effective
+            mass, clamping, permissible speed); None: not judged (kinematics without masses).
     """
 
     t_start: float
@@ -47,6 +51,12 @@ class ContactEvent:
     worker: int = 0
     max_link_speed: float = 0.0
     tool_speed_at_start: float = 0.0
+    judgement: ContactJudgement | None = None
+
+    @property
+    def exceeds_body_limit(self) -> bool:
+        """Some contact point of the event exceeded its body region's permissible speed."""
+        return self.judgement is not None and self.judgement.exceeds_body_limit
 
     @property
     def moving(self) -> bool:
@@ -64,7 +74,33 @@ class ContactEvent:
             "max_link_speed_mps": round(self.max_link_speed, 6),
             "tool_speed_at_start_mps": round(self.tool_speed_at_start, 6),
             "moving": self.moving,
+            **_judgement_dict(self.judgement),
         }
+
+
+def _judgement_dict(j: ContactJudgement | None) -> dict[str, object]:
+    """The body-model fields of a contact event (None where not judged)."""
+    if j is None:
+        keys = ("body_region", "relative_speed_mps", "effective_mass_kg", "robot_mass_kg")
+        return {
+            **dict.fromkeys(keys),
+            **dict.fromkeys(("clamping", "permissible_speed_mps", "body_limit_margin_mps")),
+            "exceeds_body_limit": False,
+        }
+
+    def r(x: float) -> float | None:
+        return round(x, 6) if math.isfinite(x) else None
+
+    return {
+        "body_region": j.body_region,
+        "relative_speed_mps": r(j.relative_speed_mps),
+        "effective_mass_kg": r(j.effective_mass_kg),
+        "robot_mass_kg": r(j.robot_mass_kg),
+        "clamping": j.clamping,
+        "permissible_speed_mps": r(j.permissible_speed_mps),
+        "body_limit_margin_mps": r(j.margin_mps),
+        "exceeds_body_limit": j.exceeds_body_limit,
+    }
 
 
 class PointSpeeds(Protocol):
@@ -110,8 +146,10 @@ class GroundTruth:
         near_distance: float = 0.3,
         contact_distance: float = 0.05,
         static_links: Sequence[str] = (),
+        fixtures: Sequence[int] = (),
     ) -> None:
         self.robot = robot
+        self.fixtures = tuple(fixtures)
         self.kinematics = kinematics
         self.client = robot.client
         bodies = [worker_bodies] if isinstance(worker_bodies, int) else list(worker_bodies)
@@ -406,7 +444,40 @@ class GroundTruth:
             ev.worker_links.add(self._worker_link_name[k].get(p.link_b, str(p.link_b)))
             speed = self.kinematics.point_speed(q, qd, name, p.position_on_a)
             ev.max_link_speed = max(ev.max_link_speed, speed)
+            if hasattr(self.kinematics, "effective_mass"):
+                j = self._judge(k, q, qd, name, p)
+                if ev.judgement is None or j.margin_mps < ev.judgement.margin_mps:
+                    ev.judgement = j
         return True
+
+    def _judge(
+        self, k: int, q: np.ndarray, qd: np.ndarray, robot_link: str, p: ContactPoint
+    ) -> ContactJudgement:
+        """Contact point ``p`` on worker ``k`` judged by the body model (:mod:`contact_judge`)."""
+        c, body, link = self.client, self.worker_bodies[k], p.link_b
+        n = np.asarray(p.normal_on_b, dtype=float)
+        push = -n
+        if link < 0:
+            v_lin, w = (np.asarray(v, dtype=float) for v in c.getBaseVelocity(body))
+            com = np.asarray(c.getBasePositionAndOrientation(body)[0], dtype=float)
+        else:
+            st = c.getLinkState(body, link, computeLinkVelocity=1)
+            v_lin = np.asarray(st[LinkState.WORLD_LINEAR_VELOCITY], dtype=float)
+            w = np.asarray(st[LinkState.WORLD_ANGULAR_VELOCITY], dtype=float)
+            com = np.asarray(st[LinkState.COM_POSITION], dtype=float)
+        body_v = v_lin + np.cross(w, np.asarray(p.position_on_b) - com)
+        clamped = is_clamped(c, body, link, push, self.fixtures)
+        return judge_point(
+            self.kinematics,  # type: ignore[arg-type]
+            q,
+            qd,
+            robot_link,
+            self._worker_link_name[k].get(link, str(link)),
+            p.position_on_a,
+            p.normal_on_b,
+            body_v,
+            clamped,
+        )
 
     @property
     def contacts(self) -> int:
@@ -418,6 +489,12 @@ class GroundTruth:
         """Number of contact events in which the touching robot point moved (> 0.01 m/s)."""
         return sum(1 for e in self.events if e.moving)
 
+    @property
+    def contacts_over_body_limit(self) -> int:
+        """Number of contact events over their body region's permissible speed (ISO/TS 15066
+        body model: :mod:`fenceless.cell.truth.contact_judge`)."""
+        return sum(1 for e in self.events if e.exceeds_body_limit)
+
     def summary(self) -> dict[str, object]:
         """Ground-truth part of ``summary.json``."""
 
@@ -427,6 +504,7 @@ class GroundTruth:
         return {
             "contacts": self.contacts,
             "contacts_moving": self.contacts_moving,
+            "contacts_over_body_limit": self.contacts_over_body_limit,
             "min_separation_m": rounded(self.min_separation),
             "min_separation_moving_m": rounded(self.min_separation_moving),
             "contact_events": [e.as_dict() for e in self.events[:100]],

@@ -28,6 +28,7 @@ SUMMARY_KEYS = (
     "nominal_productivity_index",
     "contacts",
     "contacts_moving",
+    "contacts_over_body_limit",
     "min_separation_m",
     "time_stopped_s",
     "protective_stops",

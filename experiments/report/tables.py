@@ -113,6 +113,7 @@ SCENARIO_HEADERS = [
     "productivity ratio: mean [95 % CI]",
     "contacts (sum / episodes)",
     "moving contacts (sum / episodes)",
+    "contacts over body limit (sum / episodes)",
     "min separation moving [m]",
     "time stopped [s]",
     "time slowed [s]",
@@ -137,6 +138,7 @@ def scenario_rows(df: pd.DataFrame, scenario: str, out_dir: Path) -> list[list[s
                 _ratio_cell(column(ok, "productivity_ratio")),
                 _count_cell(column(ok, "contacts")),
                 _count_cell(column(ok, "contacts_moving")),
+                _count_cell(column(ok, "contacts_over_body_limit")),
                 fmt_number(min_of(column(ok, "min_separation_moving_m"))),
                 fmt_number(mean_of(column(ok, "time_stopped_s")), 2),
                 fmt_number(mean_of(column(ok, "time_slowed_s")), 2),
@@ -150,13 +152,15 @@ def scenario_rows(df: pd.DataFrame, scenario: str, out_dir: Path) -> list[list[s
 
 def overall_table(df: pd.DataFrame, fmt: str = "github") -> str:
     """Safeguards as columns: mean productivity ratio over the scenarios (each scenario's mean
-    over seeds, averaged), total moving contacts, episodes with a moving contact, the worst
+    over seeds, averaged), total moving contacts, episodes with a moving contact, contacts over
+    the ISO/TS 15066 body limit (``contacts_over_body_limit``; "—" for results before it), the worst
     minimum separation while moving [m], and failed episodes."""
     variants = variants_of(df)
     metrics: list[list[str]] = [
         ["mean productivity ratio"],
         ["moving contacts (total)"],
         ["episodes with a moving contact"],
+        ["contacts over the body limit (total)"],
         ["worst min separation moving [m]"],
         ["episodes ok / failed"],
     ]
@@ -169,9 +173,12 @@ def overall_table(df: pd.DataFrame, fmt: str = "github") -> str:
         metrics[0].append(fmt_number(mean_of(per_scenario)))
         metrics[1].append(str(int(moving.sum())) if moving.size else "—")
         metrics[2].append(str(int((moving > 0).sum())) if moving.size else "—")
-        metrics[3].append(fmt_number(min_of(column(ok, "min_separation_moving_m"))))
+        over = numeric(column(ok, "contacts_over_body_limit"))
+        over = over[np.isfinite(over)]
+        metrics[3].append(str(int(over.sum())) if over.size else "—")
+        metrics[4].append(fmt_number(min_of(column(ok, "min_separation_moving_m"))))
         n_failed = len(group) - len(ok)
-        metrics[4].append(f"{len(ok)} / {n_failed}" + (" ⚠" if n_failed else ""))
+        metrics[5].append(f"{len(ok)} / {n_failed}" + (" ⚠" if n_failed else ""))
     return tabulate(metrics, headers=["", *variants], tablefmt=fmt, disable_numparse=True)
 
 
