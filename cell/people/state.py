@@ -3,6 +3,7 @@ arms, and what follows from them (collision boxes, fingertips, the simulator's b
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -10,7 +11,9 @@ import numpy as np
 from fenceless.cell.assets import WORKER_URDF, asset_path
 from fenceless.cell.people.body import WorkerBody
 from fenceless.cell.people.geometry import WorkerGeometry
-from fenceless.cell.people.motion import PARKED_XY
+from fenceless.cell.people.heading import MIN_HEADING_SPEED_MPS
+from fenceless.cell.people.motion import PARKED_XY, WorkerMotion, motion_states
+from fenceless.cell.people.motion.base import motion_facing
 from fenceless.cell.people.reach import ReachSchedule
 from fenceless.cell.people.worker import Worker
 from fenceless.cell.sensors.beam_shapes import OrientedBoxes
@@ -55,7 +58,7 @@ class PeopleState:
         self._n = n
         self.xy = np.array([parked_xy(k) for k in range(n)])
         self.vel = np.zeros((n, 2))
-        self.heading = np.zeros(n)
+        self.heading = np.array([initial_heading(w.motion) for w in self.workers])
         self._arms: list[np.ndarray | None] = [None] * n
         self._arm_rates: list[np.ndarray | None] = [None] * n
         self._arms_at = -1
@@ -180,6 +183,23 @@ class PeopleState:
         self.xy[...], self.vel[...], self.heading[...] = saved
         self.sync_bodies()
         self.pose_version += 1
+
+
+def initial_heading(motion: WorkerMotion, horizon_s: float = 60.0, dt: float = 0.01) -> float:
+    """Where a person faces at t = 0 [rad]: the facing its motion gives then, else the
+    direction of its first motion faster than ``MIN_HEADING_SPEED_MPS`` within ``horizon_s``
+    (sampled every ``dt``), else 0 (+x). A person enters the episode already facing the way
+    they set off, rather than turning from +x at the bounded yaw rate in the first second."""
+    f = motion_facing(motion, np.zeros(1))[0]
+    if f is not None:
+        return f
+    ts = np.arange(0.0, horizon_s, dt)
+    vel = motion_states(motion, ts)[1]
+    moving = np.flatnonzero(np.hypot(vel[:, 0], vel[:, 1]) > MIN_HEADING_SPEED_MPS)
+    if moving.size == 0:
+        return 0.0
+    vx, vy = vel[moving[0]]
+    return math.atan2(float(vy), float(vx))
 
 
 def joined_boxes(parts: Sequence[Boxes]) -> OrientedBoxes:

@@ -136,3 +136,13 @@ def test_a_track_heading_column_keeps_a_side_stepping_body_facing_the_given_way(
         assert h[1099] == pytest.approx(math.radians(MAX_YAW_RATE_DPS) * 0.1, abs=0.01)
     finally:
         world.close()
+
+
+def test_a_person_starts_facing_the_way_they_set_off():
+    """At t = 0 the heading is the direction of the first motion (a crossing along -y faces
+    -y), not +x turned at the bounded rate during the first second."""
+    from fenceless.cell.people.motion import StraightCrossing
+    from fenceless.cell.people.state import initial_heading
+
+    crossing = StraightCrossing(start=(1.0, 2.0), end=(1.0, -2.0), speed=1.2, start_time=0.5)
+    assert initial_heading(crossing) == pytest.approx(-math.pi / 2)
