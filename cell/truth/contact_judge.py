@@ -18,9 +18,11 @@ the floor, the URDF's boxes: legs 0-0.88 m, torso 0.88-1.46 m, neck 1.46-1.52 m,
 The heights are engineering judgement from a 1.75 m worker (knee height about 0.285 x stature
 ≈ 0.50 m); they are stated here, not taken from the TS.
 
-**Relative speed.** The robot point's velocity minus the body point's velocity, along the
-contact normal into the body (PyBullet's ``contactNormalOnB`` points from the worker to the
-robot; its opposite is the push direction), at least 0.
+**Relative speed.** The robot point's velocity (from the commanded joints) along the contact
+normal into the body (PyBullet's ``contactNormalOnB`` points from the worker to the robot; its
+opposite is the push direction), at least 0. The person's own motion is left out: a person
+walking into a stopped arm is not a contact the robot's speed must be limited for (the TS
+limits the robot's speed); this is a choice, and it makes a walk-in at 1.6 m/s count as 0.
 
 **Effective mass.** μ = (1/m_H + 1/m_R)⁻¹ with m_H the region's (Table A.3) and m_R the robot's
 effective mass at the contact point along the push direction, from the URDF's inertias
@@ -129,15 +131,14 @@ def body_region_of(worker_link: str, height_m: float) -> str:
 def judge_contact(
     body: BodyRegion,
     robot_velocity: np.ndarray,
-    body_velocity: np.ndarray,
     push_direction: np.ndarray,
     robot_mass_kg: float,
     clamping: bool,
 ) -> ContactJudgement:
-    """A contact on ``body`` judged: the relative speed along the unit ``push_direction``
-    (robot into body) of ``robot_velocity - body_velocity`` [m/s], against the permissible
+    """A contact on ``body`` judged: the speed of ``robot_velocity`` [m/s] along the unit
+    ``push_direction`` (robot into body), against the permissible
     speed for ``robot_mass_kg`` [kg], quasi-static if ``clamping``."""
-    rel = max(0.0, float(np.dot(np.asarray(robot_velocity) - body_velocity, push_direction)))
+    rel = max(0.0, float(np.dot(np.asarray(robot_velocity), push_direction)))
     return ContactJudgement(
         body_region=body.name,
         relative_speed_mps=rel,
@@ -156,18 +157,16 @@ def judge_point(
     worker_link: str,
     point_on_robot: Sequence[float],
     normal_on_worker: Sequence[float],
-    body_velocity: np.ndarray,
     clamping: bool,
 ) -> ContactJudgement:
-    """One contact point of the simulator judged (module docstring); ``body_velocity`` [m/s]
-    (3,) is the worker point's velocity."""
+    """One contact point of the simulator judged (module docstring)."""
     n = np.asarray(normal_on_worker, dtype=float)
     norm = float(np.linalg.norm(n))
     push = -n / norm if norm > 0.0 else np.zeros(3)
     v = kinematics.point_velocity(q, qd, robot_link, point_on_robot)
     m_r = kinematics.effective_mass(q, robot_link, point_on_robot, push) if norm > 0 else math.inf
     body = region(body_region_of(worker_link, float(point_on_robot[2])))
-    return judge_contact(body, v, body_velocity, push, m_r, clamping)
+    return judge_contact(body, v, push, m_r, clamping)
 
 
 def clamped_against(push: np.ndarray, to_surface: np.ndarray) -> bool:

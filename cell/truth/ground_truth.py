@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from fenceless.cell.robot.body import Robot
-from fenceless.cell.sim.bullet import BodyInfo, ContactPoint, JointInfo, LinkState, contact_points
+from fenceless.cell.sim.bullet import BodyInfo, ContactPoint, JointInfo, contact_points
 from fenceless.cell.truth.contact_judge import ContactJudgement, is_clamped, judge_point
 from fenceless.cell.truth.exact_distance import ExactDistances
 
@@ -455,17 +455,7 @@ class GroundTruth:
     ) -> ContactJudgement:
         """Contact point ``p`` on worker ``k`` judged by the body model (:mod:`contact_judge`)."""
         c, body, link = self.client, self.worker_bodies[k], p.link_b
-        n = np.asarray(p.normal_on_b, dtype=float)
-        push = -n
-        if link < 0:
-            v_lin, w = (np.asarray(v, dtype=float) for v in c.getBaseVelocity(body))
-            com = np.asarray(c.getBasePositionAndOrientation(body)[0], dtype=float)
-        else:
-            st = c.getLinkState(body, link, computeLinkVelocity=1)
-            v_lin = np.asarray(st[LinkState.WORLD_LINEAR_VELOCITY], dtype=float)
-            w = np.asarray(st[LinkState.WORLD_ANGULAR_VELOCITY], dtype=float)
-            com = np.asarray(st[LinkState.COM_POSITION], dtype=float)
-        body_v = v_lin + np.cross(w, np.asarray(p.position_on_b) - com)
+        push = -np.asarray(p.normal_on_b, dtype=float)
         clamped = is_clamped(c, body, link, push, self.fixtures)
         return judge_point(
             self.kinematics,  # type: ignore[arg-type]
@@ -475,7 +465,6 @@ class GroundTruth:
             self._worker_link_name[k].get(link, str(link)),
             p.position_on_a,
             p.normal_on_b,
-            body_v,
             clamped,
         )
 

@@ -41,18 +41,16 @@ def test_worker_links_map_to_the_ts_body_regions(link, z, expected):
 
 def test_exceeds_body_limit_flips_at_the_permissible_speed():
     """Just below the permissible relative speed the contact is within the limit, just above
-    it is over; the worker's own motion toward the robot adds to the relative speed."""
+    it is over; only the part along the push counts; clamped, half the speed is over."""
     hand = region("hand")
     v_max = hand.permissible_speed_mps(6.0, clamping=False)
     push = np.array([1.0, 0.0, 0.0])
-    below = judge_contact(hand, np.array([0.999 * v_max, 0, 0]), np.zeros(3), push, 6.0, False)
-    above = judge_contact(hand, np.array([1.001 * v_max, 0, 0]), np.zeros(3), push, 6.0, False)
+    below = judge_contact(hand, np.array([0.999 * v_max, 0, 0]), push, 6.0, False)
+    above = judge_contact(hand, np.array([1.001 * v_max, 0, 0]), push, 6.0, False)
     assert not below.exceeds_body_limit and above.exceeds_body_limit
-    toward = judge_contact(
-        hand, np.array([0.6 * v_max, 0, 0]), np.array([-0.5 * v_max, 0, 0]), push, 6.0, False
-    )
-    assert toward.exceeds_body_limit
-    clamped = judge_contact(hand, np.array([0.6 * v_max, 0, 0]), np.zeros(3), push, 6.0, True)
+    glancing = judge_contact(hand, np.array([0.5 * v_max, 5.0, 0]), push, 6.0, False)
+    assert glancing.relative_speed_mps == pytest.approx(0.5 * v_max)
+    clamped = judge_contact(hand, np.array([0.6 * v_max, 0, 0]), push, 6.0, True)
     assert clamped.exceeds_body_limit  # quasi-static: half the transient speed
 
 

@@ -81,7 +81,9 @@ def test_fast_ground_truth_follows_the_exhaustive_running_minima_over_every_work
 @pytest.mark.parametrize(
     ("scenario", "safeguard", "duration_s", "contacts_moving"),
     [
-        ("default", "ssm", 4.5, 0),  # the stopped arm is touched at 4.1 s
+        # the stopped arm is touched at 4.1 s (under ssm no longer: the body now turns at a
+        # bounded rate and stands facing differently, so zones holds the case)
+        ("default", "zones", 4.5, 0),
         ("reach_in", "none", 6.5, 1),  # the moving arm hits the reaching hand at 6.4 s
         ("two_workers", "zones", 4.5, 0),  # two bodies; the stopped arm is touched at 4.1 s
     ],
