@@ -18,12 +18,9 @@ import statistics
 from collections.abc import Sequence
 from typing import Any
 
-from fenceless.experiments.falsify.methods import Scored
+from fenceless.experiments.falsify.methods import first_failure
 
-
-def first_failure(scores: Sequence[Scored]) -> int | None:
-    """The 1-based evaluation of the first falsifying candidate, or None."""
-    return next((k + 1 for k, s in enumerate(scores) if s.falsified), None)
+__all__ = ["benchmark_stats", "first_failure", "run_benchmark", "table"]
 
 
 def benchmark_stats(first: Sequence[int | None], budget: int) -> dict[str, Any]:

@@ -70,6 +70,11 @@ def own_global_rng(state: list[Any]) -> Iterator[None]:
         np.random.set_state(saved)  # noqa: NPY002
 
 
+def first_failure(scores: Sequence[Scored]) -> int | None:
+    """The 1-based evaluation of the first falsifying candidate, or None."""
+    return next((k + 1 for k, s in enumerate(scores) if s.falsified), None)
+
+
 def default_popsize(n: int) -> int:
     """CMA-ES's default population, ``4 + floor(3 ln n)``."""
     return 4 + int(3 * math.log(n))

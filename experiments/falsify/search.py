@@ -59,10 +59,15 @@ from fenceless.experiments.batch.executors import (
 from fenceless.experiments.batch.grid import EpisodeSpec, known_safeguard
 from fenceless.experiments.episode import EpisodeConfig, run_episode
 from fenceless.experiments.errors import ScenarioError
-from fenceless.experiments.falsify.benchmark import first_failure
 from fenceless.experiments.falsify.hazard_log import write_hazard_log
 from fenceless.experiments.falsify.hazards import HazardArchive
-from fenceless.experiments.falsify.methods import CRITERIA, METHODS, Scored, run_search
+from fenceless.experiments.falsify.methods import (
+    CRITERIA,
+    METHODS,
+    Scored,
+    first_failure,
+    run_search,
+)
 from fenceless.experiments.falsify.space import (
     BehaviourSpace,
     BehaviourTrack,
