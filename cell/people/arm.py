@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -226,15 +227,56 @@ class ArmModel:
         """
         _check_side(side)
         p = Path(path).resolve()
-        urdf = _load(p)
-        robot = urdf.robot
-        where = f"URDF {str(p)!r}"
-        joints = {j.name: j for j in robot.joints}
-        links = {lk.name: lk for lk in robot.links}
-        parent_joint = {j.child: j for j in robot.joints}
+        u = _ArmUrdf(_load(p).robot, f"URDF {str(p)!r}")
         yaw_n, pitch_n, elbow_n = arm_joint_names(side)
-        tip_n = f"fingertip_{side}"
-        names = (yaw_n, pitch_n, elbow_n, tip_n)
+        names = (yaw_n, pitch_n, elbow_n, f"fingertip_{side}")
+        chain_links = arm_link_names(side)
+        u.check_chain(side, names, chain_links)
+        T_body_shoulder = u.shoulder_pose(yaw_n)
+        u.no_rotation(yaw_n, T_body_shoulder)
+        T_pitch = u.origin(pitch_n)
+        u.no_rotation(pitch_n, T_pitch)
+        if not np.allclose(T_pitch[:3, 3], 0.0, atol=1e-9):
+            raise CellError(
+                f"{u.where}: joint {pitch_n!r} origin xyz={T_pitch[:3, 3].tolist()}, expected "
+                "(0, 0, 0) (the yaw and pitch axes meet at the shoulder centre)"
+            )
+        T_elbow, T_tip = u.origin(elbow_n), u.origin(names[3])
+        u.no_rotation(elbow_n, T_elbow)
+        u.no_rotation(names[3], T_tip)
+        l1 = u.along_minus_z(elbow_n, T_elbow)
+        l2 = u.along_minus_z(names[3], T_tip)
+        l_hand = u.hand_length(chain_links[3], l2)
+        lower, upper, vel = u.limits(names[:3])
+        return cls(
+            side=side,
+            joint_names=names[:3],
+            link_names=chain_links,
+            position_shoulder_in_body=T_body_shoulder[:3, 3],
+            yaw_sign=u.axis_sign(yaw_n, 2),
+            pitch_sign=u.axis_sign(pitch_n, 1),
+            elbow_sign=u.axis_sign(elbow_n, 1),
+            upper_arm_length_m=l1,
+            forearm_length_m=l2 - l_hand,
+            hand_length_m=l_hand,
+            lower=np.array(lower),
+            upper=np.array(upper),
+            max_velocity=np.array(vel),
+        )
+
+
+class _ArmUrdf:
+    """The checks and readings :meth:`ArmModel.from_urdf` makes of a worker URDF's arm."""
+
+    def __init__(self, robot: Any, where: str) -> None:
+        self.where = where
+        self.joints = {j.name: j for j in robot.joints}
+        self.links = {lk.name: lk for lk in robot.links}
+        self.parent_joint = {j.child: j for j in robot.joints}
+
+    def check_chain(self, side: str, names: tuple[str, ...], chain_links: tuple[str, ...]) -> None:
+        """The arm's joints exist with their types, children and parents."""
+        where, joints = self.where, self.joints
         for jn, jt in zip(names, ("revolute", "revolute", "revolute", "fixed"), strict=True):
             if jn not in joints:
                 raise CellError(f"{where}: no joint {jn!r}, expected the {side} arm's {jt} joint")
@@ -242,7 +284,6 @@ class ArmModel:
                 raise CellError(
                     f"{where}: joint {jn!r} has type {joints[jn].type!r}, expected {jt!r}"
                 )
-        chain_links = arm_link_names(side)
         for jn, child in zip(names, chain_links, strict=True):
             if joints[jn].child != child:
                 raise CellError(
@@ -254,105 +295,85 @@ class ArmModel:
                     f"{where}: joint {jn!r} has parent {joints[jn].parent!r}, expected {parent!r}"
                 )
 
-        def origin(jn: str) -> np.ndarray:
-            o = joints[jn].origin
-            return np.eye(4) if o is None else np.asarray(o, dtype=float)
+    def origin(self, jn: str) -> np.ndarray:
+        o = self.joints[jn].origin
+        return np.eye(4) if o is None else np.asarray(o, dtype=float)
 
-        # pose of the yaw joint's parent in the root frame, through fixed joints only
+    def shoulder_pose(self, yaw_n: str) -> np.ndarray:
+        """``T_body_shoulder``: the yaw joint's pose in the root frame, through fixed joints
+        only."""
         T_root_parent = np.eye(4)
-        link = joints[yaw_n].parent
-        while link in parent_joint:
-            j = parent_joint[link]
+        link = self.joints[yaw_n].parent
+        while link in self.parent_joint:
+            j = self.parent_joint[link]
             if j.type != "fixed":
                 raise CellError(
-                    f"{where}: joint {j.name!r} above {yaw_n!r} has type {j.type!r}, expected "
-                    "fixed (the shoulder must be fixed in the body)"
+                    f"{self.where}: joint {j.name!r} above {yaw_n!r} has type {j.type!r}, "
+                    "expected fixed (the shoulder must be fixed in the body)"
                 )
-            T_root_parent = origin(j.name) @ T_root_parent
+            T_root_parent = self.origin(j.name) @ T_root_parent
             link = j.parent
-        T_body_shoulder = T_root_parent @ origin(yaw_n)
+        out: np.ndarray = T_root_parent @ self.origin(yaw_n)
+        return out
 
-        def no_rotation(jn: str, T: np.ndarray) -> None:
-            if not np.allclose(T[:3, :3], np.eye(3), atol=1e-9):
-                raise CellError(
-                    f"{where}: joint {jn!r} origin rotates the frame (rpy != 0 in the body), "
-                    "expected no rotation"
-                )
-
-        def along_minus_z(jn: str, T: np.ndarray) -> float:
-            xyz = T[:3, 3]
-            if not (abs(xyz[0]) < 1e-9 and abs(xyz[1]) < 1e-9 and xyz[2] < 0.0):
-                raise CellError(
-                    f"{where}: joint {jn!r} origin xyz={xyz.tolist()}, expected (0, 0, -L) "
-                    "with L > 0 (along the hanging arm)"
-                )
-            return float(-xyz[2])
-
-        no_rotation(yaw_n, T_body_shoulder)
-        T_pitch = origin(pitch_n)
-        no_rotation(pitch_n, T_pitch)
-        if not np.allclose(T_pitch[:3, 3], 0.0, atol=1e-9):
+    def no_rotation(self, jn: str, T: np.ndarray) -> None:
+        if not np.allclose(T[:3, :3], np.eye(3), atol=1e-9):
             raise CellError(
-                f"{where}: joint {pitch_n!r} origin xyz={T_pitch[:3, 3].tolist()}, expected "
-                "(0, 0, 0) (the yaw and pitch axes meet at the shoulder centre)"
+                f"{self.where}: joint {jn!r} origin rotates the frame (rpy != 0 in the body), "
+                "expected no rotation"
             )
-        T_elbow, T_tip = origin(elbow_n), origin(tip_n)
-        no_rotation(elbow_n, T_elbow)
-        no_rotation(tip_n, T_tip)
-        l1 = along_minus_z(elbow_n, T_elbow)
-        l2 = along_minus_z(tip_n, T_tip)
 
-        def axis_sign(jn: str, k: int) -> float:
-            ax = joints[jn].axis
-            a = np.array([1.0, 0.0, 0.0]) if ax is None else np.asarray(ax, dtype=float)
-            n = float(np.linalg.norm(a))
-            unit = np.zeros(3)
-            unit[k] = 1.0
-            if not (n > 1e-12 and abs(abs(float(a @ unit)) / n - 1.0) < 1e-9):
-                raise CellError(
-                    f"{where}: joint {jn!r} <axis xyz={a.tolist()}>, expected +-{'xyz'[k]}"
-                )
-            return 1.0 if a[k] > 0.0 else -1.0
+    def along_minus_z(self, jn: str, T: np.ndarray) -> float:
+        xyz = T[:3, 3]
+        if not (abs(xyz[0]) < 1e-9 and abs(xyz[1]) < 1e-9 and xyz[2] < 0.0):
+            raise CellError(
+                f"{self.where}: joint {jn!r} origin xyz={xyz.tolist()}, expected (0, 0, -L) "
+                "with L > 0 (along the hanging arm)"
+            )
+        return float(-xyz[2])
 
-        hand = links.get(chain_links[3])
+    def axis_sign(self, jn: str, k: int) -> float:
+        ax = self.joints[jn].axis
+        a = np.array([1.0, 0.0, 0.0]) if ax is None else np.asarray(ax, dtype=float)
+        n = float(np.linalg.norm(a))
+        unit = np.zeros(3)
+        unit[k] = 1.0
+        if not (n > 1e-12 and abs(abs(float(a @ unit)) / n - 1.0) < 1e-9):
+            raise CellError(
+                f"{self.where}: joint {jn!r} <axis xyz={a.tolist()}>, expected +-{'xyz'[k]}"
+            )
+        return 1.0 if a[k] > 0.0 else -1.0
+
+    def hand_length(self, hand_link: str, l2: float) -> float:
+        """The hand link's one box collision's z size, checked shorter than elbow to tip."""
+        hand = self.links.get(hand_link)
         boxes = [] if hand is None else [c for c in hand.collisions if c.geometry.box is not None]
         if len(boxes) != 1:
             raise CellError(
-                f"{where}: link {chain_links[3]!r} has {len(boxes)} box collisions, expected one "
-                "(its z size is the hand length)"
+                f"{self.where}: link {hand_link!r} has {len(boxes)} box collisions, expected "
+                "one (its z size is the hand length)"
             )
         l_hand = float(np.asarray(boxes[0].geometry.box.size, dtype=float)[2])
         if not 0.0 < l_hand < l2:
             raise CellError(
-                f"{where}: hand length {l_hand:g} m (box z size), expected in (0, {l2:g}) "
+                f"{self.where}: hand length {l_hand:g} m (box z size), expected in (0, {l2:g}) "
                 "(less than elbow to fingertip)"
             )
+        return l_hand
+
+    def limits(self, names: tuple[str, ...]) -> tuple[list[float], list[float], list[float]]:
         lower, upper, vel = [], [], []
-        for jn in names[:3]:
-            lim = joints[jn].limit
+        for jn in names:
+            lim = self.joints[jn].limit
             if lim is None or any(getattr(lim, a) is None for a in ("lower", "upper", "velocity")):
                 raise CellError(
-                    f"{where}: joint {jn!r} has no complete <limit lower upper velocity>, "
+                    f"{self.where}: joint {jn!r} has no complete <limit lower upper velocity>, "
                     "expected all three"
                 )
             lower.append(float(lim.lower))
             upper.append(float(lim.upper))
             vel.append(float(lim.velocity))
-        return cls(
-            side=side,
-            joint_names=names[:3],
-            link_names=chain_links,
-            position_shoulder_in_body=T_body_shoulder[:3, 3],
-            yaw_sign=axis_sign(yaw_n, 2),
-            pitch_sign=axis_sign(pitch_n, 1),
-            elbow_sign=axis_sign(elbow_n, 1),
-            upper_arm_length_m=l1,
-            forearm_length_m=l2 - l_hand,
-            hand_length_m=l_hand,
-            lower=np.array(lower),
-            upper=np.array(upper),
-            max_velocity=np.array(vel),
-        )
+        return lower, upper, vel
 
 
 @lru_cache(maxsize=8)

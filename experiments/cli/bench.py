@@ -59,20 +59,7 @@ def tables(result: dict[str, Any]) -> str:
                 "p99 <= 100" if n == "200" else "",
             ]
         )
-    steps = [
-        ["bare step (robot, workers, ground truth)", result["bare_step_us"], ""],
-        [f"full step ({result['full_step_safeguard']})", result["full_step_us"], ""],
-        ["ratio full / bare", result["step_ratio"], "<= 3"],
-    ]
-    cells = result.get("cell_step_us", {})
-    if len(cells) > 1:  # a non-default cell beside the default, measured in this run
-        this = result["inputs"]["cell"]
-        for name, row in cells.items():
-            steps.append([f"cell {name}: bare step", row["bare_step_us"], ""])
-            steps.append([f"cell {name}: full step", row["full_step_us"], ""])
-        other = next(n for n in cells if n != this)
-        ratio = cells[this]["full_step_us"] / cells[other]["full_step_us"]
-        steps.append([f"full step {this} / {other}", ratio, "<= 3"])
+    steps = _step_rows(result)
     rtf = [
         [
             name,
@@ -119,6 +106,25 @@ def tables(result: dict[str, Any]) -> str:
         tabulate(parts, headers=["component", "µs"], floatfmt=".2f"),
     ]
     return "\n".join(out)
+
+
+def _step_rows(result: dict[str, Any]) -> list[list[Any]]:
+    """The cell step table's rows: bare and full step, their ratio, and a second cell's."""
+    steps = [
+        ["bare step (robot, workers, ground truth)", result["bare_step_us"], ""],
+        [f"full step ({result['full_step_safeguard']})", result["full_step_us"], ""],
+        ["ratio full / bare", result["step_ratio"], "<= 3"],
+    ]
+    cells = result.get("cell_step_us", {})
+    if len(cells) > 1:  # a non-default cell beside the default, measured in this run
+        this = result["inputs"]["cell"]
+        for name, row in cells.items():
+            steps.append([f"cell {name}: bare step", row["bare_step_us"], ""])
+            steps.append([f"cell {name}: full step", row["full_step_us"], ""])
+        other = next(n for n in cells if n != this)
+        ratio = cells[this]["full_step_us"] / cells[other]["full_step_us"]
+        steps.append([f"full step {this} / {other}", ratio, "<= 3"])
+    return steps
 
 
 @click.command("bench")

@@ -138,42 +138,8 @@ class CsvTrack(TrackedMotion):
         vmax = TRACK_MAX_SPEED_MPS if max_speed_mps is None else float(max_speed_mps)
         if not (math.isfinite(vmax) and vmax > 0.0):
             raise CellError(f"max_speed_mps={max_speed_mps!r}, expected a speed > 0 [m/s]")
-        if not p.is_file():
-            problem = "is a directory" if p.is_dir() else "does not exist"
-            raise CellError(
-                f"worker track CSV {name!r} {problem} (expected a file with header t,x,y)"
-            )
-        try:
-            text = p.read_text(encoding="utf-8-sig")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise CellError(
-                f"worker track CSV {name!r} cannot be read as UTF-8 text: {exc}"
-            ) from None
-        rows = [
-            (lineno, [cell.strip() for cell in row])
-            for lineno, row in enumerate(csv.reader(text.splitlines()), start=1)
-            if row and any(cell.strip() for cell in row)
-        ]
-        if not rows:
-            raise CellError(f"worker track CSV {name!r} is empty: expected the header t,x,y")
-        header_line, header = rows[0]
-        extra = header[3:]
-        if (
-            tuple(header[:3]) != CSV_HEADER
-            or len(set(extra)) != len(extra)
-            or any(c not in (*REACH_COLUMNS, HEADING_COLUMN) for c in extra)
-        ):
-            raise CellError(
-                f"worker track CSV {name!r} line {header_line}: header is {','.join(header)!r}, "
-                f"expected {','.join(CSV_HEADER)!r} then optional columns from "
-                f"{','.join((*REACH_COLUMNS, HEADING_COLUMN))}"
-            )
-        has_target = [c in extra for c in REACH_COLUMNS[:3]]
-        if any(has_target) and not all(has_target):
-            raise CellError(
-                f"worker track CSV {name!r} line {header_line}: reach columns {extra}, expected "
-                "all of reach_x,reach_y,reach_z or none"
-            )
+        rows = _csv_rows(p)
+        header, has_target = _csv_header(name, rows[0])
         col = {c: k for k, c in enumerate(header)}
         data = np.empty((len(rows) - 1, 3))
         heading = np.full(len(rows) - 1, np.nan)
@@ -194,28 +160,7 @@ class CsvTrack(TrackedMotion):
             raise CellError(
                 f"worker track CSV {name!r}: {data.shape[0]} data row(s), expected at least 2"
             )
-        for i in range(data.shape[0]):
-            x, y = float(data[i, 1]), float(data[i, 2])
-            if max(abs(x), abs(y)) > TRACK_BOUND_M:
-                raise CellError(
-                    f"worker track CSV {name!r} line {rows[i + 1][0]}: position ({x}, {y}) m, "
-                    f"expected |x|, |y| <= {TRACK_BOUND_M} m (the cell's surroundings)"
-                )
-        for i in range(1, data.shape[0]):
-            t0, t1 = float(data[i - 1, 0]), float(data[i, 0])
-            if not t1 > t0:
-                raise CellError(
-                    f"worker track CSV {name!r} line {rows[i + 1][0]} column 't': "
-                    f"t={t1} after t={t0} on line {rows[i][0]}, "
-                    "expected strictly increasing times"
-                )
-            speed = float(np.hypot(*(data[i, 1:] - data[i - 1, 1:]))) / (t1 - t0)
-            if speed > vmax * (1.0 + 1e-9):
-                raise CellError(
-                    f"worker track CSV {name!r} line {rows[i + 1][0]}: {speed:.3g} m/s from the "
-                    f"previous row, expected at most {vmax:g} m/s (a person; lift the bound "
-                    "with --max-track-speed for stress tests)"
-                )
+        _check_track(name, rows, data, vmax)
         track = cls(
             data[:, 0],
             data[:, 1:],
@@ -308,3 +253,75 @@ def _reaches(
             out.append(Reach(side, np.array([x, y, z]), float(t[start]), float(t[i - 1])))
         start = i
     return tuple(out)
+
+
+def _csv_rows(p: Path) -> list[tuple[int, list[str]]]:
+    """The non-blank rows of track CSV ``p`` with their line numbers, cells stripped."""
+    name = str(p)
+    if not p.is_file():
+        problem = "is a directory" if p.is_dir() else "does not exist"
+        raise CellError(f"worker track CSV {name!r} {problem} (expected a file with header t,x,y)")
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CellError(f"worker track CSV {name!r} cannot be read as UTF-8 text: {exc}") from None
+    rows = [
+        (lineno, [cell.strip() for cell in row])
+        for lineno, row in enumerate(csv.reader(text.splitlines()), start=1)
+        if row and any(cell.strip() for cell in row)
+    ]
+    if not rows:
+        raise CellError(f"worker track CSV {name!r} is empty: expected the header t,x,y")
+    return rows
+
+
+def _csv_header(name: str, first: tuple[int, list[str]]) -> tuple[list[str], list[bool]]:
+    """The header row checked: ``t,x,y`` then known optional columns; which of the reach
+    target's columns it has."""
+    header_line, header = first
+    extra = header[3:]
+    if (
+        tuple(header[:3]) != CSV_HEADER
+        or len(set(extra)) != len(extra)
+        or any(c not in (*REACH_COLUMNS, HEADING_COLUMN) for c in extra)
+    ):
+        raise CellError(
+            f"worker track CSV {name!r} line {header_line}: header is {','.join(header)!r}, "
+            f"expected {','.join(CSV_HEADER)!r} then optional columns from "
+            f"{','.join((*REACH_COLUMNS, HEADING_COLUMN))}"
+        )
+    has_target = [c in extra for c in REACH_COLUMNS[:3]]
+    if any(has_target) and not all(has_target):
+        raise CellError(
+            f"worker track CSV {name!r} line {header_line}: reach columns {extra}, expected "
+            "all of reach_x,reach_y,reach_z or none"
+        )
+    return header, has_target
+
+
+def _check_track(
+    name: str, rows: list[tuple[int, list[str]]], data: np.ndarray, vmax: float
+) -> None:
+    """Positions within bounds, strictly increasing times, no jump faster than ``vmax``."""
+    for i in range(data.shape[0]):
+        x, y = float(data[i, 1]), float(data[i, 2])
+        if max(abs(x), abs(y)) > TRACK_BOUND_M:
+            raise CellError(
+                f"worker track CSV {name!r} line {rows[i + 1][0]}: position ({x}, {y}) m, "
+                f"expected |x|, |y| <= {TRACK_BOUND_M} m (the cell's surroundings)"
+            )
+    for i in range(1, data.shape[0]):
+        t0, t1 = float(data[i - 1, 0]), float(data[i, 0])
+        if not t1 > t0:
+            raise CellError(
+                f"worker track CSV {name!r} line {rows[i + 1][0]} column 't': "
+                f"t={t1} after t={t0} on line {rows[i][0]}, "
+                "expected strictly increasing times"
+            )
+        speed = float(np.hypot(*(data[i, 1:] - data[i - 1, 1:]))) / (t1 - t0)
+        if speed > vmax * (1.0 + 1e-9):
+            raise CellError(
+                f"worker track CSV {name!r} line {rows[i + 1][0]}: {speed:.3g} m/s from the "
+                f"previous row, expected at most {vmax:g} m/s (a person; lift the bound "
+                "with --max-track-speed for stress tests)"
+            )
