@@ -510,21 +510,22 @@ def test_report_statistics_use_student_t_mark_failures_and_oracle(tmp_path):
     rows = [
         {**base, "variant": "a", "safeguard": "a", "seed": i, "seed_index": i, "status": "ok",
          "episode_id": f"s/a/seed-{i}", "productivity_ratio": r, "contacts_moving": c,
-         "min_separation_moving_m": d}
+         "contacts_over_body_limit": min(c, 1), "min_separation_moving_m": d}
         for i, (r, c, d) in enumerate([(0.5, 0, 0.4), (0.6, 2, 0.0), (0.7, 0, 0.3)])
     ] + [
         {**base, "variant": "b", "safeguard": "b", "seed": 0, "seed_index": 0, "status": "ok",
          "episode_id": "s/b/seed-0", "productivity_ratio": 0.8, "contacts_moving": 0,
-         "min_separation_moving_m": 0.9},
+         "contacts_over_body_limit": 0, "min_separation_moving_m": 0.9},
         {**base, "variant": "b", "safeguard": "b", "seed": 1, "seed_index": 1,
          "status": "failed", "episode_id": "s/b/seed-1", "error": "boom", "error_type": "E",
          "oracle": None},
     ]  # fmt: skip
     text = render(pd.DataFrame(rows), tmp_path)
     a, b = _row(text, "a"), _row(text, "b")
-    assert a[1:5] == ["3", "0.600 [0.352, 0.848]", "0 / 0", "2 / 1"]  # n, ratio, contacts, moving
-    assert a[5:9] == ["0.000", "1.00", "0.00", "1.0"]  # min sep, stopped, slowed, stops
-    assert b[1:3] == ["1", "0.800 (n=1)"] and b[9] == "**1**"
+    # n, ratio, contacts, moving, over the body limit
+    assert a[1:6] == ["3", "0.600 [0.352, 0.848]", "0 / 0", "2 / 1", "1 / 1"]
+    assert a[6:10] == ["0.000", "1.00", "0.00", "1.0"]  # min sep, stopped, slowed, stops
+    assert b[1:3] == ["1", "0.800 (n=1)"] and b[5] == "0 / 0" and b[10] == "**1**"
     assert _row(text, "episodes ok / failed")[1:] == ["3 / 0", "1 / 1 ⚠"]
     assert _row(text, "worst min separation moving [m]")[1:] == ["0.000", "0.900"]
     assert _row(text, "mean productivity ratio")[1:] == ["0.600", "0.800"]
