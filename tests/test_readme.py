@@ -5,7 +5,9 @@ tests/test_docs.py)."""
 
 from __future__ import annotations
 
+import json
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -77,9 +79,112 @@ def test_the_readme_links_reach_every_page_of_the_manual() -> None:
 
 
 def test_the_readme_reads_in_two_minutes() -> None:
-    """At most 200 lines: what a newcomer does not need first goes to the manual."""
-    n = len(readme().splitlines())
+    """At most 200 lines of reading: what a newcomer does not need first goes to the manual.
+    The worked example's two files (the ``xml`` and ``toml`` blocks a user copies, not reads)
+    do not count."""
+    text = readme()
+    for block in byo_files().values():
+        text = text.replace(block, "")
+    n = len(text.splitlines())
     assert n <= MAX_LINES, f"README.md has {n} lines; move what is not first-need into docs/"
+
+
+BYO = "## Bring your own robot"
+
+
+def byo_files() -> dict[str, str]:
+    """The worked example's files, by the name the README saves them as: the ``xml`` block
+    (``my_arm.urdf``) and the ``toml`` block (``my_cell.toml``)."""
+    text = section(BYO)
+    blocks = {
+        lang: re.findall(rf"^```{lang}\n(.*?)^```$", text, flags=re.S | re.M)
+        for lang in ("xml", "toml")
+    }
+    assert [len(b) for b in blocks.values()] == [1, 1], "one xml and one toml block"
+    for name in ("my_arm.urdf", "my_cell.toml"):
+        assert f"`{name}`" in text, f"the README names {name}"
+    return {"my_arm.urdf": blocks["xml"][0], "my_cell.toml": blocks["toml"][0]}
+
+
+def byo_commands() -> list[list[str]]:
+    """The worked example's ``console`` block: one command per line (``fenceless ...``)."""
+    match = re.search(r"^```console\n(.*?)^```$", section(BYO), flags=re.S | re.M)
+    assert match is not None
+    lines = [shlex.split(line) for line in match.group(1).splitlines() if line.strip()]
+    assert [line[:2] for line in lines] == [["fenceless", "run"], ["fenceless", "compare"]]
+    return lines
+
+
+def run_fenceless(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``fenceless ARGS`` (as ``python -m fenceless``) in ``cwd``; fails the test on rc != 0."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "fenceless", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=1800,
+    )
+    assert proc.returncode == 0, (args, proc.stdout[-2000:], proc.stderr[-3000:])
+    return proc
+
+
+def write_byo(tmp_path: Path) -> None:
+    for name, body in byo_files().items():
+        (tmp_path / name).write_text(body, encoding="utf-8")
+
+
+@pytest.mark.integration
+def test_the_readme_own_robot_runs_an_ssm_episode_in_its_cell(tmp_path: Path) -> None:
+    """The worked example's URDF and cell file, saved as printed, and its ``fenceless run``
+    line verbatim: an episode of the user's arm in its cell (``summary.json`` names the cell
+    ``my_arm``), whose robot moved (productivity > 0) and never touched the worker while
+    moving under ssm."""
+    write_byo(tmp_path)
+    run_fenceless(byo_commands()[0][1:], tmp_path)
+    summaries = list(tmp_path.rglob("summary.json"))
+    assert len(summaries) == 1
+    summary = json.loads(summaries[0].read_text())
+    assert summary["cell"] == "my_arm" and summary["safeguard"] == "ssm"
+    assert summary["productivity_index"] > 0.0
+    assert summary["contacts_moving"] == 0
+
+
+def check_byo_results(out: Path, safeguards: set[str]) -> None:
+    """Both cells ran both scenarios under every safeguard asked, none failed, and in the empty
+    scenario the user's arm kept its nominal productivity."""
+    import pandas as pd
+
+    df = pd.read_parquet(out / "results.parquet")
+    assert set(df["cell"]) == {"my_arm", "scara"}
+    assert set(df["scenario"]) == {"default", "empty"}
+    assert set(df["safeguard"]) == safeguards
+    assert len(df) == 2 * 2 * len(safeguards) and (df["status"] == "ok").all()
+    empty = df[(df["cell"] == "my_arm") & (df["scenario"] == "empty")]
+    ratios = empty["productivity_ratio"].tolist()
+    assert len(ratios) == len(safeguards) and ratios == pytest.approx([1.0] * len(ratios))
+    assert (df["nominal_productivity_index"] > 0.0).all()
+
+
+@pytest.mark.integration
+def test_the_readme_own_robot_compares_beside_the_scara_in_short(tmp_path: Path) -> None:
+    """The worked example's ``fenceless compare`` line, short (4 s episodes, ssm and none,
+    the README's line being the slow test below): both cells, both scenarios, none failed."""
+    write_byo(tmp_path)
+    args = [*byo_commands()[1][1:], "--duration", "4", "--safeguards", "none,ssm"]
+    run_fenceless(args, tmp_path)
+    check_byo_results(tmp_path / "runs" / "my_cell", {"none", "ssm"})
+
+
+@pytest.mark.slow
+@pytest.mark.integration
+def test_the_readme_own_robot_compare_runs_verbatim(tmp_path: Path) -> None:
+    """The worked example's ``fenceless compare`` line verbatim: every registered safeguard on
+    ``default`` and ``empty`` in both cells, one seed, no failed episode."""
+    from fenceless.safety.registry import safeguard_names
+
+    write_byo(tmp_path)
+    run_fenceless(byo_commands()[1][1:], tmp_path)
+    check_byo_results(tmp_path / "runs" / "my_cell", set(safeguard_names()))
 
 
 def readme_script() -> str:
