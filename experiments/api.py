@@ -81,6 +81,18 @@ def _seeds(seeds: int | Sequence[int]) -> tuple[int, ...]:
     return tuple(seeds)
 
 
+def _check_people(scs: Sequence[Scenario], duration_s: float | None) -> None:
+    """Overlapping starts and unreachable reaches fail now, not in every episode
+    (:mod:`fenceless.experiments.episode.plausibility`; the workers of seed 0)."""
+    import numpy as np
+
+    from fenceless.experiments.episode.config import EpisodeConfig, episode_workers
+
+    for sc in scs:
+        cfg = EpisodeConfig(sc, "none", sc.duration_s if duration_s is None else duration_s)
+        episode_workers(cfg, np.random.SeedSequence(0))
+
+
 def build_grid(
     scenarios: Sequence[str | Scenario] | None = None,
     safeguards: Sequence[str] | None = None,
@@ -122,6 +134,7 @@ def build_grid(
             check_cell(cell)  # a bad cell file fails now, not in every episode
     else:
         scs = tuple(_scenario(s, c) for c in chosen for s in names)
+    _check_people(scs, duration_s)
     gs = tuple(safeguard_names() if safeguards is None else safeguards)
     typed: dict[str, tuple[tuple[str, tuple[Any, ...]], ...]] = {}
     for g, kv in (sweeps or {}).items():

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import sys
 from pathlib import Path
 
 import click
@@ -20,6 +22,15 @@ from fenceless.experiments.cli.options import (
 )
 from fenceless.experiments.errors import ScenarioError
 from fenceless.safety.errors import FencelessError
+
+
+def has_display() -> bool:
+    """Whether PyBullet's GUI can open a window: on Linux an X or Wayland display is named in
+    the environment (a named display that cannot be reached still fails in PyBullet, rc 1);
+    elsewhere assumed."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 @click.command("run")
@@ -104,6 +115,12 @@ def run_command(
     from fenceless.experiments.episode import SUMMARY_KEYS, EpisodeConfig, run_episode
     from fenceless.experiments.scenarios.scenario import load_scenario
 
+    if gui and not has_display():
+        raise click.BadParameter(
+            "no display (DISPLAY and WAYLAND_DISPLAY are unset); expected a desktop session, "
+            "or run without --gui and watch the run with `fenceless render RUN_DIR`",
+            param_hint="'--gui'",
+        )
     sc = load_scenario(scenario, cell)
     if safety_rate_hz is not None:
         try:

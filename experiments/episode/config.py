@@ -15,6 +15,7 @@ from fenceless.cell.people.motion import BuildContext, CsvTrack, WorkerMotion, b
 from fenceless.cell.people.reach import Reach, ReachSchedule
 from fenceless.cell.people.worker import Worker
 from fenceless.cell.sensors.faults import FaultSpec
+from fenceless.experiments.episode.plausibility import check_people
 from fenceless.experiments.errors import ScenarioError
 from fenceless.experiments.scenarios.scenario import MAX_DURATION_S, Scenario, WorkerSpec
 from fenceless.safety.errors import SafetyError
@@ -99,18 +100,22 @@ def episode_workers(cfg: EpisodeConfig, seq: np.random.SeedSequence) -> list[Wor
     ``seq``), the first replaced by the CSV track when one is given.
 
     Raises:
-        ScenarioError: a worker's parameters are invalid (the message names the scenario).
+        ScenarioError: a worker's parameters are invalid, two workers start overlapping, or a
+            reach's target is out of the arm's reach (the message names the scenario;
+            :mod:`fenceless.experiments.episode.plausibility`).
         CellError: the CSV track is invalid (the message names the file, line and column).
     """
     sc = cfg.scenario
     children = seq.spawn(len(sc.workers))
     out: list[Worker] = []
+    checked: list[WorkerMotion | None] = []
     for k, (spec, child) in enumerate(zip(sc.workers, children, strict=True)):
         reaches = _reaches(spec)
         motion: WorkerMotion
         if k == 0 and cfg.worker_csv is not None:
             track = CsvTrack.from_csv(cfg.worker_csv, max_speed_mps=cfg.max_track_speed_mps)
             motion, reaches = track, [*reaches, *track.reaches]
+            checked.append(None)
         else:
             rng = np.random.default_rng(child)
             try:
@@ -119,5 +124,7 @@ def episode_workers(cfg: EpisodeConfig, seq: np.random.SeedSequence) -> list[Wor
                 raise ScenarioError(
                     f"scenario {sc.name!r} ({sc.source}): worker {k}: {exc}"
                 ) from None
+            checked.append(motion)
         out.append(Worker(motion, ReachSchedule(tuple(reaches))))
+    check_people(sc, checked)
     return out

@@ -38,6 +38,17 @@ def _warm_imports() -> None:
         "fenceless.experiments.api",
     ):
         importlib.import_module(module)
+    from fenceless.experiments.episode import plausibility
+
+    plausibility._body_radius_m()  # reads the worker URDF once (cached), as a run would
+
+
+def _reach_scenario(target: str) -> str:
+    """A worker who walks toward the robot and reaches for ``target`` from 0.1 s to 0.5 s."""
+    return (
+        '[worker]\nmodel = "waypoints"\npoints = [[1.0, 2.6], [1.0, 2.0]]\nspeeds = [1.0]\n'
+        f'reaches = [{{ side = "right", target = {target}, start_s = 0.1, end_s = 0.5 }}]\n'
+    )
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +69,12 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
             'duration_s = 2.0\n[worker]\nmodel = "approach_retreat"\nstart = [1.0, 2.6]\n'
             "target = [0.15, 0.62]\nspeed = 1.0\nrepeat = 100000000\n"
         ),
+        "overlap.toml": (
+            '[[workers]]\nmodel = "waypoints"\npoints = [[1.0, 2.6], [1.0, 2.0]]\nspeeds = [1.0]\n'
+            '[[workers]]\nmodel = "waypoints"\npoints = [[1.3, 2.6], [1.0, 2.0]]\nspeeds = [1.0]\n'
+        ),
+        "reach_far.toml": _reach_scenario("[6.0, 0.45, 1.1]"),
+        "reach_below.toml": _reach_scenario("[1.0, 2.0, -1.0]"),
         "unsorted.csv": "t,x,y\n0,0,3\n2,0,3.5\n1,0,3\n",
         "fast.csv": "t,x,y\n0,0,3\n0.1,0,4\n",
         "far.csv": "t,x,y\n0,0,3\n0.1,0,40\n",
@@ -170,6 +187,18 @@ EARLY = [
         ["'--max-track-speed'", "expected a number > 0 [m/s]"],
     ),
     (["--out", "{a_file}/sub"], ["'--out'", "Not a directory", "a_file"]),
+    (
+        ["--scenario", "{overlap.toml}"],
+        ["overlap.toml", "workers[0] and workers[1] start 0.300 m apart", "at least 0.462 m"],
+    ),
+    (
+        ["--scenario", "{reach_far.toml}"],
+        ["reach_far.toml", "worker.reaches[0].target = [6.0, 0.45, 1.1]", "arm's length (0.77 m"],
+    ),
+    (
+        ["--scenario", "{reach_below.toml}"],
+        ["reach_below.toml", "worker.reaches[0].target = [1.0, 2.0, -1.0]", "expected z >= 0"],
+    ),
 ]
 
 
@@ -196,6 +225,43 @@ def test_bad_input_is_refused_in_one_line_before_any_work(args, needles, files, 
     assert "np.float64" not in line
     assert elapsed < EARLY_S
     assert not out.exists()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the display check is Linux's")
+def test_gui_without_a_display_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
+    """``run --gui`` with no X or Wayland display named: one line naming ``--gui`` and why,
+    exit 2, before any work and with no folder made (PyBullet would print its own message and
+    exit 1)."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    out = tmp_path / "out"
+    rc, _, err, elapsed = _run(["run", "--gui", "--duration", "0.05", "--out", str(out)], capsys)
+    line = _one_line_error(rc, err)
+    assert "'--gui'" in line and "no display" in line
+    assert elapsed < EARLY_S and not out.exists()
+
+
+def test_workers_apart_and_reaches_within_the_arm_run(files, tmp_path, capsys):
+    """The checks refuse only what they should: two workers 0.5 m apart and a reach for a
+    point about 0.6 m in front of the shoulder run."""
+    ok = tmp_path / "ok.toml"
+    ok.write_text(files["overlap.toml"].read_text().replace("[1.3, 2.6]", "[1.5, 2.6]"))
+    reach = tmp_path / "reach_ok.toml"
+    reach.write_text(_reach_scenario("[1.0, 2.0, 1.2]"))
+    for scenario in (ok, reach):
+        rc, _, err, _ = _run(
+            [
+                "run",
+                "--scenario",
+                str(scenario),
+                "--duration",
+                "0.05",
+                "--out",
+                str(tmp_path / scenario.stem),
+            ],
+            capsys,
+        )
+        assert rc == 0, err
 
 
 @pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
