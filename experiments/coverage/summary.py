@@ -18,9 +18,9 @@ from fenceless.experiments.coverage.probe import STAND_TOL_M
 from fenceless.experiments.coverage.regions import blind_regions
 
 MOVING_ARM_NOTE = (
-    "the moving arm's links are not in the sensors' view (the cell keeps them out of every "
-    "beam by design: scanners at 0.2 m, level ultrasonic beams below the lowest gripper "
-    "point); a layout that puts a sensor where the arm passes needs them (a separate issue)"
+    "the map leaves the moving arm's links out (the fixtures, the pedestal and the base are "
+    "in): where the arm shadows a beam depends on its pose; in an episode the sensors see the "
+    "arm where it is and the safeguards remove its echoes (docs/cell.md)"
 )
 
 
