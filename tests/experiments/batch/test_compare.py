@@ -371,32 +371,43 @@ def _bad_track_scenario(tmp_path: Path) -> Path:
 
 
 def test_a_failing_episode_is_recorded_and_the_batch_goes_on(tmp_path, capsys):
-    """A raising safeguard and a missing worker CSV fail their episodes (message, type);
-    the others complete; the table marks the failures; the exit status is 1."""
+    """A raising safeguard fails its episodes (message, type); the others complete; the table
+    marks the failures; the exit status is 1."""
     register_safeguard(_ToyRaises)
     try:
         out = tmp_path / "fail"
-        toml = _bad_track_scenario(tmp_path)
-        argv = ["compare", "--scenarios", f"default,{toml}", "--safeguards", "zones,toy_raises"]
+        argv = ["compare", "--scenarios", "default,empty", "--safeguards", "zones,toy_raises"]
         argv += ["--seeds", "1", "--duration", "0.5", "--workers", "1", "--out", str(out)]
         assert main(argv) == 1
     finally:
         unregister_safeguard("toy_raises")
     printed = capsys.readouterr()
     assert "failed: default/toy_raises/seed-0: RuntimeError: toy safeguard" in printed.err
-    assert "1 / 1 ⚠" in printed.out and "0 / 2 ⚠" in printed.out
+    assert "0 / 2 ⚠" in printed.out and "2 / 0" in printed.out
     df = load_results(out).set_index("episode_id")
     assert df.loc["default/zones/seed-0", "status"] == "ok"
     toy = df.loc["default/toy_raises/seed-0"]
     assert (toy.status, toy.error_type) == ("failed", "RuntimeError")
     assert toy.error == "toy safeguard fails on purpose"
-    track = df.loc["bad_track/zones/seed-0"]
-    assert track.status == "failed" and "no_such_track.csv" in track.error
-    assert track.error_type == "ScenarioError"
     report = (out / "report.md").read_text()
-    assert _row(report, "`bad_track/zones/seed-0`")[1] == "ScenarioError"
+    assert _row(report, "`default/toy_raises/seed-0`")[1] == "RuntimeError"
     rec = json.loads((out / "default/toy_raises/seed-0/episode.json").read_text())
     assert "Traceback" in rec["error_traceback"] and not (out / rec["id"] / "summary.json").exists()
+
+
+def test_a_scenario_whose_track_file_is_missing_is_refused_before_any_episode(tmp_path, capsys):
+    """A worker CSV that does not exist fails the whole grid up front (the workers of every
+    scenario are built before the first episode): one line naming the file, exit 2, no batch
+    folder."""
+    out = tmp_path / "o"
+    toml = _bad_track_scenario(tmp_path)
+    argv = ["compare", "--scenarios", f"empty,{toml}", "--safeguards", "zones", "--seeds", "1"]
+    assert main([*argv, "--duration", "0.5", "--workers", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert (
+        len(err) == 1 and err[0].startswith("fenceless: error: ") and "no_such_track.csv" in err[0]
+    )
+    assert not out.exists()
 
 
 def _die() -> None:
@@ -415,12 +426,12 @@ def test_a_worker_process_that_dies_fails_only_its_episode(tmp_path):
     boom = Scenario(
         "boom", "kills its worker", (WorkerSpec("absent", {"x": _DiesWhenUnpickled()}),)
     )
-    scenarios = [boom, str(_bad_track_scenario(tmp_path)), "empty"]
+    scenarios = [boom, "default", "empty"]
     df = run_grid(scenarios, ["zones"], [0], duration_s=0.5, out_dir=tmp_path / "o", workers=2)
     status = dict(zip(df.episode_id, df.status, strict=True))
     assert status == {
         "boom/zones/seed-0": "failed",
-        "bad_track/zones/seed-0": "failed",
+        "default/zones/seed-0": "ok",
         "empty/zones/seed-0": "ok",
     }
     died = df.set_index("episode_id").loc["boom/zones/seed-0", "error"]
