@@ -148,6 +148,9 @@ class Cell:
         self.max_tool_speed, self.max_point_speed = program.max_tool_speed, program.max_point_speed
         self.stopping: StoppingBehaviour = program.stopping
         self.path_kinematics = program.path_kinematics
+        self.max_kinetic_energy_j = program.max_kinetic_energy_j
+        self.height_band_m = program.height_band_m
+        """The moving links' lowest and highest point over the nominal path [m]."""
         self.link_radii = self.kinematics.link_radii
         self.envelope_radius = self.kinematics.envelope_radius()
         """Radius of the robot's hazard envelope around its base axis [m]: the capsule axes'
@@ -515,6 +518,8 @@ class Cell:
             axis_xy_m=(float(self.axis_xy[0]) + 0.0, float(self.axis_xy[1]) + 0.0),
             cycle_time_s=cycle_time_s,
             n_joints=self.spec.n_joints,
+            robot_kinetic_energy_j=self.max_kinetic_energy_j,
+            robot_height_band_m=self.height_band_m,
         )
 
     # ------------------------------------------------------------------ time and sensors

@@ -81,6 +81,10 @@ class SafeguardContext:
         axis_xy_m: the base (J1) axis in the world floor plane [m].
         cycle_time_s: the safety-cycle period [s] (how often ``update`` is called), or None.
         n_joints: the robot's joint count (the length of ``RobotState.q``), or None.
+        robot_kinetic_energy_j: the robot's largest kinetic energy on the nominal path at path
+            speed 1 [J] (from its inertias), or None when unknown (:mod:`fenceless.safety.pfl`).
+        robot_height_band_m: the lowest and highest point of the moving link capsules (radii
+            included) over the nominal path [m], or None when unknown.
     """
 
     sensors: Sequence[SensorSpec]
@@ -90,6 +94,8 @@ class SafeguardContext:
     axis_xy_m: tuple[float, float] = (0.0, 0.0)
     cycle_time_s: float | None = None
     n_joints: int | None = None
+    robot_kinetic_energy_j: float | None = None
+    robot_height_band_m: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensors", tuple(self.sensors))
@@ -107,6 +113,17 @@ class SafeguardContext:
         n = self.n_joints
         if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
             raise SafetyError(f"n_joints={n!r}, expected None or an integer >= 1")
+        e = self.robot_kinetic_energy_j
+        if e is not None and not (math.isfinite(e) and e >= 0.0):
+            raise SafetyError(f"robot_kinetic_energy_j={e}, expected None or a finite value >= 0 J")
+        band = self.robot_height_band_m
+        if band is not None:
+            lo, hi = (float(v) for v in band)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                raise SafetyError(
+                    f"robot_height_band_m={band!r}, expected None or (low, high) [m], low <= high"
+                )
+            object.__setattr__(self, "robot_height_band_m", (lo, hi))
 
     def sensor(self, name: str) -> SensorSpec:
         """The sensor called ``name`` (SafetyError listing the valid names otherwise)."""

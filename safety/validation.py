@@ -49,3 +49,13 @@ def readonly(array: object) -> object:
         view.setflags(write=False)
         return view
     return array
+
+
+def check_flags(
+    obj: object, names: tuple[str, ...], error: type[FencelessError] = SafetyError
+) -> None:
+    """Each attribute of ``obj`` in ``names`` is a bool (a config's switches), else ``error``."""
+    for name in names:
+        value = getattr(obj, name)
+        if not isinstance(value, bool):
+            raise error(f"{name}={value!r}, expected true or false")

@@ -373,6 +373,11 @@ class Kinematics:
         p, d = np.asarray(point_in_world, float), np.asarray(direction, float)
         return effective_mass_kg(self.model, data, self._q(q), fid, p, d)
 
+    def kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """The robot's kinetic energy ``½ q̇ᵀ M(q) q̇`` [J] from the URDF's link inertias (no
+        rotor inertias, see :mod:`fenceless.cell.robot.effective_mass`)."""
+        return float(pin.computeKineticEnergy(self.model, self._mass_data, self._q(q), self._q(qd)))
+
     def point_velocity(
         self, q: np.ndarray, qd: np.ndarray, link: str, point_in_world: Sequence[float]
     ) -> np.ndarray:

@@ -32,6 +32,10 @@ class TimedProgram:
             [m/s] on the nominal path (:func:`max_speeds`).
         stopping: the path timer's stopping behaviour at those speeds.
         path_kinematics: the path's tool table (shared per process: :func:`path_kinematics`).
+        max_kinetic_energy_j: the robot's largest kinetic energy on the nominal path [J]
+            (:func:`max_kinetic_energy`).
+        height_band_m: the lowest and highest point of the moving link capsules over the
+            nominal path [m] (:func:`height_band`).
     """
 
     limits: MotionLimits
@@ -43,6 +47,8 @@ class TimedProgram:
     max_point_speed: float
     stopping: StoppingBehaviour
     path_kinematics: PathKinematics
+    max_kinetic_energy_j: float
+    height_band_m: tuple[float, float]
 
 
 def timed_program(
@@ -67,16 +73,19 @@ def timed_program(
     path = time_path(waypoints, limits, dwell_s=np.asarray(dwells, dtype=float))
     timer_config = PathTimerConfig.for_limits(limits, dt=dt)
     tool, point = max_speeds(path, kinematics)
+    geometry = PathGeometry(path, kinematics)
     return TimedProgram(
         limits=limits,
         path=path,
         grasp_waypoints=np.flatnonzero(grasps),
         timer_config=timer_config,
-        geometry=PathGeometry(path, kinematics),
+        geometry=geometry,
         max_tool_speed=tool,
         max_point_speed=point,
         stopping=PathTimer(timer_config).stopping_behaviour(tool, point),
         path_kinematics=path_kinematics(path, kinematics),
+        max_kinetic_energy_j=max_kinetic_energy(path, kinematics),
+        height_band_m=height_band(geometry, kinematics.link_radii),
     )
 
 
@@ -92,6 +101,22 @@ def max_speeds(path: TimedPath, kinematics: Kinematics) -> tuple[float, float]:
         tool = max(tool, ks.tool_speed)
         point = max(point, float(ks.link_speeds.max()), ks.tool_speed)
     return tool, point
+
+
+def max_kinetic_energy(path: TimedPath, kinematics: Kinematics) -> float:
+    """The robot's largest kinetic energy [J] on the nominal path (τ̇ = 1; the 4001 samples
+    of :func:`max_speeds`): what the PFL floor pairs with the fastest point
+    (:mod:`fenceless.safety.pfl`)."""
+    q, dq, _ = path.sample_many(np.linspace(0.0, path.duration, 4001))
+    return max(kinematics.kinetic_energy(qi, dqi) for qi, dqi in zip(q, dq, strict=True))
+
+
+def height_band(geometry: PathGeometry, radii: np.ndarray) -> tuple[float, float]:
+    """The lowest and highest point [m] of the moving link capsules (axes from the path's
+    geometry table, ``radii`` [m] added) over the nominal path."""
+    z = geometry.links[..., 2]  # (n+1, m, 2)
+    r = np.asarray(radii, dtype=float)[None, :, None]
+    return float((z - r).min()), float((z + r).max())
 
 
 _NOMINAL: dict[tuple[object, ...], float] = {}

@@ -123,6 +123,13 @@ no sensor at all -- once ``hold_s`` has run out -- was not seen leaving: the rob
 release, or inside it to be handled as usual) or a manual reset. Without this rule, a worker
 who stepped into a blind region next to the arm released the robot within 0.06 s and was hit.
 
+**PFL floor** (``pfl = true``; off by default, :mod:`fenceless.safety.pfl`): a slow-down of the
+cost (reasons ``predicted_collision``, ``near``, ``near_partial``) never goes below the override
+at which the fastest robot point stays within the ISO/TS 15066 limit of the most restrictive
+body region the links can reach (V = the cell's ``max_point_speed``); reason ``pfl_floor``
+where the floor raised it, ``info["pfl_floor"]`` the floor. An inconsistent fix, a lost person
+and every fault keep their override.
+
 The robot is **stopped** (``s = 0``, never slowed) on every fault: sensor faults, an
 inconsistent fix, a non-finite or malformed robot state or planned path.
 """
@@ -145,12 +152,14 @@ from fenceless.safety.method.localization import InconsistentFixError, RangeLoca
 from fenceless.safety.method.prediction import MotionTracker, TrackerSettings, prediction_times
 from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.presence import PresenceMonitor
+from fenceless.safety.pfl import PflFloor, context_floor
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry
 from fenceless.safety.safeguards.predictive_config import (
     ATTENUATOR_SOURCES,
     DISTANCE_TO,
     PAPER_ATTENUATOR_A,
+    PFL_REASONS,
     RANGE_SENSOR_KINDS,
     REASONS,
     PredictiveConfig,
@@ -278,6 +287,9 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
         self.presence = PresenceMonitor(config.monitored_distance_m)
         self.last_fix: WorkerFix | None = None
         self.last_assessment: Assessment | None = None
+        self.pfl: PflFloor | None = (
+            context_floor(context, config.pfl_clamping) if config.pfl else None
+        )
 
     def make_filter(self) -> ForegroundFilter:
         """The configured range sensors' filter; each must give one range per update."""
@@ -317,6 +329,8 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
                 g.name: math.degrees(g.half_angle) for g in self.localizer.geometry
             },
         }
+        if self.pfl is not None:
+            out["derived"]["pfl_floor"] = self.pfl.summary()  # type: ignore[index]
         return out
 
     # ------------------------------------------------------------------ cycle
@@ -496,18 +510,20 @@ class PredictiveSafeguard(Safeguard[PredictiveConfig]):
             X[1] = 0.0
         C = float(cost(X, self._cost))
         s = float(speed_override(C, self.config.attenuator_A))
+        info: dict[str, float | None] = {
+            "distance_m": distance if math.isfinite(distance) else None,
+            "cost": C,
+            "time_to_impact_s": tti,
+        }
+        if self.pfl is not None:
+            floor = self.pfl.override
+            info["pfl_floor"] = floor
+            if s < floor and reason in PFL_REASONS:
+                s, reason = floor, "pfl_floor"
         if s <= 0.0:
             if not self._stopped:
                 self.protective_stops += 1
             self._stopped = True
         else:
             self._stopped = False
-        return Decision(
-            s,
-            reason,
-            {
-                "distance_m": distance if math.isfinite(distance) else None,
-                "cost": C,
-                "time_to_impact_s": tti,
-            },
-        )
+        return Decision(s, reason, info)

@@ -16,6 +16,7 @@ from fenceless.safety.errors import SafetyError
 from fenceless.safety.method.collision import DEFAULT_HORIZON_BACKEND, HORIZON_BACKENDS, SHAPE_KINDS
 from fenceless.safety.method.cost import CostConfig, inverse_attenuation
 from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
+from fenceless.safety.validation import check_flags
 
 PAPER_ATTENUATOR_A = 1.0 / 0.24
 """The paper's attenuator: ``1/A = 0.24`` (A = max C over its case study)."""
@@ -28,7 +29,10 @@ MAX_PREDICTION_SAMPLES = 10_000
 a finer grid costs memory and time every cycle without bound."""
 RANGE_SENSOR_KINDS = ("ultrasonic", "laser")
 REASONS = ("clear", "near", "near_partial", "predicted_collision", "inconsistent_fix")
-"""Reasons of a non-fault decision; faults are ``"fault:<kind>"``."""
+"""Reasons of a non-fault decision; faults are ``"fault:<kind>"`` (and ``"pfl_floor"`` with
+``pfl``: a slow-down raised to the PFL floor)."""
+PFL_REASONS = ("near", "near_partial", "predicted_collision")
+"""The cost's slow-downs that ``pfl`` raises to the floor."""
 
 
 def _paper_weights(alpha: float) -> tuple[tuple[float, ...], ...]:
@@ -102,6 +106,12 @@ class PredictiveConfig(SafeguardConfig):
             (:mod:`fenceless.safety.perception.self_filter`): an echo no nearer than the robot's
             own nearest point in the beam (its link capsules at the reading's time, from the
             planned path) minus this is the robot's, not a worker's; None = off.
+        pfl: the cost's slow-downs (reasons ``predicted_collision``, ``near``,
+            ``near_partial``) never go below the PFL floor
+            (:mod:`fenceless.safety.pfl`); reason ``pfl_floor`` where it raised the override.
+            Faults, a lost person and an inconsistent fix are not raised.
+        pfl_clamping: the floor uses the quasi-static limits (a body part can be caught against
+            the table or a fixture); False: the transient ones.
     """
 
     stale_after_s: float = 0.1
@@ -137,9 +147,12 @@ class PredictiveConfig(SafeguardConfig):
     self_filter_margin_m: float | None = DEFAULT_SELF_FILTER_MARGIN_M
     inconsistent_fix_override: float = 0.5
     collision_backend: str = DEFAULT_HORIZON_BACKEND
+    pfl: bool = False
+    pfl_clamping: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_flags(self, ("pfl", "pfl_clamping"))
         object.__setattr__(self, "sensors", tuple(self.sensors))
         if not all(isinstance(n, str) for n in self.sensors):
             raise SafetyError(f"sensors={self.sensors!r}, expected sensor names (strings)")

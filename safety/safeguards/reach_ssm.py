@@ -31,6 +31,13 @@ with a bound a safety engineer can check instead of a prediction:
    safeguard's settings) per tracked person; the override is ``min(bound, shaping)``, so the
    shaping can only slow the robot earlier, never above the bound (reason ``shaped`` when it
    is the lower).
+5. **Optional PFL floor** (``pfl = true``; off by default, :mod:`fenceless.safety.pfl`): the
+   bound's (and the shaping's) slow-downs and protective stops never go below the override at
+   which the fastest robot point stays within the ISO/TS 15066 limit of the most restrictive
+   body region the links can reach (quasi-static with ``pfl_clamping``, the default; 0 when
+   the face or skull is reachable), the permissible speed divided by the current V; reason
+   ``pfl_floor`` where the floor raised it, ``info["pfl_floor"]`` the floor. Faults and a lost
+   person still stop the robot.
 
 Settings and their sources: ``v_h_mps`` = 1.6 m/s (ISO 13855's K for S > 0.5 m, ISO/TS 15066's
 default); C = ``reach_m``, by default ISO 13855's intrusion distance for the scan plane's height
@@ -67,13 +74,14 @@ from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.people import PeopleTracker, TrackerSettings
 from fenceless.safety.perception.scanner_filter import scanner_filter
 from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
+from fenceless.safety.pfl import PflFloor, context_floor
 from fenceless.safety.reachable import ReachableBound
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry
 from fenceless.safety.safeguards.predictive_config import PredictiveConfig
 from fenceless.safety.sensing import SCANNER_MIN_OBJECT_BEAMS
 from fenceless.safety.standards import ISO13855_EDITIONS, iso13855_intrusion_distance
-from fenceless.safety.validation import check_count
+from fenceless.safety.validation import check_count, check_flags
 
 _MIN_PATH_SPEED_FOR_RATIO = 0.05
 """Path speed above which link speed / path speed raises the point-speed bound (as ``ssm``)."""
@@ -111,6 +119,8 @@ class ReachSsmConfig(SafeguardConfig):
             (:mod:`fenceless.safety.perception.self_filter`): scanner points within link
             radius + margin of the robot's known pose at the reading's time are its own
             echoes; None = off (as ``ssm``).
+        pfl: keep at least the PFL floor on the bound's slow-downs (step 5).
+        pfl_clamping: the floor uses the quasi-static limits; False: the transient ones.
     """
 
     scanners: tuple[str, ...] = ()
@@ -133,9 +143,12 @@ class ReachSsmConfig(SafeguardConfig):
     min_object_beams: int = SCANNER_MIN_OBJECT_BEAMS
     prediction_shaping: bool = False
     self_filter_margin_m: float | None = DEFAULT_SELF_FILTER_MARGIN_M
+    pfl: bool = False
+    pfl_clamping: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_flags(self, ("pfl", "pfl_clamping"))
         object.__setattr__(self, "scanners", tuple(self.scanners))
         if not all(isinstance(n, str) for n in self.scanners):
             raise SafetyError(f"scanners={self.scanners!r}, expected sensor names (strings)")
@@ -234,6 +247,9 @@ class ReachSsmSafeguard(Safeguard[ReachSsmConfig]):
         self.protective_stops = 0
         self.fault_stops = 0
         self.last_window_m: np.ndarray | None = None
+        self.pfl: PflFloor | None = (
+            context_floor(context, config.pfl_clamping) if config.pfl else None
+        )
 
     def _intrusion_distance(self) -> float:
         cfg = self.config
@@ -289,6 +305,8 @@ class ReachSsmSafeguard(Safeguard[ReachSsmConfig]):
             "required_at_rest_m": self.bound.required_m(0.0, 0.0, self.robot_speed_bound),
             "sensors": list(self.filter.sensor_names),
         }
+        if self.pfl is not None:
+            out["derived"]["pfl_floor"] = self.pfl.summary()  # type: ignore[index]
         return out
 
     # ------------------------------------------------------------------ cycle
@@ -362,7 +380,11 @@ class ReachSsmSafeguard(Safeguard[ReachSsmConfig]):
             "margin_m": margin,
             "tracks": n_tracks,
         }
-        if s <= 0.0:
+        floor = 0.0
+        if self.pfl is not None:
+            floor = self.pfl.speed_mps / V
+            info["pfl_floor"] = floor
+        if s <= 0.0 and floor <= 0.0:
             return self._stop("protective_stop", fault=False, **info)
         reason = "separation_ok" if s >= 1.0 else "reduced_speed"
         if self.shaping is not None:
@@ -371,6 +393,8 @@ class ReachSsmSafeguard(Safeguard[ReachSsmConfig]):
             info["cost"] = c
             if shaped < s:
                 s, reason = shaped, "shaped"
+        if s < floor:
+            s, reason = floor, "pfl_floor"
         self._stopped = False
         return Decision(s, reason, info)
 

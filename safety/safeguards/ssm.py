@@ -50,6 +50,14 @@ How the safeguard applies it each cycle:
   separation that limits the robot at full speed) who then vanishes from every scanner without being
   seen leaving keeps the robot stopped (reason ``fault:lost_track``) until someone is seen outside
   that distance or a manual reset.
+* PFL floor (``pfl = true``; off by default): a separation slow-down or protective stop never
+  goes below the override at which the fastest robot point stays within the ISO/TS 15066 body
+  limit of the most restrictive body region the links can reach
+  (:func:`fenceless.safety.pfl.pfl_floor`: quasi-static limits when ``pfl_clamping``, the
+  default; 0 when the face or skull is reachable). The override is ``max(s, floor)`` with reason
+  ``pfl_floor`` where the floor raised it, and ``info["pfl_floor"]`` the floor each cycle. The
+  floor divides the permissible speed by the current V, so it only falls if V grows. Faults, a
+  person lost from view and a stop running to standstill after them still give 0.
 * Fail safe. Any sensor fault (missing, stale, NaN, wrong shape, inconsistent; reason
   ``fault:<kind>``) or a malformed or non-finite robot state (``fault:invalid_robot_state``)
   gives s = 0 in the same cycle.
@@ -74,6 +82,7 @@ from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.presence import PresenceMonitor
 from fenceless.safety.perception.scanner_filter import scanner_filter
 from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
+from fenceless.safety.pfl import PflFloor, context_floor
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry
 from fenceless.safety.sensing import SCANNER_MIN_OBJECT_BEAMS
@@ -84,7 +93,7 @@ from fenceless.safety.standards import (
     iso13855_intrusion_distance,
     separation_at_override,
 )
-from fenceless.safety.validation import check_count
+from fenceless.safety.validation import check_count, check_flags
 
 HUMAN_SPEED_MODES = ("constant", "measured")
 _MIN_PATH_SPEED_FOR_RATIO = 0.05
@@ -163,6 +172,10 @@ class SsmConfig(SafeguardConfig):
             (:mod:`fenceless.safety.perception.self_filter`): foreground points within link
             radius + this of a link capsule (3-D, at the reading's time) are the robot itself and
             dropped; None = off.
+        pfl: keep at least the PFL floor on separation slow-downs (module docstring,
+            :mod:`fenceless.safety.pfl`).
+        pfl_clamping: the floor uses the quasi-static limits (a body part can be caught against
+            the table or a fixture); False: the transient ones.
     """
 
     scanners: tuple[str, ...] = ()
@@ -180,9 +193,12 @@ class SsmConfig(SafeguardConfig):
     max_nan_run: int = 0
     min_object_beams: int = SCANNER_MIN_OBJECT_BEAMS
     self_filter_margin_m: float | None = DEFAULT_SELF_FILTER_MARGIN_M
+    pfl: bool = False
+    pfl_clamping: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_flags(self, ("pfl", "pfl_clamping"))
         object.__setattr__(self, "scanners", tuple(self.scanners))
         if not all(isinstance(n, str) for n in self.scanners):
             raise SafetyError(f"scanners={self.scanners!r}, expected sensor names (strings)")
@@ -273,6 +289,9 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         self.presence = PresenceMonitor(self.required_separation(1.0, config.v_h_mps))
         self._search = SeparationSearch(stop)
         self._check_coverage(names)
+        self.pfl: PflFloor | None = (
+            context_floor(context, config.pfl_clamping) if config.pfl else None
+        )
 
     def _check_coverage(self, names: tuple[str, ...]) -> None:
         """Refuse a sizing the scanners cannot serve: S_p(0) (the separation needed even for a
@@ -318,6 +337,8 @@ class SsmSafeguard(Safeguard[SsmConfig]):
             "robot_speed_bound_mps": self.robot_speed_bound,
             "sensors": list(self.filter.sensor_names),
         }
+        if self.pfl is not None:
+            out["derived"]["pfl_floor"] = self.pfl.summary()  # type: ignore[index]
         return out
 
     def parameters(self, v_h: float | None = None) -> SsmParameters:
@@ -344,6 +365,7 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         fault: bool,
         distance_m: float | None = None,
         margin_m: float | None = None,
+        pfl_floor: float | None = None,
     ) -> Decision:
         if not self._stopped:
             if fault:
@@ -351,7 +373,10 @@ class SsmSafeguard(Safeguard[SsmConfig]):
             else:
                 self.protective_stops += 1
         self._stopped = True
-        return Decision(0.0, reason, {"distance_m": distance_m, "margin_m": margin_m})
+        info: dict[str, float | None] = {"distance_m": distance_m, "margin_m": margin_m}
+        if pfl_floor is not None:
+            info["pfl_floor"] = pfl_floor
+        return Decision(0.0, reason, info)
 
     def decide(
         self, t: float, seen: Perception, robot: RobotState, path: PlannedPathView
@@ -406,15 +431,20 @@ class SsmSafeguard(Safeguard[SsmConfig]):
         if s > 0.0:
             headroom = self.last_v_h * self._headroom_s
             s = min(s, search.max_override(separation - headroom, params, floor=0.0))
-        margin = separation - search.separation(s, params)
+        info: dict[str, float | None] = {"distance_m": separation}
+        raised = False
+        if self.pfl is not None:
+            floor = self.pfl.speed_mps / self.robot_speed_bound
+            info["pfl_floor"] = floor
+            if s < floor and not (self._stopped and ps >= _STANDSTILL_PATH_SPEED):
+                s, raised = floor, True
+        info["margin_m"] = separation - search.separation(s, params)
         if self._stopped and ps >= _STANDSTILL_PATH_SPEED:
             # A protective stop runs to standstill before the speed is recomputed from rest:
             # resuming from a half-finished stop would re-accelerate into the same shortfall.
-            return Decision(0.0, "stopping", {"distance_m": separation, "margin_m": margin})
+            return Decision(0.0, "stopping", info)
         if s <= 0.0:
-            return self._stop(
-                "protective_stop", fault=False, distance_m=separation, margin_m=margin
-            )
+            return self._stop("protective_stop", fault=False, **info)
         self._stopped = False
-        reason = "separation_ok" if s >= 1.0 else "reduced_speed"
-        return Decision(s, reason, {"distance_m": separation, "margin_m": margin})
+        reason = "pfl_floor" if raised else "separation_ok" if s >= 1.0 else "reduced_speed"
+        return Decision(s, reason, info)
