@@ -77,17 +77,17 @@ _ANY = (0.0, math.inf)
 
 REGION_HEIGHTS_M: dict[str, tuple[float, float]] = {
     # The 1.75 m worker's boxes (urdf/worker/worker.urdf): legs 0-0.88 m, torso 0.88-1.46 m,
-    # neck 1.46-1.5225 m, head 1.5225-1.75 m; the splits inside the legs and the torso are
-    # contact_judge's (KNEE_HEIGHT_M 0.50, PELVIS_TOP_M 1.00, ABDOMEN_TOP_M 1.15).
+    # neck 1.46-1.5225 m, head 1.5225-1.75 m; the splits are contact_judge's (KNEE_HEIGHT_M
+    # 0.50, PELVIS_TOP_M 1.00, ABDOMEN_TOP_M 1.15, NECK_TOP_M 1.52: the face from 1.52 m).
     "lower_leg": (0.0, 0.50),
     "thigh": (0.50, 0.88),
     "pelvis": (0.88, 1.00),
     "abdomen": (1.00, 1.15),
     "chest": (1.15, 1.46),
     "back_shoulders": (1.15, 1.46),
-    "neck": (1.46, 1.5225),
-    "face": (1.5225, 1.75),
-    "skull_forehead": (1.5225, 1.75),
+    "neck": (1.46, 1.52),
+    "face": (1.52, 1.75),
+    "skull_forehead": (1.52, 1.75),
     "upper_arm": _ANY,
     "lower_arm": _ANY,
     "hand": _ANY,

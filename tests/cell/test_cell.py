@@ -97,6 +97,24 @@ def test_the_safeguard_context_describes_the_cell(cell: Cell, cell_background) -
     assert set(ctx.background) == {s.name for s in cell.sensor_specs}
 
 
+def test_the_context_gives_the_pfl_floor_the_robots_energy_and_link_heights(
+    cell: Cell, cell_background
+) -> None:
+    """The SCARA's largest kinetic energy on its path (10.06 J, from the URDF's inertias) and its
+    links' height band (0.727-1.235 m) reach the safeguards, and give the PFL floor: chest,
+    quasi-static, m_eq = 2 T / V² = 5.15 kg, 0.415 m/s, override 0.210 (fenceless.safety.pfl)."""
+    from fenceless.safety.pfl import context_floor
+
+    ctx = cell.safeguard_context(cell_background)
+    assert ctx.robot_kinetic_energy_j == pytest.approx(10.06, abs=0.01)
+    assert ctx.robot_height_band_m == pytest.approx((0.727, 1.235), abs=1e-3)
+    f = context_floor(ctx, clamping=True)
+    assert f.region == "chest" and "face" not in f.regions and "neck" not in f.regions
+    assert f.robot_mass_kg == pytest.approx(5.15, abs=0.01)
+    assert f.speed_mps == pytest.approx(0.415, abs=1e-3)
+    assert f.override == pytest.approx(0.210, abs=1e-3)
+
+
 def test_the_empty_cell_background_is_finite_where_fixtures_are_seen(cell_background) -> None:
     """The empty-cell reference of each range sensor sees the pedestal/feeders (finite, < 3 m)."""
     for name, ref in cell_background.items():

@@ -260,6 +260,35 @@ def test_link_speeds_are_exact_for_single_joint_motions(kin: Kinematics, spec: R
     assert s[0] == pytest.approx(w * (spec.link_lengths[0] + kin.link_radii[0]))
 
 
+def test_kinetic_energy_bounds_every_points_effective_mass_times_its_speed_squared(
+    kin: Kinematics, spec: RobotSpec
+) -> None:
+    """m_R(p, n) (v_p·n)² <= 2 T for any point p of a moving link and any direction n: the bound
+    the PFL floor rests on (fenceless.safety.pfl); T is ½ q̇ᵀ M q̇ (a finite-difference check of
+    T at a single-joint motion: ½ I q̇² about J1 grows with the arm's reach)."""
+    rng = np.random.default_rng(31)
+    for q, qd in zip(_random_q(spec, rng, 12), _random_qd(spec, rng, 12), strict=True):
+        two_t = 2.0 * kin.kinetic_energy(q, qd)
+        segs = kin.link_segments(q)
+        for k, links in enumerate(kin.segment_links):
+            for f in (0.0, 0.5, 1.0):
+                p = segs[k, 0] + f * (segs[k, 1] - segs[k, 0])
+                v = kin.point_velocity(q, qd, links[-1], p)
+                for n in (v, *rng.normal(size=(3, 3))):
+                    if np.linalg.norm(n) < 1e-9:
+                        continue
+                    n = n / np.linalg.norm(n)
+                    m = kin.effective_mass(q, links[-1], p, n)
+                    vn = float(v @ n)
+                    if math.isfinite(m):
+                        assert m * vn * vn <= two_t * (1 + 1e-9) + 1e-12
+    q = np.array([0.0, 0.0, 0.0, 0.0])
+    e_straight = kin.kinetic_energy(q, np.array([1.0, 0, 0, 0]))
+    e_folded = kin.kinetic_energy(np.array([0.0, 2.0, 0, 0]), np.array([1.0, 0, 0, 0]))
+    assert e_straight > e_folded > 0.0
+    assert kin.kinetic_energy(q, np.zeros(4)) == 0.0
+
+
 # ------------------------------------------------------------------------ inverse kinematics
 
 

@@ -39,6 +39,21 @@ def test_worker_links_map_to_the_ts_body_regions(link, z, expected):
     assert body_region_of(link, z) == expected
 
 
+def test_the_pfl_floors_height_bands_are_the_judges_regions() -> None:
+    """fenceless.safety.pfl's bands for the 1.75 m worker give the judge's region at every
+    height of the torso, legs and head (the safety side cannot import the judge)."""
+    from fenceless.cell.truth import contact_judge as judge
+    from fenceless.safety.pfl import REGION_HEIGHTS_M
+
+    links = (("legs", 0.0, 0.88), ("torso", 0.88, 1.46), ("head", 1.46, 1.75))
+    for link, lo, hi in links:
+        for z in np.linspace(lo + 1e-6, hi - 1e-6, 200):
+            name = judge.body_region_of(link, float(z))
+            a, b = REGION_HEIGHTS_M[name]
+            assert a <= z <= b, (link, z, name)
+    assert REGION_HEIGHTS_M["face"][0] == judge.NECK_TOP_M
+
+
 def test_exceeds_body_limit_flips_at_the_permissible_speed():
     """Just below the permissible relative speed the contact is within the limit, just above
     it is over; only the part along the push counts; clamped, half the speed is over."""

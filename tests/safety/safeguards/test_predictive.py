@@ -782,3 +782,74 @@ def test_an_inconsistent_fix_near_the_robot_slows_further(rig: Rig) -> None:
     assert d.reason == "inconsistent_fix"
     assert d.override < 0.9
     assert d.info["distance_m"] is not None and d.info["distance_m"] < 1.0
+
+
+# ---------------------------------------------------------------- the PFL floor
+
+
+def _pfl(
+    rig: Rig, layout: Sequence[SensorSpec], energy_j: float = 10.0, **settings: object
+) -> PredictiveSafeguard:
+    """A predictive safeguard with pfl on a context that knows the robot's kinetic energy
+    (``energy_j``) and link heights (0.73-1.24 m: no head reachable)."""
+    context = SafeguardContext(
+        list(layout),
+        rig.stopping,
+        rig.background(layout),
+        robot_kinetic_energy_j=energy_j,
+        robot_height_band_m=(0.73, 1.24),
+    )
+    config = PredictiveConfig(pfl=True, **settings)  # type: ignore[arg-type]
+    return PredictiveSafeguard(config, context)
+
+
+def test_pfl_raises_a_predicted_collision_stop_to_the_floor_cycle_by_cycle(rig: Rig) -> None:
+    """The straight approach that stops plain predictive: with pfl every cycle's override is
+    max(plain, floor) (reason pfl_floor where raised), never 0, and no protective stop."""
+    sensors = front_pair()
+    plain, pfl = rig.make(sensors), _pfl(rig, sensors)
+    floor = pfl.pfl.override  # type: ignore[union-attr]
+    assert 0.0 < floor < 1.0
+    out_plain = rig.run(plain, sensors, approach, 2.2)
+    out_pfl = rig.run(pfl, sensors, approach, 2.2)
+    assert any(d.override == 0.0 for _, d in out_plain)
+    for (_, a), (_, b) in zip(out_plain, out_pfl, strict=True):
+        assert b.override == max(a.override, floor)
+        assert (b.reason == "pfl_floor") == (a.override < floor)
+        assert b.info["pfl_floor"] == floor
+    assert pfl.protective_stops == 0
+
+
+def test_pfl_keeps_faults_and_inconsistent_fixes_as_they_are(rig: Rig) -> None:
+    """With pfl (a light robot: the floor is 1) a NaN reading still stops (fault:nan) and an
+    inconsistent fix still caps at the plain value: the floor lifts only the cost's
+    slow-downs."""
+    sensors = front_pair(noise_std=0.01)
+    light = _pfl(rig, sensors, energy_j=0.05, pfl_clamping=False)
+    assert light.pfl is not None and light.pfl.override == 1.0
+    for kind, reason in (("nan", "fault:nan"), ("inconsistent_fix", "inconsistent_fix")):
+        runs = []
+        for sg in (rig.make(sensors), _pfl(rig, sensors, energy_j=0.05, pfl_clamping=False)):
+            runs.append(
+                rig.run(
+                    sg,
+                    sensors,
+                    lambda t: (1.2, 0.0),
+                    0.7,
+                    tamper=_fault_tamper(kind, 0.5),
+                    rng=np.random.default_rng(2),
+                )
+            )
+        for (t, a), (_, b) in zip(*runs, strict=True):
+            if t >= 0.5 - 1e-9:
+                assert b.reason == a.reason == reason
+                assert b.override == a.override < 1.0
+    near = {  # echo arcs ~0.5 m from the tool: slowed below the cap by their distance
+        "us_a": SensorReading("us_a", 0.0, np.array([2.75])),
+        "us_b": SensorReading("us_b", 0.0, np.array([0.3])),
+    }
+    obs = Observation(0.0, near, rig.robot(0.0), rig.planned_path())
+    a = rig.make(sensors, inconsistent_fix_override=0.9).update(obs)
+    b = _pfl(rig, sensors, 0.05, pfl_clamping=False, inconsistent_fix_override=0.9).update(obs)
+    assert a.reason == b.reason == "inconsistent_fix"
+    assert b.override == a.override < 0.9

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -116,6 +117,39 @@ def test_two_workers_are_two_tracks(
     two = [*worker_legs(2.5, 1.0), *worker_legs(2.5, -1.0)]
     d = _run(g, scan_readings, at_rest, path_still, two, t0=1.0)
     assert d.info["tracks"] == 2 and [t.id for t in g.tracker.tracks] == [0, 1]
+
+
+def test_pfl_raises_the_bounds_slowdowns_to_the_floor_and_keeps_faults_and_holds(
+    make_reach, scanner_context, scan_readings, worker_legs, at_rest, planned_path, fault_readings
+) -> None:
+    """With pfl (links 0.73-1.24 m, T = 10 J) every worker position gives max(plain, floor),
+    reason pfl_floor where raised; a sensor fault and a lost person still give 0."""
+    ctx = dataclasses.replace(
+        scanner_context, robot_kinetic_energy_j=10.0, robot_height_band_m=(0.73, 1.24)
+    )
+
+    def pfl() -> ReachSsmSafeguard:
+        return ReachSsmSafeguard(ReachSsmConfig(pfl=True), ctx)
+
+    path = _sweep(planned_path, 1.0)
+    raised = 0
+    for r in (1.4, 1.8, 2.4, 3.2):
+        worker = worker_legs(*_polar(r, 0.6))
+        on = pfl()
+        a = _run(make_reach(), scan_readings, at_rest, path, worker)
+        b = _run(on, scan_readings, at_rest, path, worker)
+        floor = on.pfl.speed_mps / on.robot_speed_bound  # type: ignore[union-attr]
+        assert b.override == max(a.override, floor)
+        assert (b.reason == "pfl_floor") == (a.override < floor)
+        raised += b.reason == "pfl_floor"
+    assert raised >= 1
+    g = pfl()
+    d = g.update(Observation(1.0, fault_readings("nan", 1.0), at_rest(1.0), planned_path(0.0)))
+    assert d.override == 0.0 and d.reason == "fault:nan"
+    h = pfl()
+    _run(h, scan_readings, at_rest, planned_path(0.0), worker_legs(1.5, 0.5))
+    d = _run(h, scan_readings, at_rest, planned_path(0.0), [], cycles=20, t0=0.1)
+    assert d.override == 0.0 and d.reason == "fault:lost_track"
 
 
 def test_a_person_lost_near_the_robot_holds_it_until_seen_again_or_reset(

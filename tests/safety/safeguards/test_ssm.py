@@ -581,6 +581,83 @@ def test_a_malformed_or_non_finite_robot_state_stops(
     assert g.fault_stops == 1
 
 
+# ---------------------------------------------------------------- the PFL floor
+
+PFL_BAND = (0.73, 1.24)
+"""Links' height band of a SCARA-like robot [m]: no head or neck reachable."""
+
+
+@pytest.fixture
+def make_pfl_ssm(scanner_context):
+    """``make_pfl_ssm(band=PFL_BAND, energy_j=10.0, **settings)``: ssm with pfl on a context that
+    knows the robot's kinetic energy and link heights."""
+
+    def make(band=PFL_BAND, energy_j: float | None = 10.0, **settings: object) -> SsmSafeguard:
+        ctx = dataclasses.replace(
+            scanner_context, robot_kinetic_energy_j=energy_j, robot_height_band_m=band
+        )
+        return SsmSafeguard(SsmConfig(pfl=True, **settings), ctx)  # type: ignore[arg-type]
+
+    return make
+
+
+def test_pfl_raises_every_separation_slowdown_to_the_floor_and_changes_nothing_above_it(
+    make_ssm, make_pfl_ssm, step, worker_legs
+) -> None:
+    """At every distance (a fresh safeguard each): s_pfl = max(s, floor), with floor = the
+    permissible speed / V; reason pfl_floor exactly where it raised s; no protective stop."""
+    raised = 0
+    for x in np.linspace(1.3, 4.0, 28):
+        off, on = make_ssm(), make_pfl_ssm()
+        floor = on.pfl.speed_mps / on.robot_speed_bound
+        assert 0.0 < floor < 1.0
+        d_off, d_on = step(off, 0.0, worker_legs(x, 0.0)), step(on, 0.0, worker_legs(x, 0.0))
+        assert d_on.override == max(d_off.override, floor)
+        assert d_on.info["pfl_floor"] == floor
+        assert (d_on.reason == "pfl_floor") == (d_off.override < floor)
+        raised += d_on.reason == "pfl_floor"
+        assert on.protective_stops == 0
+    assert 0 < raised < 28  # both sides of the floor were visited
+
+
+def test_pfl_keeps_a_fault_stop_and_a_lost_person_at_zero(
+    make_pfl_ssm, step, worker_legs, fault_readings, robot_state, planned_path
+) -> None:
+    """With pfl, a sensor fault and a person lost from view near the robot still give s = 0
+    (their fault reasons), and the stop after them runs to standstill at 0."""
+    g = make_pfl_ssm()
+    d = g.update(Observation(0.0, fault_readings("nan", 0.0), robot_state(0.0), planned_path()))
+    assert d.override == 0.0 and d.reason == "fault:nan"
+    d = step(g, 0.01, worker_legs(1.5, 0.0), robot_state(0.01, path_speed=0.5))
+    assert d.override == 0.0 and d.reason == "stopping"
+    h = make_pfl_ssm()
+    rest = robot_state(0.0, path_speed=0.0)
+    assert step(h, 0.0, worker_legs(2.9, 0.0), rest).override > 0.0
+    d = step(h, 0.01, [], robot_state(0.01, path_speed=0.0))
+    assert d.override == 0.0 and d.reason == "fault:lost_track"
+
+
+def test_pfl_with_a_reachable_head_or_unknown_heights_is_plain_ssm(
+    make_ssm, make_pfl_ssm, step, worker_legs
+) -> None:
+    """Links reaching 1.4 m (a short person's face) or unknown heights: floor 0, so the
+    override and reason are plain ssm's (the separation stop stays a stop)."""
+    for band in ((0.6, 1.4), None):
+        off, on = make_ssm(), make_pfl_ssm(band=band)
+        for x in (1.5, 2.5, 3.7):
+            d_off, d_on = step(off, 0.0, worker_legs(x, 0.0)), step(on, 0.0, worker_legs(x, 0.0))
+            assert (d_on.override, d_on.reason) == (d_off.override, d_off.reason)
+            assert d_on.info["pfl_floor"] == 0.0
+
+
+def test_pfl_off_adds_nothing_to_the_decision(make_ssm, step, worker_legs) -> None:
+    """pfl = false (the default): no pfl_floor in info and none in the settings."""
+    g = make_ssm()
+    assert g.pfl is None
+    assert "pfl_floor" not in step(g, 0.0, worker_legs(1.5, 0.0)).info
+    assert "pfl_floor" not in g.settings()["derived"]  # type: ignore[operator]
+
+
 # ---------------------------------------------------------------- config
 
 
