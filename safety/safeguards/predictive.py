@@ -152,7 +152,7 @@ from fenceless.safety.method.localization import InconsistentFixError, RangeLoca
 from fenceless.safety.method.prediction import MotionTracker, TrackerSettings, prediction_times
 from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.presence import PresenceMonitor
-from fenceless.safety.pfl import PflFloor, context_floor
+from fenceless.safety.pfl.floor import PflFloor, context_floor
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry
 from fenceless.safety.safeguards.predictive_config import (

@@ -74,7 +74,7 @@ from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.people import PeopleTracker, TrackerSettings
 from fenceless.safety.perception.scanner_filter import scanner_filter
 from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
-from fenceless.safety.pfl import PflFloor, context_floor
+from fenceless.safety.pfl.floor import PflFloor, context_floor
 from fenceless.safety.reachable import ReachableBound
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry

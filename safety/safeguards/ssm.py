@@ -53,7 +53,7 @@ How the safeguard applies it each cycle:
 * PFL floor (``pfl = true``; off by default): a separation slow-down or protective stop never
   goes below the override at which the fastest robot point stays within the ISO/TS 15066 body
   limit of the most restrictive body region the links can reach
-  (:func:`fenceless.safety.pfl.pfl_floor`: quasi-static limits when ``pfl_clamping``, the
+  (:func:`fenceless.safety.pfl.floor.pfl_floor`: quasi-static limits when ``pfl_clamping``, the
   default; 0 when the face or skull is reachable). The override is ``max(s, floor)`` with reason
   ``pfl_floor`` where the floor raised it, and ``info["pfl_floor"]`` the floor each cycle. The
   floor divides the permissible speed by the current V, so it only falls if V grows. Faults, a
@@ -82,7 +82,7 @@ from fenceless.safety.perception.foreground import ForegroundFilter, Perception
 from fenceless.safety.perception.presence import PresenceMonitor
 from fenceless.safety.perception.scanner_filter import scanner_filter
 from fenceless.safety.perception.self_filter import DEFAULT_SELF_FILTER_MARGIN_M
-from fenceless.safety.pfl import PflFloor, context_floor
+from fenceless.safety.pfl.floor import PflFloor, context_floor
 from fenceless.safety.registry import register_safeguard
 from fenceless.safety.robot import PlannedPathView, RobotState, robot_geometry
 from fenceless.safety.sensing import SCANNER_MIN_OBJECT_BEAMS

@@ -103,7 +103,7 @@ def test_the_context_gives_the_pfl_floor_the_robots_energy_and_link_heights(
     """The SCARA's largest kinetic energy on its path (10.06 J, from the URDF's inertias) and its
     links' height band (0.727-1.235 m) reach the safeguards, and give the PFL floor: chest,
     quasi-static, m_eq = 2 T / V² = 5.15 kg, 0.415 m/s, override 0.210 (fenceless.safety.pfl)."""
-    from fenceless.safety.pfl import context_floor
+    from fenceless.safety.pfl.floor import context_floor
 
     ctx = cell.safeguard_context(cell_background)
     assert ctx.robot_kinetic_energy_j == pytest.approx(10.06, abs=0.01)

@@ -151,7 +151,7 @@ def test_the_kr6s_pfl_floor_is_zero_because_a_short_workers_face_is_within_its_r
     """The KR 6's links rise to 1.374 m over its program, above where a 1.50 m adult's face
     begins (1.52 m x 1.50/1.75 = 1.303 m): a contact there is never permissible, so the PFL
     floor is 0 and pfl changes nothing on this cell (fenceless.safety.pfl)."""
-    from fenceless.safety.pfl import context_floor
+    from fenceless.safety.pfl.floor import context_floor
 
     ctx = kr6_cell.safeguard_context({}, cycle_time_s=0.01)
     assert ctx.robot_height_band_m[1] == pytest.approx(1.374, abs=1e-3)

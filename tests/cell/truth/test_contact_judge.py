@@ -40,10 +40,10 @@ def test_worker_links_map_to_the_ts_body_regions(link, z, expected):
 
 
 def test_the_pfl_floors_height_bands_are_the_judges_regions() -> None:
-    """fenceless.safety.pfl's bands for the 1.75 m worker give the judge's region at every
+    """fenceless.safety.pfl.regions's bands for the 1.75 m worker give the judge's region at every
     height of the torso, legs and head (the safety side cannot import the judge)."""
     from fenceless.cell.truth import contact_judge as judge
-    from fenceless.safety.pfl import REGION_HEIGHTS_M
+    from fenceless.safety.pfl.regions import REGION_HEIGHTS_M
 
     links = (("legs", 0.0, 0.88), ("torso", 0.88, 1.46), ("head", 1.46, 1.75))
     for link, lo, hi in links:

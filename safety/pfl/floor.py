@@ -22,29 +22,24 @@ the override floor is :meth:`~fenceless.safety.body_model.BodyRegion.permissible
 the most restrictive reachable region at m_eq, divided by V. This is conservative against the
 per-point judgement of :mod:`fenceless.cell.truth.contact_judge` in two ways: the fastest point
 is paired with the robot's whole kinetic energy (on the SCARA m_eq = 2 x 10.06 J / 1.977² m²/s²
-= 5.15 kg against a 110 kg robot), and V is the fastest point anywhere on the path. Unknown T:
-m_eq = inf (μ = m_H, the body region's own mass: the most conservative).
+= 5.15 kg against a 110 kg robot), and V is the fastest point anywhere on the path. By how
+much, on the SCARA: the floor 0.2097 against 0.2198 from each point's own effective mass and
+speed (801 samples of the nominal path, 5 points on each capsule axis, pushed along their
+velocity; the chest binds at a point of arm 2 of 8.2 kg moving at 1.54 m/s): 4.6 % lower.
+Unknown T: m_eq = inf (μ = m_H, the body region's own mass: the most conservative).
 
 **Where it is not conservative** (stated with the floor): only the URDF's link inertias enter T
 (the motors' reflected rotor inertias and a payload not in the URDF are missing, as in
-:mod:`fenceless.cell.robot.effective_mass`), so m_eq is low and the floor high by
+:mod:`fenceless.cell.robot.effective_mass`), so m_eq is low and the floor high by at most
 ``sqrt(1 + m_H/m_eq)`` against the true one; pressure limits (Table A.2's N/cm² with the contact
 area) are not applied (a sharp edge binds first); the robot settles at the floor only after it
 has decelerated from a higher command (a contact during that deceleration is faster); and the
 robot is assumed to stop on contact (a PFL robot's force monitoring), which the cell's robot
 does not model: it keeps pushing at the floor speed.
 
-**Which body regions.** Those whose height band on an upright worker meets the robot links'
-height band over the nominal path (:attr:`~fenceless.safety.base.SafeguardContext.
-robot_height_band_m`, link capsules with their radii). The bands are the simulated worker's
-(``urdf/worker/worker.urdf``, stature 1.75 m, and the judgement heights of
-:mod:`fenceless.cell.truth.contact_judge`: :data:`REGION_HEIGHTS_M`), scaled to every stature in
-:data:`STATURE_RANGE_M`; hands and arms count at any height (a hand reaches wherever the robot
-is). The skull/forehead and the face admit no transient contact and their quasi-static force is
-for a clamped head, so if either is reachable the floor is 0: no PFL. Unknown link heights:
-every region, so the floor is 0. A person who bends over the work table, sits or kneels
-presents the head at the links' heights: the option assumes a task where people stand upright,
-which is what the simulated worker does; a risk assessment must confirm it for a real cell.
+**Which body regions** (:mod:`fenceless.safety.pfl.regions`): those whose height band on an
+upright worker meets the robot links' height band over the nominal path; the face or the
+skull among them gives floor 0 (no PFL): a contact there is never allowed.
 
 **Clamping** (``clamping = True``, the default of the safeguards' ``pfl_clamping``): the
 quasi-static force (Table A.2) for every region, since a robot working over a table or feeders
@@ -60,39 +55,10 @@ from typing import TYPE_CHECKING
 
 from fenceless.safety.body_model import BODY_REGIONS
 from fenceless.safety.errors import SafetyError
+from fenceless.safety.pfl.regions import STATURE_RANGE_M, reachable_regions
 
 if TYPE_CHECKING:
     from fenceless.safety.base import SafeguardContext
-
-WORKER_STATURE_M = 1.75
-"""The simulated worker's stature [m] (``urdf/worker/worker.urdf``: head box top at 1.75 m)."""
-
-STATURE_RANGE_M = (1.50, 1.90)
-"""Statures the floor covers [m]: the worker's bands are scaled to each. A round range around
-roughly the 5th-percentile woman to the 95th-percentile man of adult anthropometric tables
-(engineering judgement, not a cited table: check it against ISO 7250 / DIN 33402-2 data for
-the cell's population)."""
-
-_ANY = (0.0, math.inf)
-
-REGION_HEIGHTS_M: dict[str, tuple[float, float]] = {
-    # The 1.75 m worker's boxes (urdf/worker/worker.urdf): legs 0-0.88 m, torso 0.88-1.46 m,
-    # neck 1.46-1.5225 m, head 1.5225-1.75 m; the splits are contact_judge's (KNEE_HEIGHT_M
-    # 0.50, PELVIS_TOP_M 1.00, ABDOMEN_TOP_M 1.15, NECK_TOP_M 1.52: the face from 1.52 m).
-    "lower_leg": (0.0, 0.50),
-    "thigh": (0.50, 0.88),
-    "pelvis": (0.88, 1.00),
-    "abdomen": (1.00, 1.15),
-    "chest": (1.15, 1.46),
-    "back_shoulders": (1.15, 1.46),
-    "neck": (1.46, 1.52),
-    "face": (1.52, 1.75),
-    "skull_forehead": (1.52, 1.75),
-    "upper_arm": _ANY,
-    "lower_arm": _ANY,
-    "hand": _ANY,
-}
-"""Height band [m] of each ISO/TS 15066 body region on the upright 1.75 m worker."""
 
 
 @dataclass(frozen=True)
@@ -126,21 +92,6 @@ class PflFloor:
             "robot_mass_kg": None if math.isinf(m) else round(m, 6),
             "clamping": self.clamping,
         }
-
-
-def reachable_regions(
-    height_band_m: tuple[float, float] | None,
-    stature_range_m: tuple[float, float] = STATURE_RANGE_M,
-) -> tuple[str, ...]:
-    """The body regions whose band (:data:`REGION_HEIGHTS_M` scaled to any stature in
-    ``stature_range_m``) meets the robot's ``height_band_m`` [m]; None: every region."""
-    if height_band_m is None:
-        return tuple(BODY_REGIONS)
-    lo, hi = height_band_m
-    f_lo, f_hi = (s / WORKER_STATURE_M for s in stature_range_m)
-    return tuple(
-        name for name, (a, b) in REGION_HEIGHTS_M.items() if a * f_lo <= hi and lo <= b * f_hi
-    )
 
 
 def pfl_floor(

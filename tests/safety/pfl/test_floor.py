@@ -6,9 +6,8 @@ import math
 
 import pytest
 
-from fenceless.safety.body_model import BODY_REGIONS
 from fenceless.safety.errors import SafetyError
-from fenceless.safety.pfl import REGION_HEIGHTS_M, pfl_floor, reachable_regions
+from fenceless.safety.pfl.floor import pfl_floor
 
 SCARA_BAND = (0.727, 1.235)
 """The SCARA's link capsules over its nominal path, rounded [m] (cell/robot/timed_program)."""
@@ -42,24 +41,6 @@ def test_an_unknown_kinetic_energy_takes_the_body_regions_own_mass() -> None:
     assert f.speed_mps == pytest.approx(220.0 / math.sqrt(75.0 * 50_000.0), rel=1e-12)
     assert f.speed_mps == pytest.approx(0.11361, abs=1e-5)
     assert f.override == pytest.approx(f.speed_mps / 2.0, rel=1e-12)
-
-
-def test_regions_are_those_whose_height_band_meets_the_links_at_any_stature() -> None:
-    """The SCARA's 0.727-1.235 m meets thigh to chest and the arms; not the lower leg (its top
-    at 0.50 m x 1.90/1.75 = 0.543 m), not the neck (1.46 m x 1.50/1.75 = 1.251 m)."""
-    assert set(reachable_regions(SCARA_BAND)) == {
-        "thigh",
-        "pelvis",
-        "abdomen",
-        "chest",
-        "back_shoulders",
-        "upper_arm",
-        "lower_arm",
-        "hand",
-    }
-    assert "neck" in reachable_regions((0.7, 1.26))
-    assert "lower_leg" in reachable_regions((0.54, 1.0))
-    assert set(reachable_regions(None)) == set(BODY_REGIONS) == set(REGION_HEIGHTS_M)
 
 
 @pytest.mark.parametrize("clamping", [True, False])
