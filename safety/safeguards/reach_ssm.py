@@ -148,7 +148,7 @@ class ReachSsmConfig(SafeguardConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_flags(self, ("pfl", "pfl_clamping"))
+        check_flags(self, ("prediction_shaping", "pfl", "pfl_clamping"))
         object.__setattr__(self, "scanners", tuple(self.scanners))
         if not all(isinstance(n, str) for n in self.scanners):
             raise SafetyError(f"scanners={self.scanners!r}, expected sensor names (strings)")
@@ -178,10 +178,6 @@ class ReachSsmConfig(SafeguardConfig):
             raise SafetyError(f"min_object_beams={self.min_object_beams}, expected an integer >= 1")
         if check_count("confirm_updates", self.confirm_updates) < 1:
             raise SafetyError(f"confirm_updates={self.confirm_updates}, expected an integer >= 1")
-        if not isinstance(self.prediction_shaping, bool):
-            raise SafetyError(
-                f"prediction_shaping={self.prediction_shaping!r}, expected true or false"
-            )
 
 
 @register_safeguard
