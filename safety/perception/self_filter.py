@@ -310,8 +310,12 @@ class SelfFilter:
         spec = self.sensors[i]
         o = spec.position_in_world
         echo = float(np.linalg.norm(point - o))
-        centres, rho = capsule_balls(segs - o, radii)
         pyramid = self._pyramids[i]
+        if pyramid is not None and jit.ENABLED:
+            kernel = _kernels().robot_range_in_pyramid
+            robot_range = kernel(segs - o, radii, BALL_GROWTH_M, *pyramid)
+            return echo >= robot_range - grow
+        centres, rho = capsule_balls(segs - o, radii)
         if pyramid is not None:
             robot_range = nearest_ball_range_in_pyramid(*pyramid, centres, rho)
         else:

@@ -288,3 +288,35 @@ def test_the_quick_rejections_kernels_equal_their_numpy_references(stopping, rob
         answers["far"].add(got[0])
         answers["beam"].add(got[1])
     assert answers == {"far": {True, False}, "beam": {True, False}}
+
+
+@pytest.mark.skipif(not jit.enabled(), reason="the kernels are switched off")
+def test_the_echo_range_kernel_equals_the_balls_and_pyramid_reference() -> None:
+    """Random capsules around random pyramid beams (in front, behind, straddling the apex,
+    radius 0 included): the compiled robot range equals ``nearest_ball_range_in_pyramid`` over
+    ``capsule_balls`` (to rounding; inf exactly when the reference says inf), both ways seen."""
+    from fenceless.safety.perception import self_filter_kernels as kernels
+
+    rng = np.random.default_rng(11)
+    spec = arm_ultrasonic()
+    seen = {"finite": 0, "inf": 0}
+    for _ in range(400):
+        R = Rotation.random(random_state=rng).as_matrix()
+        s = SensorSpec(
+            "p", "ultrasonic", np.zeros(3), R[:, :1].T, 0.2, 7.0, 40.0, nearest_echo=True,
+            R_world_sensor=R, beam_half_angles_rad=spec.beam_half_angles_rad,
+        )  # fmt: skip
+        pyramid = beam_pyramid(s)
+        assert pyramid is not None
+        m = int(rng.integers(1, 4))
+        segs = rng.normal(scale=1.0, size=(m, 2, 3)) + R[:, 0] * rng.uniform(-0.5, 2.0)
+        radii = rng.choice([0.0, 0.04, 0.08, 0.3], size=m)
+        ref = nearest_ball_range_in_pyramid(*pyramid, *capsule_balls(segs, radii))
+        got = kernels.robot_range_in_pyramid(segs, radii, BALL_GROWTH_M, *pyramid)
+        if math.isinf(ref):
+            assert math.isinf(got)
+            seen["inf"] += 1
+        else:
+            assert got == pytest.approx(ref, rel=1e-12, abs=1e-12)
+            seen["finite"] += 1
+    assert seen["finite"] >= 40 and seen["inf"] >= 40
