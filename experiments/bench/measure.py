@@ -22,7 +22,11 @@ this process, one after the other, on the default scenario (``--scenario``):
 * a **breakdown** of the closed-loop step under ``predictive`` by component, in µs per physics
   step: exclusive times of timed wrappers (:mod:`fenceless.experiments.bench.stopwatch`) in one
   instrumented episode; ``loop rest`` is what no wrapper covers (recorder, trace rows, the loop
-  itself).
+  itself);
+* the **cold start** (``cold_start_s``: :mod:`fenceless.experiments.bench.cold_start`), the
+  **falsifier's evaluations per second** (``falsify_evals_per_s``:
+  :mod:`fenceless.experiments.bench.falsify_rate`) and the step's **scaling** with 1-8 people
+  and 8-32 sensors (``scaling_us``: :mod:`fenceless.experiments.bench.scaling`).
 
 The machine is shared and noisy: compare figures from one run, not across runs.
 """
@@ -42,6 +46,9 @@ import numpy as np
 import fenceless.cell.cell as cell_module
 import fenceless.cell.people.steps as worker_steps_module
 from fenceless.cell import Cell
+from fenceless.experiments.bench.cold_start import COLD_SAFEGUARDS, cold_start
+from fenceless.experiments.bench.falsify_rate import falsify_rate
+from fenceless.experiments.bench.scaling import growth, scaling
 from fenceless.experiments.bench.stopwatch import Stopwatch, wrap_all
 from fenceless.experiments.episode import EpisodeConfig, run_episode
 from fenceless.experiments.errors import ScenarioError
@@ -63,6 +70,9 @@ JSON_KEYS = (
     "episodes_per_s",
     "speedup_2",
     "breakdown_us",
+    "cold_start_s",
+    "falsify_evals_per_s",
+    "scaling_us",
 )
 """The keys of ``fenceless bench --json`` (the public interface; the JSON holds more)."""
 
@@ -84,6 +94,11 @@ class BenchConfig:
         cell: the cell (a built-in name or a cell file); None: the scenario's own. A cell
             other than the default also gets the default cell's step costs beside its own
             (``cell_step_us``), measured in the same run.
+        cold_start_duration_s: the ``fenceless run --duration`` of the cold-start runs [s].
+        cold_safeguards: the safeguards whose cold start is timed.
+        falsify_budget: evaluations of the timed falsifier search (>= 1).
+        falsify_duration_s: its episodes' length [s].
+        scaling_duration_s: the length of each scaling episode [s].
     """
 
     scenario: str = "default"
@@ -93,9 +108,20 @@ class BenchConfig:
     batch_duration_s: float = 10.0
     seed: int = 1
     cell: str | None = None
+    cold_start_duration_s: float = 3.0
+    cold_safeguards: tuple[str, ...] = COLD_SAFEGUARDS
+    falsify_budget: int = 24
+    falsify_duration_s: float = 12.0
+    scaling_duration_s: float = 10.0
 
     def __post_init__(self) -> None:
-        for name in ("duration_s", "batch_duration_s"):
+        for name in (
+            "duration_s",
+            "batch_duration_s",
+            "cold_start_duration_s",
+            "falsify_duration_s",
+            "scaling_duration_s",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ScenarioError(f"bench {name} = {v!r}, expected a number > 0")
@@ -103,9 +129,21 @@ class BenchConfig:
             raise ScenarioError(f"bench evaluations = {self.evaluations}, expected >= 1")
         if self.batch_episodes < 2:
             raise ScenarioError(f"bench batch_episodes = {self.batch_episodes}, expected >= 2")
+        if self.falsify_budget < 1:
+            raise ScenarioError(f"bench falsify_budget = {self.falsify_budget}, expected >= 1")
 
 
-QUICK = BenchConfig(duration_s=3.0, evaluations=300, batch_episodes=2, batch_duration_s=1.0)
+QUICK = BenchConfig(
+    duration_s=3.0,
+    evaluations=300,
+    batch_episodes=2,
+    batch_duration_s=1.0,
+    cold_start_duration_s=1.0,
+    cold_safeguards=("none",),
+    falsify_budget=2,
+    falsify_duration_s=3.0,
+    scaling_duration_s=1.0,
+)
 """``--quick``: a small but real version of every measurement (CI checks that it works)."""
 
 Inputs = list[Observation]
@@ -335,6 +373,7 @@ def run_bench(cfg: BenchConfig, progress: Progress | None = None) -> dict[str, A
     parts = breakdown(cfg)
     say("batch throughput")
     batch = batch_throughput(cfg)
+    waits = _waits(cfg, say)
     cell = load_scenario(cfg.scenario, cfg.cell).cell
     cells = {cell.name: {"bare_step_us": bare, "full_step_us": full}}
     if not cell.is_default:
@@ -370,4 +409,30 @@ def run_bench(cfg: BenchConfig, progress: Progress | None = None) -> dict[str, A
         },
         "batch": batch,
         "full_step_safeguard": FULL_STEP_SAFEGUARD,
+        **waits,
+    }
+
+
+def _waits(cfg: BenchConfig, say: Progress) -> dict[str, Any]:
+    """What a user waits for and how the step grows: the cold start, the falsifier's rate and
+    the scaling episodes (:mod:`~fenceless.experiments.bench.cold_start`,
+    :mod:`~fenceless.experiments.bench.falsify_rate`,
+    :mod:`~fenceless.experiments.bench.scaling`)."""
+    say("scaling with workers and sensors")
+    sc = load_scenario(cfg.scenario, cfg.cell)
+    scaled = scaling(sc, cfg.scaling_duration_s, cfg.seed)
+    say("falsifier evaluations per second")
+    rate = falsify_rate(
+        cfg.scenario, cfg.cell, cfg.falsify_budget, cfg.falsify_duration_s, cfg.seed
+    )
+    say("cold start (numba's cache empty, then warm)")
+    cold = cold_start(
+        cfg.scenario, cfg.cell, cfg.cold_start_duration_s, cfg.seed, cfg.cold_safeguards
+    )
+    return {
+        "cold_start_s": cold,
+        "falsify_evals_per_s": rate["evals_per_s"],
+        "scaling_us": scaled,
+        "scaling_growth": {k: growth(v) for k, v in scaled.items()},
+        "falsify": rate,
     }

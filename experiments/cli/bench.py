@@ -8,6 +8,7 @@ prints are kept off stdout while measuring, so ``--json`` output is parseable.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -25,14 +26,16 @@ from fenceless.experiments.cli.options import (
     seed_option,
 )
 
-EVAL_P99_TARGETS_US = {"predictive": 100.0, "ssm": 50.0, "zones": 50.0}
+EVAL_P99_TARGETS_US = {"predictive": 30.0, "ssm": 15.0, "zones": 15.0}
 TARGETS: dict[str, Any] = {
     "eval_p99_us": EVAL_P99_TARGETS_US,
-    "real_time_factor": 20.0,
+    "real_time_factor": 50.0,
     "step_ratio": 3.0,
     "speedup_2": 1.7,
+    "cold_start_ratio": 2.0,
 }
-"""The issue's targets (predictive's at 200 horizon intervals)."""
+"""The targets of issue 20 ("Performance": predictive's p99 at its default 101 samples; the
+cold start's first run over a warm one)."""
 
 
 def tables(result: dict[str, Any]) -> str:
@@ -46,7 +49,7 @@ def tables(result: dict[str, Any]) -> str:
                 result["eval_median_us"][name],
                 p99,
                 result["eval_max_us"][name],
-                "" if target is None or name == "predictive" else f"p99 <= {target:g}",
+                "" if target is None else f"p99 <= {target:g}",
             ]
         )
     for n, row in result["eval_by_horizon"].items():
@@ -56,7 +59,7 @@ def tables(result: dict[str, Any]) -> str:
                 row["median_us"],
                 row["p99_us"],
                 row["max_us"],
-                "p99 <= 100" if n == "200" else "",
+                "",
             ]
         )
     steps = _step_rows(result)
@@ -66,7 +69,7 @@ def tables(result: dict[str, Any]) -> str:
             value,
             result["real_time_factor_cpu"][name],
             result["episode_step_us"][name],
-            ">= 20",
+            f">= {TARGETS['real_time_factor']:g}",
         ]
         for name, value in result["real_time_factor"].items()
     ]
@@ -104,8 +107,35 @@ def tables(result: dict[str, Any]) -> str:
         "",
         f"breakdown of the {result['full_step_safeguard']!r} closed loop [µs per physics step]",
         tabulate(parts, headers=["component", "µs"], floatfmt=".2f"),
+        *_wait_tables(result),
     ]
     return "\n".join(out)
+
+
+def _wait_tables(result: dict[str, Any]) -> list[str]:
+    """The cold start, the falsifier's rate and the scaling tables."""
+    cold = [
+        [name, row["first_s"], row["warm_s"], row["ratio"], f"<= {TARGETS['cold_start_ratio']:g}"]
+        for name, row in result["cold_start_s"].items()
+    ]
+    f = result["falsify"]
+    scaled = [
+        [family, n, us, us / next(iter(rows.values()))]
+        for family, rows in result["scaling_us"].items()
+        for n, us in rows.items()
+    ]
+    return [
+        "",
+        "cold start: `fenceless run` with numba's cache empty, then warm [s]",
+        tabulate(cold, headers=["safeguard", "first", "warm", "ratio", "target"], floatfmt=".2f"),
+        "",
+        f"falsifier: {f['evaluations']} evaluations of {f['episode_duration_s']:g} s episodes "
+        f"on {f['workers']} processes in {f['search_wall_time_s']:.1f} s: "
+        f"{result['falsify_evals_per_s']:.2f} evaluations/s",
+        "",
+        "scaling: µs per physics step (predictive, every sensor simulated)",
+        tabulate(scaled, headers=["", "count", "µs", "over the first"], floatfmt=".2f"),
+    ]
 
 
 def _step_rows(result: dict[str, Any]) -> list[list[Any]]:
@@ -160,12 +190,11 @@ def bench_command(
     if out is not None:
         prepare_out_file(out)
     base = QUICK if quick else BenchConfig()
-    cfg = BenchConfig(
+    cfg = dataclasses.replace(
+        base,
         scenario=scenario,
         duration_s=duration if duration is not None else base.duration_s,
         evaluations=evaluations if evaluations is not None else base.evaluations,
-        batch_episodes=base.batch_episodes,
-        batch_duration_s=base.batch_duration_s,
         seed=seed,
         cell=cell,
     )

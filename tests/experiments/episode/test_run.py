@@ -250,6 +250,7 @@ def test_bench_quick_times_the_bare_step(quick_bench) -> None:
 BENCH_PUBLIC_KEYS = {
     "eval_p99_us", "eval_median_us", "eval_p99_us_by_horizon", "bare_step_us", "full_step_us",
     "step_ratio", "real_time_factor", "episodes_per_s", "speedup_2", "breakdown_us",
+    "cold_start_s", "falsify_evals_per_s", "scaling_us",
 }  # fmt: skip
 
 
@@ -286,6 +287,26 @@ def test_bench_quick_json_prints_one_object_with_every_public_key_finite_and_pos
     assert {"total", rest, "cell step (rest)", "ground truth queries"} <= set(parts)
     assert all(_finite_positive(v) for k, v in parts.items() if k != rest), parts
     assert math.isfinite(parts[rest]) and parts[rest] >= 0.0
+
+
+@pytest.mark.integration
+def test_bench_quick_times_the_cold_start_the_falsifier_and_the_scaling(quick_bench) -> None:
+    """Issue 20's keys: both runs of the cold start timed and their ratio; the falsifier's
+    rate is its evaluations over its wall time; the step cost is given for 1, 2, 4, 8 people
+    and 8, 16, 32 sensors (figures only: speed is read, never asserted)."""
+    _, result, _ = quick_bench
+    cold = result["cold_start_s"]["none"]
+    assert _finite_positive(cold["warm_s"]) and _finite_positive(cold["first_s"])
+    assert cold["ratio"] == pytest.approx(cold["first_s"] / cold["warm_s"])
+    f = result["falsify"]
+    assert f["evaluations"] == 2 and f["episode_duration_s"] == 3.0
+    assert result["falsify_evals_per_s"] == pytest.approx(
+        f["evaluations"] / f["search_wall_time_s"]
+    )
+    scaled = result["scaling_us"]
+    assert set(scaled["workers"]) == {"1", "2", "4", "8"}
+    assert set(scaled["sensors"]) == {"8", "16", "32"}
+    assert all(_finite_positive(v) for rows in scaled.values() for v in rows.values())
 
 
 @pytest.mark.integration
