@@ -78,6 +78,8 @@ class SeparationBounds:
         self.lb = (math.inf, math.inf)
         self.static_separation: float | None = None
         self.slack_threshold = -math.inf
+        self._exact_key: tuple[bytes, ...] | None = None
+        self._exact_last: ExactDistances | None = None
 
     def exact_distances(self, q: np.ndarray, qd: np.ndarray) -> ExactDistances | None:
         """The exact distance from the workers to each robot link, its witness point and the
@@ -90,6 +92,11 @@ class SeparationBounds:
             or any(a is not None for a in self._fixed_arms)
         ):
             return None
+        # The same inputs as the last call (a stopped robot, every worker standing still):
+        # the same answer, without the kernel (it reads q, qd, the positions and headings).
+        key = (q.tobytes(), qd.tobytes(), self._xy.tobytes(), self._heading.tobytes())
+        if key == self._exact_key:
+            return self._exact_last
         best: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         for k in range(self._n_people):
             d, w, v = self._upright.worker_distances(
@@ -105,7 +112,11 @@ class SeparationBounds:
                     np.where(nearer, v, best[2]),
                 )
         assert best is not None
-        return ExactDistances(self._upright.link_names, self._upright.moving, *best)
+        for a in best:
+            a.setflags(write=False)  # kept for the next call: nobody may change it
+        self._exact_key = key
+        self._exact_last = ExactDistances(self._upright.link_names, self._upright.moving, *best)
+        return self._exact_last
 
     def scene(self, q: np.ndarray, qd: np.ndarray, pose_version: int) -> tuple[object, ...] | None:
         """A key of every body's pose and velocity now (None while an arm reaches: its pose

@@ -26,6 +26,7 @@ from fenceless.cell.people.motion.base import (
     as_xy,
     check_time,
     frozen_array,
+    motion_states,
     nonneg,
     positive,
     register_motion,
@@ -223,6 +224,19 @@ class _RepeatedCycle:
         q = u / self.period if self.period > 0.0 else math.inf
         n = last if not q < last else math.floor(q)
         return self.cycle.state(u - n * self.period)
+
+    def states(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`state` at the times ``ts`` [s], shape (m,): the prefix's own
+        vectorised look-up while every time lies in it (the same bits:
+        ``tests/cell/people/test_piecewise_kernels.py``), else :meth:`state` at each time."""
+        t = np.asarray(ts, dtype=float)
+        if self.remaining <= 0 or (t.size and float(t.max()) < self.tail_start):
+            return motion_states(self.prefix, t)
+        out = [self.state(float(x)) for x in t]
+        return (
+            np.array([o[0] for o in out], dtype=float).reshape(-1, 2),
+            np.array([o[1] for o in out], dtype=float).reshape(-1, 2),
+        )
 
     @property
     def end_time(self) -> float:

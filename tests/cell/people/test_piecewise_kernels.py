@@ -57,3 +57,22 @@ def test_piecewise_states_equal_the_numpy_lookup_and_the_per_step_state_bit_for_
         kernel = piecewise_states(track.times, track.positions, track.velocities, ts)
         assert np.array_equal(kernel[0], pos) and np.array_equal(kernel[1], vel)
         assert np.any(vel != 0.0)
+
+
+def test_a_repeated_cycles_vectorised_states_equal_its_per_step_state_bit_for_bit() -> None:
+    """approach_retreat with more cycles than are kept as knots: at random times in the
+    knotted prefix, across its end into the periodic tail and before the start, ``states``
+    gives exactly the bits of ``state`` at each time."""
+    from fenceless.cell.people.motion.scripted import EXACT_CYCLES, ApproachRetreat
+
+    m = ApproachRetreat(np.array([1.0, 2.6]), np.array([0.15, 0.62]), 1.0, 4.0, 2.0,
+                        EXACT_CYCLES + 6, 1.0)  # fmt: skip
+    track = m._track
+    rng = np.random.default_rng(3)
+    end = track.tail_start
+    for lo, hi in ((0.0, 30.0), (0.0, end - 1e-9), (end - 5.0, end + 40.0), (-3.0, 1.0)):
+        ts = np.sort(rng.uniform(lo, hi, 400))
+        pos, vel = m.states(ts)
+        per_step = [m.state(float(t)) for t in ts]
+        assert np.array_equal(pos, np.array([p for p, _ in per_step]))
+        assert np.array_equal(vel, np.array([v for _, v in per_step]))
