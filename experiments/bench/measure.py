@@ -5,11 +5,15 @@ this process, one after the other, on the default scenario (``--scenario``):
 
 * **evaluation latency** of every registered safeguard (median, p99, max over
   ``--evaluations`` calls of ``update``; the thread's CPU time per call, so what a free core
-  gives, with the wall-time p99 beside it) on inputs recorded from a real episode: the default
-  scenario with the robot at full speed (safeguard ``none``) and every sensor simulated, so each
-  safeguard sees the same readings, robot states and path views; the recording is replayed as
-  often as needed, each pass with a fresh safeguard (built outside the timing). ``predictive``
-  is also timed at 50, 200 and 800 horizon intervals (``prediction_step_s = horizon_s / n``);
+  gives, with the wall-time p99 beside it; and ``eval_p99_of_fastest_us``, the p99 over the
+  recorded inputs of each input's fastest replay: on this shared machine the slowest 1 % of
+  evaluations were different inputs in each pass (2 of 30 in common, measured), so the
+  plain p99 is mostly the machine's interruptions and this one what the inputs cost) on
+  inputs recorded from a real episode: the default scenario with the robot at full speed
+  (safeguard ``none``) and every sensor simulated, so each safeguard sees the same readings,
+  robot states and path views; the recording is replayed as often as needed, each pass with a
+  fresh safeguard (built outside the timing). ``predictive`` is also timed at 50, 200 and 800
+  horizon intervals (``prediction_step_s = horizon_s / n``);
 * the **bare step**: the mean CPU time of the cell's stepping with no sensor simulated and no
   safeguard (robot, workers, ground truth), per physics step, in an episode under ``none``;
 * the **full step**: the mean CPU time of one physics step of the closed loop under
@@ -207,6 +211,7 @@ def eval_latency(
     wall time (which adds whatever else the machine does)."""
     cpu = np.empty(evaluations)
     wall = np.empty(evaluations)
+    which = np.empty(evaluations, dtype=np.int64)  # the replayed input of each evaluation
     k = 0
     sg = make_safeguard(name, context, **dict(settings or {}))
     derived = sg.settings().get("derived", {})
@@ -215,7 +220,7 @@ def eval_latency(
     while k < evaluations:
         sg = make_safeguard(name, context, **dict(settings or {}))
         gc.collect()
-        for observation in inputs:
+        for j, observation in enumerate(inputs):
             if k == evaluations:
                 break
             w0 = clock()
@@ -223,15 +228,23 @@ def eval_latency(
             sg.update(observation)
             cpu[k] = cpu_clock() - c0
             wall[k] = clock() - w0
+            which[k] = j
             k += 1
     cpu_us = cpu / 1e3
     wall_us = wall / 1e3
+    # Each input's fastest replay: what the input costs with the machine's interruptions
+    # (which strike different evaluations in each pass) taken out.
+    fastest = np.full(len(inputs), np.inf)
+    np.minimum.at(fastest, which, cpu_us)
+    fastest = fastest[np.isfinite(fastest)]
     return {
         "median_us": float(np.median(cpu_us)),
         "p99_us": float(np.percentile(cpu_us, 99)),
         "max_us": float(cpu_us.max()),
         "wall_median_us": float(np.median(wall_us)),
         "wall_p99_us": float(np.percentile(wall_us, 99)),
+        "p99_of_fastest_us": float(np.percentile(fastest, 99)),
+        "passes": evaluations / len(inputs),
         "evaluations": evaluations,
         "prediction_samples": derived.get("prediction_samples")
         if isinstance(derived, dict)
@@ -395,6 +408,7 @@ def run_bench(cfg: BenchConfig, progress: Progress | None = None) -> dict[str, A
         "breakdown_us": parts,
         "eval_max_us": {k: v["max_us"] for k, v in latency.items()},
         "eval_wall_p99_us": {k: v["wall_p99_us"] for k, v in latency.items()},
+        "eval_p99_of_fastest_us": {k: v["p99_of_fastest_us"] for k, v in latency.items()},
         "eval_by_horizon": by_horizon,
         "real_time_factor_cpu": {k: v["real_time_factor_cpu"] for k, v in rtf.items()},
         "episode_step_us": {k: v["step_us"] for k, v in rtf.items()},

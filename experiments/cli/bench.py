@@ -48,6 +48,7 @@ def tables(result: dict[str, Any]) -> str:
                 name,
                 result["eval_median_us"][name],
                 p99,
+                result["eval_p99_of_fastest_us"][name],
                 result["eval_max_us"][name],
                 "" if target is None else f"p99 <= {target:g}",
             ]
@@ -58,6 +59,7 @@ def tables(result: dict[str, Any]) -> str:
                 f"predictive, {n} intervals ({row['prediction_samples']} samples)",
                 row["median_us"],
                 row["p99_us"],
+                row["p99_of_fastest_us"],
                 row["max_us"],
                 "",
             ]
@@ -89,7 +91,11 @@ def tables(result: dict[str, Any]) -> str:
         f"safeguard evaluation [µs], {inp['evaluations']} evaluations on "
         f"{inp['recorded_cycles']} cycles recorded from {inp['scenario']!r} "
         f"({inp['duration_s']:g} s, seed {inp['seed']})",
-        tabulate(lat, headers=["safeguard", "median", "p99", "max", "target"], floatfmt=".1f"),
+        tabulate(
+            lat,
+            headers=["safeguard", "median", "p99", "p99 of fastest", "max", "target"],
+            floatfmt=".1f",
+        ),
         "",
         "cell step [µs per physics step]",
         tabulate(steps, headers=["", "µs", "target"], floatfmt=".2f"),

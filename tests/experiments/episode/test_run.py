@@ -310,6 +310,18 @@ def test_bench_quick_times_the_cold_start_the_falsifier_and_the_scaling(quick_be
 
 
 @pytest.mark.integration
+def test_bench_p99_of_fastest_replays_is_the_plain_p99_when_each_input_runs_once(
+    quick_bench,
+) -> None:
+    """20 evaluations of 50 recorded cycles replay each input at most once: each input's
+    fastest replay is its only one, so the two p99s are the same numbers."""
+    _, result, _ = quick_bench
+    assert set(result["eval_p99_of_fastest_us"]) == set(safeguard_names())
+    for name, p99 in result["eval_p99_us"].items():
+        assert result["eval_p99_of_fastest_us"][name] == pytest.approx(p99), name
+
+
+@pytest.mark.integration
 def test_bench_breakdown_times_the_exact_distances_on_their_own_row(quick_bench) -> None:
     """The breakdown has its documented 'exact distances' row (the default scenario's worker
     stands with hanging arms, where the cell computes them)."""
