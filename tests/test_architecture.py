@@ -178,9 +178,25 @@ def test_numba_is_imported_only_by_kernel_modules_and_the_switch() -> None:
         for name, path in MODULES.items()
         if any(t == "numba" or t.startswith("numba.") for t in _imports(name, path))
     }
-    assert users and all(
-        n.endswith(("kernels", "_kernels")) or n == "fenceless.safety.jit" for n in users
-    ), sorted(users)
+    switch = {"fenceless.safety.jit"}
+    assert users and all(n.endswith(("kernels", "_kernels")) or n in switch for n in users), sorted(
+        users
+    )
+
+
+def test_every_module_that_compiles_kernels_keeps_them_in_the_user_cache() -> None:
+    """A module that hands functions to numba itself (``numba.njit``) calls
+    ``jit.use_user_cache()`` before them, so its kernels survive a reinstall
+    (:func:`fenceless.safety.jit.use_user_cache`); ``jit.compiled`` does it for the others."""
+    missing = []
+    for name, path in MODULES.items():
+        text = path.read_text(encoding="utf-8")
+        if name == "fenceless.safety.jit" or "numba.njit(" not in text:
+            continue
+        call = text.find("jit.use_user_cache()")
+        if call < 0 or call > text.find("@numba.njit("):
+            missing.append(name)
+    assert missing == []
 
 
 def test_no_kernel_module_imports_another_kernel_modules_functions() -> None:

@@ -26,6 +26,8 @@ from numba import types
 
 from fenceless.safety import jit
 
+jit.use_user_cache()  # kept where a reinstall keeps them (jit.use_user_cache)
+
 _OPTS = jit.NJIT_OPTIONS
 
 _F1 = types.Array(types.float64, 1, "A", readonly=True)

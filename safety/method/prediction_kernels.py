@@ -16,6 +16,8 @@ from numba import types
 
 from fenceless.safety import jit
 
+jit.use_user_cache()  # kept where a reinstall keeps them (jit.use_user_cache)
+
 _F2 = types.Array(types.float64, 2, "A", readonly=True)
 _F4 = types.Array(types.float64, 4, "A", readonly=True)
 _F1 = types.Array(types.float64, 1, "A", readonly=True)

@@ -25,6 +25,8 @@ from numba import types
 
 from fenceless.safety import jit
 
+jit.use_user_cache()  # kept where a reinstall keeps them (jit.use_user_cache)
+
 _F1 = types.Array(types.float64, 1, "A", readonly=True)
 _F2 = types.Array(types.float64, 2, "A", readonly=True)
 _F3 = types.Array(types.float64, 3, "A", readonly=True)

@@ -40,6 +40,8 @@ from numba import types
 from fenceless.safety import jit
 from fenceless.safety.method.collision.overlap_kernels import CIRCLE, SQUARE
 
+jit.use_user_cache()  # kept where a reinstall keeps them (jit.use_user_cache)
+
 _F1 = types.Array(types.float64, 1, "A", readonly=True)
 _F2 = types.Array(types.float64, 2, "A", readonly=True)
 _F4 = types.Array(types.float64, 4, "A", readonly=True)
