@@ -94,7 +94,7 @@ class SeparationBounds:
             return None
         # The same inputs as the last call (a stopped robot, every worker standing still):
         # the same answer, without the kernel (it reads q, qd, the positions and headings).
-        key = (q.tobytes(), qd.tobytes(), self._xy.tobytes(), self._heading.tobytes())
+        key = self._pose_key(q, qd)
         if key == self._exact_key:
             return self._exact_last
         best: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -123,14 +123,11 @@ class SeparationBounds:
         changes every step); ``pose_version`` counts the cell's out-of-step placements."""
         if any(self._reaching):
             return None
-        return (
-            q.tobytes(),
-            qd.tobytes(),
-            self._xy.tobytes(),
-            self._vel.tobytes(),
-            self._heading.tobytes(),
-            pose_version,
-        )
+        return (*self._pose_key(q, qd), self._vel.tobytes(), pose_version)
+
+    def _pose_key(self, q: np.ndarray, qd: np.ndarray) -> tuple[bytes, ...]:
+        """The robot's joints and rates and every worker's position and heading, as bytes."""
+        return (q.tobytes(), qd.tobytes(), self._xy.tobytes(), self._heading.tobytes())
 
     def syncer(self, q: np.ndarray, qd: np.ndarray) -> Callable[[], None] | None:
         """What brings the simulator to this step's poses when a query needs it (with the

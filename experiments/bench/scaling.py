@@ -23,10 +23,12 @@ and the ring; a key is the number of sensors the episode had (N, unless the base
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from fenceless.cell.sensors.layout import Layout, SensorMount
 from fenceless.experiments.episode import EpisodeConfig, run_episode
 from fenceless.experiments.scenarios.scenario import Scenario, WorkerSpec
 
@@ -75,8 +77,6 @@ def turned_worker(spec: WorkerSpec, angle_rad: float, n: int) -> WorkerSpec:
 
 def with_workers(scenario: Scenario, n: int) -> Scenario:
     """``scenario`` with ``n`` people: its first worker and ``n - 1`` turned copies."""
-    import dataclasses
-
     first = scenario.workers[0]
     if n == 1:
         return dataclasses.replace(scenario, workers=(first,))
@@ -87,10 +87,6 @@ def with_workers(scenario: Scenario, n: int) -> Scenario:
 def with_sensors(scenario: Scenario, n: int) -> Scenario:
     """``scenario`` with the cell's ``ultrasonic_only`` rangers (else its default layout) and
     rangers on the ring up to ``n`` sensors."""
-    import dataclasses
-
-    from fenceless.cell.sensors.layout import Layout, SensorMount
-
     layouts = scenario.cell.layouts
     base = layouts.get("ultrasonic_only", layouts.get("default", scenario.layout))
     have = len(base.sensors(scenario.cell.frames))

@@ -55,6 +55,12 @@ def motion_states(motion: WorkerMotion, ts: np.ndarray) -> tuple[np.ndarray, np.
     if many is not None:
         pos, vel = many(ts)
         return np.asarray(pos, dtype=float), np.asarray(vel, dtype=float)
+    return states_one_by_one(motion, ts)
+
+
+def states_one_by_one(motion: WorkerMotion, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`motion_states` from ``state`` at each time (the fallback of a model without a
+    vectorised ``states``, or for the times its ``states`` does not cover)."""
     out = [motion.state(float(t)) for t in ts]
     return np.array([o[0] for o in out]).reshape(-1, 2), np.array([o[1] for o in out]).reshape(
         -1, 2

@@ -30,6 +30,7 @@ from fenceless.cell.people.motion.base import (
     nonneg,
     positive,
     register_motion,
+    states_one_by_one,
 )
 
 PARKED_XY = (50.0, 50.0)
@@ -232,11 +233,7 @@ class _RepeatedCycle:
         t = np.asarray(ts, dtype=float)
         if self.remaining <= 0 or (t.size and float(t.max()) < self.tail_start):
             return motion_states(self.prefix, t)
-        out = [self.state(float(x)) for x in t]
-        return (
-            np.array([o[0] for o in out], dtype=float).reshape(-1, 2),
-            np.array([o[1] for o in out], dtype=float).reshape(-1, 2),
-        )
+        return states_one_by_one(self, t)
 
     @property
     def end_time(self) -> float:

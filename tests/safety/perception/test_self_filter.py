@@ -109,19 +109,26 @@ def test_capsule_balls_cover_the_capsule_and_stick_out_at_most_the_growth() -> N
         assert np.allclose(np.cross(c - a, u), 0.0, atol=1e-12)
 
 
+def _random_pyramid(rng: np.random.Generator, spec: SensorSpec) -> tuple[np.ndarray, tuple]:
+    """A ranger with ``spec``'s beam at the origin, turned at random: its rotation and its
+    beam pyramid (normals, edges)."""
+    R = Rotation.random(random_state=rng).as_matrix()
+    s = SensorSpec(
+        "p", "ultrasonic", np.zeros(3), R[:, :1].T, 0.2, 7.0, 40.0, nearest_echo=True,
+        R_world_sensor=R, beam_half_angles_rad=spec.beam_half_angles_rad,
+    )  # fmt: skip
+    pyramid = beam_pyramid(s)
+    assert pyramid is not None
+    return R, pyramid
+
+
 def test_nearest_ball_range_in_a_pyramid_matches_a_generic_qp_solver() -> None:
     """Random balls in front of a random pyramid: the closed form equals SLSQP's minimum."""
     rng = np.random.default_rng(1)
     spec = arm_ultrasonic()
     compared = 0
     for _ in range(200):
-        R = Rotation.random(random_state=rng).as_matrix()
-        s = SensorSpec(
-            "p", "ultrasonic", np.zeros(3), R[:, :1].T, 0.2, 7.0, 40.0, nearest_echo=True,
-            R_world_sensor=R, beam_half_angles_rad=spec.beam_half_angles_rad,
-        )  # fmt: skip
-        pyramid = beam_pyramid(s)
-        assert pyramid is not None
+        R, pyramid = _random_pyramid(rng, spec)
         normals, edges = pyramid
         c = R @ np.array([rng.uniform(0.3, 3.0), *rng.normal(scale=0.4, size=2)])
         rho = rng.uniform(0.02, 0.4)
@@ -301,13 +308,7 @@ def test_the_echo_range_kernel_equals_the_balls_and_pyramid_reference() -> None:
     spec = arm_ultrasonic()
     seen = {"finite": 0, "inf": 0}
     for _ in range(400):
-        R = Rotation.random(random_state=rng).as_matrix()
-        s = SensorSpec(
-            "p", "ultrasonic", np.zeros(3), R[:, :1].T, 0.2, 7.0, 40.0, nearest_echo=True,
-            R_world_sensor=R, beam_half_angles_rad=spec.beam_half_angles_rad,
-        )  # fmt: skip
-        pyramid = beam_pyramid(s)
-        assert pyramid is not None
+        R, pyramid = _random_pyramid(rng, spec)
         m = int(rng.integers(1, 4))
         segs = rng.normal(scale=1.0, size=(m, 2, 3)) + R[:, 0] * rng.uniform(-0.5, 2.0)
         radii = rng.choice([0.0, 0.04, 0.08, 0.3], size=m)
